@@ -1,0 +1,1 @@
+"""One module per sub-command of the ``flexarm`` command line (see :mod:`flexarm.cli`)."""

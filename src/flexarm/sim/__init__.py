@@ -1,0 +1,1 @@
+"""Simulation: integrators, the plant protocol, sensors, actuators and the sampled-data loop."""
