@@ -1,0 +1,1 @@
+"""The seeds' experiments, each a function returning an :class:`ExperimentResult`."""
