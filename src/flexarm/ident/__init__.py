@@ -1,0 +1,32 @@
+"""Subspace identification of MIMO linear models from input/output records.
+
+Seed 000, section 5: the arm's joint-angle -> tip-position model was identified by CVA
+subspace identification (10 states, 3 inputs, 3 outputs, D = 0).
+
+>>> from flexarm.ident import load_csv, identify, compare
+>>> data = load_csv("log.csv", inputs=["u1", "u2", "u3"], outputs=["y1", "y2", "y3"]).detrend()
+>>> est, val = data.split(0.3)
+>>> model = identify(est, order=10, method="cva", include_d=False)
+>>> compare(model, val).fit_percent
+"""
+
+from flexarm.ident.data import IOData, load_csv, load_npz, make_iodata, save_npz
+from flexarm.ident.model import IdentifiedModel, d2c, load_model, save_model
+from flexarm.ident.subspace import METHODS, hankel_lq, identify, kalman_gain, select_order
+
+__all__ = [
+    "IOData",
+    "IdentifiedModel",
+    "METHODS",
+    "d2c",
+    "hankel_lq",
+    "identify",
+    "kalman_gain",
+    "load_csv",
+    "load_model",
+    "load_npz",
+    "make_iodata",
+    "save_model",
+    "save_npz",
+    "select_order",
+]

@@ -1,0 +1,171 @@
+"""The identified model: :class:`IdentifiedModel`, its conversions and its NPZ file format."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import control
+import numpy as np
+import scipy.linalg
+
+from flexarm.errors import FlexarmError
+
+
+@dataclass(frozen=True)
+class IdentifiedModel:
+    """A discrete-time innovations model identified from data.
+
+    .. math::
+        x_{k+1} = A x_k + B u_k + K e_k, \\qquad y_k = C x_k + D u_k + e_k,
+
+    with ``e`` white with covariance ``noise_cov``. Inputs and outputs are deviations from the
+    operating point ``u_offset`` / ``y_offset`` of the data it was identified from.
+
+    Attributes
+    ----------
+    A (n, n), B (n, m), C (p, n), D (p, m), K (n, p) : arrays
+    dt : float, sampling interval [s]
+    singular_values : (i p,) array, the weighted singular values used to pick the order
+    method : "n4sid", "moesp" or "cva"
+    order : int, n
+    horizon : int, number of block rows i of the Hankel matrices
+    noise_cov : (p, p) array, innovation covariance
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    K: np.ndarray
+    dt: float
+    singular_values: np.ndarray
+    method: str
+    order: int
+    horizon: int = 0
+    noise_cov: np.ndarray = field(default=None)  # type: ignore[assignment]
+    input_names: tuple[str, ...] = ()
+    output_names: tuple[str, ...] = ()
+    u_offset: np.ndarray = field(default=None)  # type: ignore[assignment]
+    y_offset: np.ndarray = field(default=None)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        p, m = np.shape(self.D)
+        if self.noise_cov is None:
+            object.__setattr__(self, "noise_cov", np.zeros((p, p)))
+        if self.u_offset is None:
+            object.__setattr__(self, "u_offset", np.zeros(m))
+        if self.y_offset is None:
+            object.__setattr__(self, "y_offset", np.zeros(p))
+
+    @property
+    def n_inputs(self) -> int:
+        return int(self.B.shape[1])
+
+    @property
+    def n_outputs(self) -> int:
+        return int(self.C.shape[0])
+
+    @property
+    def poles(self) -> np.ndarray:
+        """Discrete poles, eigenvalues of A, sorted by angle then modulus."""
+        ev = np.linalg.eigvals(self.A)
+        return ev[np.lexsort((np.abs(ev), np.abs(np.angle(ev)), np.angle(ev)))]
+
+    def to_statespace(self) -> control.StateSpace:
+        """The deterministic part (A, B, C, D) as a discrete ``control.StateSpace`` with dt."""
+        return control.ss(self.A, self.B, self.C, self.D, self.dt)
+
+    def predictor(self) -> control.StateSpace:
+        """The one-step-ahead predictor from [u; y] to y-hat (Kalman filter in predictor form).
+
+        x_{k+1} = (A - K C) x_k + (B - K D) u_k + K y_k,   yhat_k = C x_k + D u_k.
+        """
+        A = self.A - self.K @ self.C
+        B = np.hstack([self.B - self.K @ self.D, self.K])
+        D = np.hstack([self.D, np.zeros((self.n_outputs, self.n_outputs))])
+        return control.ss(A, B, self.C, D, self.dt)
+
+    def to_continuous(self) -> control.StateSpace:
+        """The zero-order-hold equivalent continuous-time model (inverse of ZOH sampling).
+
+        Solves ``expm([[Ac, Bc], [0, 0]] dt) = [[A, B], [0, I]]`` with the principal matrix
+        logarithm (:func:`scipy.linalg.logm`); ``Cc = C``, ``Dc = D``.
+
+        Raises
+        ------
+        FlexarmError
+            If A has an eigenvalue at or near 0 (singular A) or on the negative real axis:
+            such a discrete pole has no real continuous-time ZOH equivalent.
+        """
+        return d2c(self.to_statespace())
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the model as NPZ (read back with :func:`load_model`)."""
+        return save_model(path, self)
+
+
+def d2c(sys: control.StateSpace) -> control.StateSpace:
+    """Continuous-time ZOH equivalent of a discrete ``control.StateSpace`` (see
+    :meth:`IdentifiedModel.to_continuous`)."""
+    dt = sys.dt
+    if not dt:
+        raise FlexarmError("d2c needs a discrete-time system (dt > 0)")
+    A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
+    n, m = B.shape
+    ev = np.linalg.eigvals(A)
+    tol = 1e-8 * max(1.0, float(np.max(np.abs(ev), initial=0.0)))
+    if np.any(np.abs(ev) < tol):
+        raise FlexarmError("cannot convert to continuous time: A is singular (a pole at z = 0)")
+    neg = ev[(np.abs(ev.imag) <= 1e-9 * np.abs(ev)) & (ev.real < 0)]
+    if neg.size:
+        raise FlexarmError(
+            "cannot convert to continuous time: pole(s) on the negative real axis "
+            f"({', '.join(f'{z.real:.4g}' for z in neg)}) have no real ZOH equivalent"
+        )
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:], M[n:, n:] = A, B, np.eye(m)
+    L = scipy.linalg.logm(M)
+    if np.iscomplexobj(L):
+        if np.max(np.abs(L.imag)) > 1e-8 * max(1.0, np.max(np.abs(L.real))):
+            raise FlexarmError("cannot convert to continuous time: the matrix logarithm is "
+                               "not real (poles on the negative real axis)")
+        L = L.real
+    L = L / dt
+    return control.ss(L[:n, :n], L[:n, n:], C, D)
+
+
+def save_model(path: str | os.PathLike[str], model: IdentifiedModel) -> Path:
+    """Write ``model`` to an NPZ file atomically."""
+    from flexarm.io import atomic_path
+
+    with atomic_path(path) as tmp:
+        np.savez(
+            tmp, A=model.A, B=model.B, C=model.C, D=model.D, K=model.K, dt=model.dt,
+            singular_values=model.singular_values, method=np.array(model.method),
+            order=model.order, horizon=model.horizon, noise_cov=model.noise_cov,
+            input_names=np.array(model.input_names, dtype=str),
+            output_names=np.array(model.output_names, dtype=str),
+            u_offset=model.u_offset, y_offset=model.y_offset,
+        )
+    return Path(path)
+
+
+def load_model(path: str | os.PathLike[str]) -> IdentifiedModel:
+    """Read a model written by :func:`save_model`."""
+    p = Path(path)
+    if not p.is_file():
+        raise FlexarmError(f"model file not found: {p}")
+    try:
+        with np.load(p, allow_pickle=False) as z:
+            return IdentifiedModel(
+                A=z["A"], B=z["B"], C=z["C"], D=z["D"], K=z["K"], dt=float(z["dt"]),
+                singular_values=z["singular_values"], method=str(z["method"]),
+                order=int(z["order"]), horizon=int(z["horizon"]), noise_cov=z["noise_cov"],
+                input_names=tuple(str(s) for s in z["input_names"]),
+                output_names=tuple(str(s) for s in z["output_names"]),
+                u_offset=z["u_offset"], y_offset=z["y_offset"],
+            )
+    except (OSError, KeyError, ValueError) as exc:
+        raise FlexarmError(f"{p} is not a flexarm model file: {exc}") from None
