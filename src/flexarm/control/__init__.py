@@ -1,0 +1,37 @@
+"""Feedback laws. Every controller has ``reset()`` and ``step(t, measurement) -> command``.
+
+- :class:`JointPController`, :class:`DSFBController` — velocity commands for servo-driven
+  joints (paper, sections 2 and 4).
+- :class:`PDGravityRegulator` with :func:`gravity_gradient_bound` and
+  :func:`check_regulation_gains` — torque regulation under gravity (lecture).
+- :class:`JointTrackingController` — joint tracking by inversion (lecture).
+- :mod:`flexarm.control.shaping` — ZV/ZVD input shapers for joint references.
+"""
+
+from flexarm.control.base import Controller, ControllerBase, VelocityEstimator
+from flexarm.control.joint import PAPER_KP, PAPER_KS, DSFBController, JointPController
+from flexarm.control.regulation import (
+    GravityBound,
+    PDGravityRegulator,
+    check_regulation_gains,
+    desired_deflection,
+    gravity_gradient_bound,
+)
+from flexarm.control.shaping import (
+    ShapedTrajectory,
+    Shaper,
+    convolve,
+    residual_vibration,
+    shaper_for_modes,
+    zv_shaper,
+    zvd_shaper,
+)
+from flexarm.control.tracking import JointTrackingController, inversion_torque
+
+__all__ = [
+    "PAPER_KP", "PAPER_KS", "Controller", "ControllerBase", "DSFBController", "GravityBound",
+    "JointPController", "JointTrackingController", "PDGravityRegulator", "ShapedTrajectory",
+    "Shaper", "VelocityEstimator", "check_regulation_gains", "convolve", "desired_deflection",
+    "gravity_gradient_bound", "inversion_torque", "residual_vibration", "shaper_for_modes",
+    "zv_shaper", "zvd_shaper",
+]

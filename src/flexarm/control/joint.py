@@ -1,0 +1,145 @@
+"""Joint P control and direct strain feedback (DSFB) for velocity-servo driven joints.
+
+The paper's joints are driven by speed-control servo amplifiers: the controller's output is
+a joint velocity command [rad/s] (the D/A voltage times the servo's speed gain).
+
+References
+----------
+Paper (Maeno et al.), section 2 (P control, gain 3, speed-control servo amplifiers) and
+section 4 (DSFB on joints 2 and 3 with K_S = 0.4; steady-strain compensation suggested at
+the end of section 4).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from flexarm.control.base import ControllerBase, gain_vector
+from flexarm.errors import FlexarmError, require_nonnegative
+from flexarm.trajectory.base import as_trajectory
+
+PAPER_KP = 3.0
+"""Proportional joint gain of the paper [(rad/s)/rad] (section 2)."""
+PAPER_KS = 0.4
+"""Strain feedback gain of the paper (section 4) [(rad/s)/V] in flexarm's scaling."""
+
+
+class JointPController(ControllerBase):
+    """Joint P control: ``u = K_p (q_ref(t) - q_meas) [+ q_dot_ref(t)]``.
+
+    Parameters
+    ----------
+    reference : Trajectory, array or callable
+        Joint reference ``q_ref(t)`` [rad] (e.g. :class:`flexarm.trajectory.IKJointTrajectory`).
+    kp : float or (n,)
+        Proportional gain [(rad/s)/rad] (paper: 3).
+    feedforward : bool
+        Add the reference joint velocity ``q_dot_ref`` [rad/s] to the command (default
+        False, as the paper, which uses P control alone).
+    sensor : str
+        Name of the joint angle reading (default ``"encoder"``).
+
+    Returns (from :meth:`step`) joint velocity commands [rad/s], shape (n,).
+    """
+
+    def __init__(self, reference, kp=PAPER_KP, feedforward: bool = False,
+                 sensor: str = "encoder") -> None:
+        self.reference = as_trajectory(reference)
+        self.n = int(self.reference.n)
+        self.kp = gain_vector("kp", kp, self.n)
+        self.feedforward = bool(feedforward)
+        self.sensor = sensor
+
+    def joint_command(self, t, measurement):
+        q = self.read(measurement, self.sensor)
+        if q.shape != (self.n,):
+            raise FlexarmError(f"sensor {self.sensor!r} gives {q.shape} angles, the reference "
+                               f"has {self.n}")
+        qr, qdr, _ = self.reference.sample(float(t))
+        u = self.kp * (qr - q)
+        if self.feedforward:
+            u = u + qdr
+        return u, q
+
+    def step(self, t, measurement):
+        return self.joint_command(t, measurement)[0]
+
+
+class DSFBController(JointPController):
+    """P control plus direct strain feedback (DSFB) on selected joints.
+
+    ``u_j = K_p (q_ref,j - q_j) + K_S (s_c(j) - s_model,c(j)(q))`` for the joints in
+    ``joints``; other joints get plain P control.
+
+    Parameters
+    ----------
+    reference, kp, feedforward, sensor : as :class:`JointPController`.
+    ks : float or sequence
+        Strain feedback gain [(rad/s)/V] per fed-back joint (paper: 0.4 on joints 2 and 3).
+    joints : sequence of int
+        0-based joints that receive strain feedback (default (1, 2): the paper's joints 2
+        and 3, the elevation joints).
+    channels : sequence of int
+        Index, in the strain reading, of the channel fed back to each joint (default
+        (0, 3): in-plane bending of link 1 to joint 2, of link 2 to joint 3, with the
+        default 6-channel :class:`flexarm.sim.sensors.StrainGauge`).
+    strain_sensor : str
+        Name of the strain reading (default ``"strain"``).
+    strain_model : callable q -> signal, optional
+        Steady-strain compensation: the static gravity strain signal expected at the
+        measured pose, in the sensor's units (same shape as the strain reading), e.g.
+        ``lambda q: gauge.ideal(model.root_strains(np.r_[q, model.static_deflection(q)]))``.
+        It is subtracted before the gain, so only the vibration is fed back (paper, end of
+        section 4).
+
+    Notes
+    -----
+    Units and scaling. The strain reading is the amplifier output [V]
+    (:class:`flexarm.sim.sensors.StrainGauge`: 0.005 V per indicated microstrain, i.e.
+    0.01 V per microstrain of surface bending strain with the 2-gauge bridge). With
+    ``K_S = 0.4 (rad/s)/V`` a 10 microstrain vibration gives 0.04 rad/s of joint rate.
+    The sign must add damping: with a velocity-driven joint, ``theta_dot = u``, a modal
+    coordinate obeys ``delta_ddot + omega^2 delta = -gamma theta_ddot`` (the base
+    acceleration drives the link backwards); feeding back ``u = +k delta`` gives
+    ``theta_ddot = k delta_dot`` and thus the damping term ``gamma k delta_dot``. So the
+    joint must move towards the side to which its link is bent — the gauge polarity
+    (``StrainGauge.polarity``) is wired that way, as Luo's DSFB requires. A wrong
+    polarity destabilises the first mode; :func:`dsfb_polarity` finds the right one from a
+    model.
+    """
+
+    def __init__(self, reference, kp=PAPER_KP, ks=PAPER_KS, joints: Sequence[int] = (1, 2),
+                 channels: Sequence[int] = (0, 3), strain_sensor: str = "strain",
+                 strain_model: Callable[[np.ndarray], np.ndarray] | None = None,
+                 feedforward: bool = False, sensor: str = "encoder") -> None:
+        super().__init__(reference, kp=kp, feedforward=feedforward, sensor=sensor)
+        self.joints = np.asarray(joints, dtype=int)
+        self.channels = np.asarray(channels, dtype=int)
+        if self.joints.shape != self.channels.shape:
+            raise FlexarmError("DSFB needs one strain channel per fed-back joint "
+                               f"(joints {list(self.joints)}, channels {list(self.channels)})")
+        if np.any(self.joints < 0) or np.any(self.joints >= self.n):
+            raise FlexarmError(f"DSFB joints {list(self.joints)} out of range for {self.n} joints")
+        self.ks = gain_vector("ks", ks, len(self.joints))
+        for k in self.ks:
+            require_nonnegative("ks", k)
+        self.strain_sensor = strain_sensor
+        self.strain_model = strain_model
+
+    def strain_signal(self, measurement, q) -> np.ndarray:
+        """The fed-back strain signals [V] (after steady-strain compensation if any)."""
+        s = self.read(measurement, self.strain_sensor).reshape(-1)
+        if np.any(self.channels >= s.size):
+            raise FlexarmError(f"strain channel {int(self.channels.max())} not in the "
+                               f"{s.size}-channel reading {self.strain_sensor!r}")
+        if self.strain_model is not None:
+            s = s - np.asarray(self.strain_model(q), dtype=float).reshape(-1)
+        return s[self.channels]
+
+    def step(self, t, measurement):
+        u, q = self.joint_command(t, measurement)
+        u = u.copy()
+        u[self.joints] += self.ks * self.strain_signal(measurement, q)
+        return u

@@ -1,0 +1,33 @@
+"""Trajectories and kinematics: the paper's DH kinematics and IK, its tip circle, rest-to-rest
+polynomials and via-point paths. Every trajectory offers ``sample(t) -> (p, v, a)``."""
+
+from flexarm.trajectory.base import ConstantTrajectory, Trajectory, as_trajectory
+from flexarm.trajectory.circle import (
+    PAPER_CENTRE,
+    PAPER_OMEGA,
+    PAPER_RADIUS,
+    CircleTrajectory,
+    IKJointTrajectory,
+)
+from flexarm.trajectory.kinematics import (
+    A1,
+    A2,
+    forward_kinematics,
+    inverse_kinematics,
+    jacobian,
+    joint_rates,
+)
+from flexarm.trajectory.polynomial import (
+    CycloidalTrajectory,
+    PolynomialTrajectory,
+    ViaPointTrajectory,
+    rest_to_rest_coefficients,
+)
+
+__all__ = [
+    "A1", "A2", "PAPER_CENTRE", "PAPER_OMEGA", "PAPER_RADIUS",
+    "CircleTrajectory", "ConstantTrajectory", "CycloidalTrajectory", "IKJointTrajectory",
+    "PolynomialTrajectory", "Trajectory", "ViaPointTrajectory", "as_trajectory",
+    "forward_kinematics", "inverse_kinematics", "jacobian", "joint_rates",
+    "rest_to_rest_coefficients",
+]
