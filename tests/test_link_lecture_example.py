@@ -20,22 +20,24 @@ def modes():
 
 
 def test_squared_frequencies_to_printed_digits(modes):
-    np.testing.assert_allclose(modes.omega**2, OMEGA2, atol=0.0005 + 1e-9)
+    # the lecture truncates Ω² to three decimals (82049.3509 is printed 82049.350)
+    diff = modes.omega**2 - np.array(OMEGA2)
+    assert np.all(diff >= 0.0) and np.all(diff < 0.001)
 
 
 def test_mode_slopes_at_joint_to_printed_digits(modes):
-    np.testing.assert_allclose(modes.dphi0, DPHI0, atol=0.00005 + 1e-9)
+    np.testing.assert_allclose(modes.dphi0, DPHI0, atol=0.00005 + 1e-9, rtol=0)
 
 
 def test_tip_deflections_to_printed_digits_with_alternating_signs(modes):
-    np.testing.assert_allclose(modes.phiL, PHIL, atol=0.00005 + 1e-9)
+    np.testing.assert_allclose(modes.phiL, PHIL, atol=0.00005 + 1e-9, rtol=0)
     assert np.all(np.sign(modes.phiL[:-1]) != np.sign(modes.phiL[1:]))
 
 
 def test_frequencies_in_hz(modes):
     # the lecture truncates f_1 = 3.26785... to 3.2678; the others are rounded
     assert abs(modes.freq_hz[0] - 3.26785) < 1e-5
-    np.testing.assert_allclose(modes.freq_hz[1:4], F_HZ[1:], atol=0.00005 + 1e-9)
+    np.testing.assert_allclose(modes.freq_hz[1:4], F_HZ[1:], atol=0.00005 + 1e-9, rtol=0)
 
 
 def test_angular_frequencies_of_pole_zero_slides(modes):

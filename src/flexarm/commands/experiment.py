@@ -1,0 +1,47 @@
+"""``flexarm experiment NAME``: run one of the seeds' experiments."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from flexarm.commands._common import add_json, add_out, add_robot, add_seed, print_json
+
+
+def add_parser(sub) -> None:
+    from flexarm.experiments.registry import EXPERIMENTS
+
+    p = sub.add_parser(
+        "experiment",
+        help="run one experiment of the seeds (figures + metrics.json)",
+        description="Run one experiment on the simulated arm: "
+        + "; ".join(f"{e.name}: {e.title}" for e in EXPERIMENTS),
+    )
+    p.add_argument("name", choices=[e.name for e in EXPERIMENTS], help="which experiment")
+    add_robot(p)
+    add_out(p, default="out")
+    add_seed(p)
+    p.add_argument("--quick", action="store_true", help="shorter runs (for a first look)")
+    add_json(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from flexarm.errors import FlexarmError
+    from flexarm.experiments import registry
+    from flexarm.io import write_json
+
+    info = registry.get(args.name)
+    if info not in registry.available():
+        raise FlexarmError(f"experiment {args.name!r} is not available in this installation")
+    out = Path(args.out) / args.name
+    result = registry.run(info, robot=args.robot, out=out, seed=args.seed, quick=args.quick)
+    write_json(out / "metrics.json", result.metrics)
+    if args.json:
+        print_json(result.metrics)
+        return 0
+    from flexarm.report.console import print_findings
+
+    print_findings(info.title, result)
+    print(f"figures and metrics.json written to {out}/")
+    return 0

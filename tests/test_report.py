@@ -1,0 +1,87 @@
+"""The HTML report: content, self-containment, and a real headless-Chromium check."""
+
+import json
+import re
+import shutil
+import subprocess
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pytest  # noqa: E402
+
+from flexarm.cli import main  # noqa: E402
+from flexarm.experiments.result import ExperimentResult, Finding  # noqa: E402
+from flexarm.io import save_figure  # noqa: E402
+from flexarm.report.html import render_report  # noqa: E402
+
+
+def _result(tmp_path):
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    png = save_figure(fig, tmp_path / "f.png")
+    return ExperimentResult(
+        "ik",
+        {"controllers": {"IK + P": {"radius_error_m": 0.004, "rms_error_m": 0.006}}},
+        {"tip path": png},
+        [Finding("radius error < 1 cm", "4.0 mm", True, "paper, sec. 3"),
+         Finding("3 Hz resonance", "2.1 Hz", False, "paper, Fig. 4b")],
+    )
+
+
+def test_report_holds_findings_figures_and_controller_table(tmp_path):
+    page = render_report([_result(tmp_path)], {"ik": "Experiment 1"}, {"dsfb": "boom"})
+    assert "1 of 2</b> reported findings reproduced" in page
+    assert "radius error &lt; 1 cm" in page and "matches" in page and "differs" in page
+    assert page.count("data:image/png;base64,") == 1
+    assert "<td class=num>4.00</td>" in page  # radius error in mm
+    assert "This stage failed: boom" in page
+    # self-contained: no external resources
+    assert not re.search(r"""(src|href)=["']?(https?:|//)""", page)
+
+
+@pytest.fixture(scope="module")
+def quick_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    rc = main(["reproduce", "--quick", "--out", str(out)])
+    assert rc == 0
+    return out
+
+
+def test_reproduce_writes_report_and_metrics(quick_report):
+    metrics = json.loads((quick_report / "metrics.json").read_text())
+    assert "link" in metrics and metrics["errors"] == {}
+    assert all(f["match"] for f in metrics["findings"]["link"])
+    page = (quick_report / "report.html").read_text()
+    assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not installed (Debian: chromium)")
+def test_report_in_headless_chromium(quick_report, tmp_path):
+    page = (quick_report / "report.html").as_uri()
+    dom = subprocess.run(
+        [CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'u1'}", "--enable-logging=stderr",
+         "--v=0", "--virtual-time-budget=10000", "--dump-dom", page],
+        capture_output=True, text=True, timeout=120,
+    )
+    m = re.search(r'data-loaded="(\d+)" data-total="(\d+)"', dom.stdout)
+    assert m, "the report's self-check did not run"
+    loaded, total = int(m.group(1)), int(m.group(2))
+    assert total >= 3 and loaded == total
+    console_errors = [ln for ln in dom.stderr.splitlines()
+                      if "CONSOLE" in ln and ("ERROR" in ln or "Uncaught" in ln)]
+    assert console_errors == []
+    shot = tmp_path / "report.png"
+    subprocess.run(
+        [CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'u2'}", "--window-size=1200,2000",
+         f"--screenshot={shot}", page],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert shot.stat().st_size > 20000
