@@ -513,9 +513,13 @@ def stable_inversion(
     # closed forms outside the motion (constant forcing)
     if nu:
         dA = A_m[:, 0] - a_eq0
-        A_pre = np.column_stack(
-            [a_eq0 + sla.expm(Au * (tk - t[0])) @ dA for tk in tpre]
-        ) if npre else np.zeros((nu, 0))
+        A_pre = np.zeros((nu, npre))
+        if npre:
+            Pb = sla.expm(-Au * h)
+            cur = dA.copy()
+            for j in range(npre - 1, -1, -1):
+                cur = Pb @ cur
+                A_pre[:, j] = a_eq0 + cur
         A_post = np.repeat(a_eqf[:, None], npost, axis=1)
     else:
         A_pre, A_post = np.zeros((0, npre)), np.zeros((0, npost))

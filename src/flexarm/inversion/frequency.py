@@ -1,0 +1,477 @@
+"""Non-causal inversion in the frequency domain (FFT), linear and iterated nonlinear.
+
+Linear single link (or any linear model ``M q'' + D q' + K q = B tau`` with an output
+``y = c q``, ``c = (1, c_e^T)``, ``q = (theta, delta)``): a zero-mean acceleration profile
+``y_d''(t)`` that vanishes outside the motion is embedded as one period of a periodic
+signal; with bilateral Fourier transforms at the acceleration level
+
+    Y''(omega) = g11(omega) T(omega),    g11(omega) = -omega^2 c H(omega) B,
+    H(omega) = (K - omega^2 M + j omega D)^(-1)
+
+so ``T(omega) = r(omega) Y''(omega)`` with ``r = 1/g11`` and ``tau_d = IFFT(T)``. The torque
+starts before and ends after the motion (pre-charging and discharging of the flexible
+state); the poles of ``r`` are the zeros of the tip transfer function, so the tails decay
+like ``exp(-|Re z| |t|)``.
+
+Nonlinear multi-link arm (``M(q) q'' + c(q, q') + g(q) + D q' + K q = S tau``): iterate
+along the nominal trajectory starting from the rigid motion (``delta = 0``); at each
+iteration the model is frozen at the trajectory-averaged inertia ``M_0`` and the rest,
+``f = (M_0 - M(q^k)) q''^k - c(q^k, q'^k) - g(q^k)``, is a known forcing, so each iteration
+is one linear FFT inversion. The error per iteration is reported.
+
+References
+----------
+Lecture "Robots with flexible links: modeling and control" (seeds/002), sections
+"Inversion in the frequency domain" (computational procedure, remarks, application to
+the two-link FLEXARM: "exponential convergence rate of iterations").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+import scipy.linalg as sla
+
+from flexarm.errors import FlexarmError, require_finite_array, require_positive
+
+__all__ = [
+    "FrequencyInversionResult",
+    "MultilinkInversionResult",
+    "bang_bang_acceleration",
+    "frequency_inversion",
+    "multilink_frequency_inversion",
+    "output_transfer",
+    "torque_support",
+]
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def bang_bang_acceleration(
+    amplitude: float, T: float, t_start: float = 0.0
+) -> Callable[[np.ndarray], np.ndarray]:
+    """Bang-bang acceleration ``+a`` on ``[t0, t0 + T/2)``, ``-a`` on ``[t0 + T/2, t0 + T)``.
+
+    Rest-to-rest displacement ``a T^2 / 4`` [rad for a in rad/s^2]; zero mean. Returns a
+    vectorised callable ``t [s] -> y''(t)``.
+    """
+    a = float(amplitude)
+    T = require_positive("T", T)
+
+    def f(t):
+        t = np.asarray(t, dtype=float) - t_start
+        return np.where((t >= 0) & (t < T / 2), a, 0.0) - np.where(
+            (t >= T / 2) & (t < T), a, 0.0
+        )
+
+    return f
+
+
+def torque_support(t: np.ndarray, tau: np.ndarray, rel: float = 0.01) -> tuple[float, float]:
+    """First and last time [s] where ``|tau| > rel max|tau|`` (the torque's support)."""
+    tau = np.atleast_2d(tau)
+    mag = np.max(np.abs(tau), axis=0)
+    idx = np.flatnonzero(mag > rel * mag.max())
+    if idx.size == 0:
+        return float(t[0]), float(t[0])
+    return float(t[idx[0]]), float(t[idx[-1]])
+
+
+def _check_model(M, D, K, B, c):
+    M = require_finite_array("M", M)
+    K = require_finite_array("K", K)
+    D = np.zeros_like(M) if D is None else require_finite_array("D", D)
+    B = require_finite_array("B", B).reshape(M.shape[0], -1)
+    c = require_finite_array("c", c).ravel()
+    n = M.shape[0]
+    if M.shape != (n, n) or K.shape != (n, n) or D.shape != (n, n) or c.size != n:
+        raise FlexarmError(
+            f"model shapes disagree: M {M.shape}, D {D.shape}, K {K.shape}, "
+            f"B {B.shape}, c {c.shape}"
+        )
+    if B.shape[1] != 1:
+        raise FlexarmError("frequency_inversion is single-input: B must have one column")
+    return M, D, K, B, c
+
+
+def output_transfer(M, D, K, B, c) -> control.StateSpace:
+    """State space ``tau -> y = c q`` of ``M q'' + D q' + K q = B tau`` (state ``(q, q')``)."""
+    M, D, K, B, c = _check_model(M, D, K, B, c)
+    n = M.shape[0]
+    Mi = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ D]])
+    Bs = np.vstack([np.zeros((n, 1)), Mi @ B])
+    C = np.concatenate([c, np.zeros(n)])[None, :]
+    return control.ss(A, Bs, C, np.zeros((1, 1)))
+
+
+def _rigid_limit(M, K, B, c) -> float:
+    """``g11(0) = c N (N^T M N)^-1 N^T B``, N spanning the rigid modes (null space of K)."""
+    N = sla.null_space(K)
+    if N.shape[1] == 0:
+        return 0.0
+    return float(c @ N @ np.linalg.solve(N.T @ M @ N, N.T @ B[:, 0]))
+
+
+# --------------------------------------------------------------------------- linear inversion
+
+
+@dataclass(frozen=True)
+class FrequencyInversionResult:
+    """One period of the FFT inversion.
+
+    Attributes
+    ----------
+    t : (N,) array
+        Time grid of one period [s], centred on the motion.
+    tau : (N,) array
+        Feedforward torque [N m].
+    ydd : (N,) array
+        Sampled desired output acceleration [rad/s^2].
+    delta, delta_dot, qdd : arrays
+        Flexible coordinates ``(n - 1, N)``, their rates and all accelerations ``(n, N)``.
+    omega : (N//2 + 1,) array
+        Frequency samples [rad/s]; ``r`` the inverse ``1/g11`` there.
+    support : (float, float)
+        Torque support (|tau| above 1 % of its peak) [s].
+    period : float
+        Embedding period [s].
+    """
+
+    t: np.ndarray
+    tau: np.ndarray
+    ydd: np.ndarray
+    delta: np.ndarray
+    delta_dot: np.ndarray
+    qdd: np.ndarray
+    omega: np.ndarray
+    r: np.ndarray
+    support: tuple[float, float]
+    period: float
+
+    def torque_at(self, t: np.ndarray) -> np.ndarray:
+        """Torque interpolated on ``t`` (zero outside the period) [N m]."""
+        return np.interp(t, self.t, self.tau, left=0.0, right=0.0)
+
+
+def frequency_inversion(
+    M,
+    D,
+    K,
+    B,
+    c,
+    ydd,
+    t_span: tuple[float, float],
+    period: float | None = None,
+    n_samples: int = 8192,
+    omega0: str = "limit",
+    cutoff: float | None = None,
+    tail: float = 1e-12,
+) -> FrequencyInversionResult:
+    """Torque reproducing the output acceleration ``y_d''`` by FFT inversion.
+
+    Parameters
+    ----------
+    M, D, K : (n, n) arrays
+        Inertia [kg m^2], damping, stiffness of ``M q'' + D q' + K q = B tau`` (``D`` may be
+        None), ``q = (theta, delta)``, ``K`` null on the rigid coordinate.
+    B : (n,) or (n, 1) array
+        Input map of the torque.
+    c : (n,) array
+        Output row, ``y = c q`` (``(1, c_e^T)``: e.g. the tip angle).
+    ydd : callable or (t, samples)
+        Desired acceleration [rad/s^2], zero outside ``t_span`` and zero-mean; a
+        vectorised callable is sampled exactly on the FFT grid, samples are interpolated.
+    t_span : (t0, tf)
+        Motion interval [s].
+    period : float, optional
+        Embedding period [s]; default the motion plus ``ln(1/tail)/min|Re z|`` on each
+        side, ``z`` the zeros of ``c (s^2 M + s D + K)^-1 B`` (poles of ``r``).
+    n_samples : int
+        FFT length (time samples per period; ``n_samples // 2 + 1`` frequency samples).
+    omega0 : {"limit", "zero", "error"}
+        ``T(0)``: the rigid-body limit ``r(0) Y''(0)``; zero (removes a residual mean); or
+        raise if ``y_d''`` is not zero-mean to 1e-9 of its peak.
+    cutoff : float, optional
+        Frequency [rad/s] above which ``T(omega)`` is set to zero (truncation in frequency).
+
+    Returns
+    -------
+    FrequencyInversionResult
+
+    References
+    ----------
+    Lecture seeds/002, "Inversion in the frequency domain — computational procedure".
+    """
+    M, D, K, B, c = _check_model(M, D, K, B, c)
+    t0, tf = (float(v) for v in t_span)
+    if not tf > t0:
+        raise FlexarmError("t_span must be (t0, tf) with tf > t0")
+    if n_samples < 16:
+        raise FlexarmError("n_samples must be at least 16")
+    if omega0 not in ("limit", "zero", "error"):
+        raise FlexarmError(f"omega0 must be 'limit', 'zero' or 'error', got {omega0!r}")
+    n = M.shape[0]
+    if period is None:
+        period = (tf - t0) + 2.0 * _tail_length(M, D, K, B, c, tail)
+    period = require_positive("period", period)
+    if period < tf - t0:
+        raise FlexarmError(f"period {period} s is shorter than the motion {tf - t0} s")
+    N = int(n_samples)
+    h = period / N
+    tc = 0.5 * (t0 + tf)
+    t = tc - period / 2 + h * np.arange(N)
+    a = _sample(ydd, t)
+    peak = max(np.max(np.abs(a)), 1e-300)
+    A = np.fft.rfft(a)
+    if omega0 == "error" and abs(A[0].real) / N > 1e-9 * peak:
+        raise FlexarmError("y_d'' is not zero-mean: not a rest-to-rest profile")
+    w = 2.0 * np.pi * np.fft.rfftfreq(N, d=h)
+    r = np.zeros(w.size, dtype=complex)
+    Qdd = np.zeros((n, w.size), dtype=complex)  # accelerations per unit torque
+    for k, wk in enumerate(w):
+        if wk == 0.0:
+            g = _rigid_limit(M, K, B, c)
+            Nr = sla.null_space(K)
+            if Nr.shape[1]:
+                Qdd[:, k] = Nr @ np.linalg.solve(Nr.T @ M @ Nr, Nr.T @ B[:, 0])
+        else:
+            Z = K - wk**2 * M + 1j * wk * D
+            hb = -(wk**2) * np.linalg.solve(Z, B[:, 0])
+            Qdd[:, k] = hb
+            g = c @ hb
+        r[k] = 1.0 / g if g != 0 else 0.0
+    T = r * A
+    if omega0 == "zero":
+        T[0] = 0.0
+    if cutoff is not None:
+        T[w > require_positive("cutoff", cutoff)] = 0.0
+    tau = np.fft.irfft(T, n=N)
+    QDD = Qdd * T[None, :]
+    qdd = np.fft.irfft(QDD, n=N, axis=1)
+    # flexible coordinates (periodic, zero mean for zero-mean torque)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        Dlt = np.where(w > 0, -QDD[1:] / (w**2), 0.0)
+        Dltd = np.where(w > 0, QDD[1:] / (1j * w), 0.0)
+    if A.size and T[0] != 0:
+        # static deflection under a mean torque: K_dd delta = B_d T(0) - M_dt * mean accel
+        Kd = K[1:, 1:]
+        Dlt[:, 0] = np.linalg.lstsq(Kd, (B[1:, 0] * T[0] - M[1:, :] @ QDD[:, 0]), rcond=None)[0]
+    delta = np.fft.irfft(Dlt, n=N, axis=1)
+    delta_dot = np.fft.irfft(Dltd, n=N, axis=1)
+    return FrequencyInversionResult(
+        t=t, tau=tau, ydd=a, delta=delta, delta_dot=delta_dot, qdd=qdd, omega=w, r=r,
+        support=torque_support(t, tau), period=period,
+    )
+
+
+def _tail_length(M, D, K, B, c, tail: float) -> float:
+    from flexarm.inversion.stable_inversion import normal_form
+
+    nf = normal_form(output_transfer(M, D, K, B, c))
+    z = nf.zeros
+    re = np.abs(np.real(z))
+    re = re[re > 1e-9 * max(1.0, np.max(np.abs(z), initial=1.0))]
+    if re.size == 0:
+        return 1.0
+    return float(np.log(1.0 / tail) / re.min())
+
+
+def _sample(ydd, t: np.ndarray) -> np.ndarray:
+    if callable(ydd):
+        a = np.asarray(ydd(t), dtype=float)
+    else:
+        try:
+            ts, ys = ydd
+        except (TypeError, ValueError):
+            raise FlexarmError("ydd must be a callable or a (t, samples) pair") from None
+        ts = require_finite_array("ydd times", ts).ravel()
+        ys = require_finite_array("ydd samples", ys)
+        a = np.interp(t, ts, ys, left=0.0, right=0.0) if ys.ndim == 1 else np.vstack(
+            [np.interp(t, ts, yi, left=0.0, right=0.0) for yi in ys]
+        )
+    if not np.all(np.isfinite(a)):
+        raise FlexarmError("ydd contains NaN or infinite values")
+    return a
+
+
+# --------------------------------------------------------------------------- multi-link iteration
+
+
+@dataclass
+class MultilinkInversionResult:
+    """Iterated FFT inversion of a multi-link flexible arm.
+
+    Attributes
+    ----------
+    t : (K,) array
+        One period [s].
+    tau : (N, K) array
+        Joint torques [N m].
+    q, qd, qdd : (nq, K) arrays
+        Nominal trajectory ``(theta, delta)`` consistent with ``tau``.
+    torque_change : list of float
+        ``max|tau^(k+1) - tau^k| / max|tau^(k+1)|`` per iteration.
+    eom_residual : list of float
+        ``max_t |M q'' + c + g + D q' + K q - S tau|`` of each iterate [N m].
+    converged : bool
+    """
+
+    t: np.ndarray
+    tau: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    torque_change: list[float] = field(default_factory=list)
+    eom_residual: list[float] = field(default_factory=list)
+    converged: bool = False
+
+    @property
+    def rate(self) -> float:
+        """Geometric convergence ratio: median of successive torque-change ratios."""
+        e = np.asarray(self.torque_change)
+        e = e[e > 0]
+        if e.size < 3:
+            return float("nan")
+        return float(np.median(e[1:] / e[:-1]))
+
+
+def multilink_frequency_inversion(
+    model,
+    C_e: np.ndarray,
+    y: Callable[[np.ndarray], np.ndarray],
+    yd: Callable[[np.ndarray], np.ndarray],
+    ydd: Callable[[np.ndarray], np.ndarray],
+    t_span: tuple[float, float],
+    period: float | None = None,
+    n_samples: int = 2048,
+    max_iter: int = 40,
+    tol: float = 1e-10,
+) -> MultilinkInversionResult:
+    """Non-causal torques reproducing ``y = theta + C_e delta`` on a nonlinear flexible arm.
+
+    Parameters
+    ----------
+    model
+        Multi-link model with the ``flexarm.dynamics`` interface: ``n_joints``,
+        ``n_modes``, ``mass_matrix(q)``, ``bias_forces(q, qd)``, ``gravity_forces(q)``,
+        ``stiffness``, ``damping``; ``q = (theta, delta)``.
+    C_e : (N, M) array
+        Output weights (e.g. ``phi_ij(l_i)/l_i`` for tip angles).
+    y, yd, ydd : callables
+        Desired output and its first two derivatives, ``t [s] -> (N, len(t))``; at rest
+        outside ``t_span``.
+    period, n_samples
+        Embedding period [s] (default motion + 1.5 s on each side) and FFT length.
+    max_iter, tol
+        Stop when the relative torque change falls below ``tol``.
+
+    Notes
+    -----
+    Iteration ``k``: with ``M_0`` the time average of ``M(q^k(t))`` over the motion,
+    ``(M_0 + D/(j w) - K/w^2)(E_y Y'' + E_d D'') = S T + F`` with
+    ``E_y = [I; 0]``, ``E_d = [-C_e; I]``, is solved for ``(D'', T)`` at every ``w != 0``;
+    the mean (``w = 0``) gives ``T(0) = -F_theta(0)``, ``K mean(delta) = F_delta(0)``
+    (exact without gravity, where ``delta`` is periodic). ``q^0`` is the rigid motion.
+    Gravity is handled only through its periodic part: use horizontal arms for
+    rest-to-rest motions between different configurations.
+
+    References
+    ----------
+    Lecture seeds/002, "Inversion in the frequency domain — remarks" and "Application to
+    the two-link FLEXARM".
+    """
+    Nj, Mm = int(model.n_joints), int(model.n_modes)
+    nq = Nj + Mm
+    C_e = np.asarray(C_e, dtype=float).reshape(Nj, Mm)
+    Kf = np.zeros((nq, nq))
+    Df = np.zeros((nq, nq))
+    Kf[Nj:, Nj:] = np.asarray(model.stiffness, dtype=float)
+    Df[Nj:, Nj:] = np.asarray(model.damping, dtype=float)
+    t0, tf = (float(v) for v in t_span)
+    if period is None:
+        period = (tf - t0) + 3.0
+    Nn = int(n_samples)
+    h = period / Nn
+    t = 0.5 * (t0 + tf) - period / 2 + h * np.arange(Nn)
+    Y, Yd, Ydd = (np.atleast_2d(np.asarray(f(t), dtype=float)) for f in (y, yd, ydd))
+    w = 2.0 * np.pi * np.fft.rfftfreq(Nn, d=h)
+    Ydd_w = np.fft.rfft(Ydd, axis=1)
+    Ey = np.vstack([np.eye(Nj), np.zeros((Mm, Nj))])
+    Ed = np.vstack([-C_e, np.eye(Mm)])
+    S = Ey
+    motion = (t >= t0) & (t <= tf)
+
+    def assemble(delta, ddelta, dddelta):
+        q = np.vstack([Y - C_e @ delta, delta])
+        qd = np.vstack([Yd - C_e @ ddelta, ddelta])
+        qdd = np.vstack([Ydd - C_e @ dddelta, dddelta])
+        return q, qd, qdd
+
+    delta = np.zeros((Mm, Nn))
+    q, qd, qdd = assemble(delta, delta, delta)
+    tau = np.zeros((Nj, Nn))
+    changes: list[float] = []
+    residuals: list[float] = []
+    converged = False
+    for _ in range(max_iter):
+        Ms = np.array([model.mass_matrix(q[:, k]) for k in range(Nn)])  # (K, nq, nq)
+        M0 = Ms[motion].mean(axis=0)
+        bias = np.array(
+            [
+                model.bias_forces(q[:, k], qd[:, k]) + model.gravity_forces(q[:, k])
+                for k in range(Nn)
+            ]
+        ).T
+        F = np.einsum("ij,jk->ik", M0, qdd) - np.einsum("kij,jk->ik", Ms, qdd) - bias
+        Fw = np.fft.rfft(F, axis=1)
+        Tw = np.zeros((Nj, w.size), dtype=complex)
+        DDw = np.zeros((Mm, w.size), dtype=complex)
+        for k, wk in enumerate(w):
+            if wk == 0.0:
+                Tw[:, k] = -Fw[:Nj, k]
+                continue
+            Z = M0 + Df / (1j * wk) - Kf / wk**2
+            L = np.hstack([Z @ Ed, -S])
+            sol = np.linalg.solve(L, Fw[:, k] - Z @ Ey @ Ydd_w[:, k])
+            DDw[:, k] = sol[:Mm]
+            Tw[:, k] = sol[Mm:]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            Dw = np.where(w > 0, -DDw / w**2, 0.0)
+            Dwd = np.where(w > 0, DDw / (1j * w), 0.0)
+        Kd = Kf[Nj:, Nj:]
+        Dw[:, 0] = np.linalg.solve(Kd, Fw[Nj:, 0]) if Mm else Dw[:, 0]
+        tau_new = np.fft.irfft(Tw, n=Nn, axis=1)
+        delta = np.fft.irfft(Dw, n=Nn, axis=1)
+        ddelta = np.fft.irfft(Dwd, n=Nn, axis=1)
+        dddelta = np.fft.irfft(DDw, n=Nn, axis=1)
+        q, qd, qdd = assemble(delta, ddelta, dddelta)
+        change = float(np.max(np.abs(tau_new - tau)) / max(np.max(np.abs(tau_new)), 1e-300))
+        tau = tau_new
+        changes.append(change)
+        residuals.append(_eom_residual(model, q, qd, qdd, tau, Kf, Df, S))
+        if change < tol:
+            converged = True
+            break
+    return MultilinkInversionResult(
+        t=t, tau=tau, q=q, qd=qd, qdd=qdd, torque_change=changes, eom_residual=residuals,
+        converged=converged,
+    )
+
+
+def _eom_residual(model, q, qd, qdd, tau, Kf, Df, S) -> float:
+    worst = 0.0
+    for k in range(q.shape[1]):
+        lhs = (
+            model.mass_matrix(q[:, k]) @ qdd[:, k]
+            + model.bias_forces(q[:, k], qd[:, k])
+            + model.gravity_forces(q[:, k])
+            + Df @ qd[:, k]
+            + Kf @ q[:, k]
+        )
+        worst = max(worst, float(np.max(np.abs(lhs - S @ tau[:, k]))))
+    return worst
