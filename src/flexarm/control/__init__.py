@@ -9,7 +9,13 @@
 """
 
 from flexarm.control.base import Controller, ControllerBase, VelocityEstimator
-from flexarm.control.joint import PAPER_KP, PAPER_KS, DSFBController, JointPController
+from flexarm.control.joint import (
+    PAPER_KP,
+    PAPER_KS,
+    DSFBController,
+    JointPController,
+    dsfb_polarity,
+)
 from flexarm.control.regulation import (
     GravityBound,
     PDGravityRegulator,
@@ -32,6 +38,7 @@ __all__ = [
     "PAPER_KP", "PAPER_KS", "Controller", "ControllerBase", "DSFBController", "GravityBound",
     "JointPController", "JointTrackingController", "PDGravityRegulator", "ShapedTrajectory",
     "Shaper", "VelocityEstimator", "check_regulation_gains", "convolve", "desired_deflection",
+    "dsfb_polarity",
     "gravity_gradient_bound", "inversion_torque", "residual_vibration", "shaper_for_modes",
     "zv_shaper", "zvd_shaper",
 ]

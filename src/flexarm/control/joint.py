@@ -143,3 +143,35 @@ class DSFBController(JointPController):
         u = u.copy()
         u[self.joints] += self.ks * self.strain_signal(measurement, q)
         return u
+
+
+def dsfb_polarity(model, theta, joint: int, link: int, component: int = 0,
+                  h: float = 1e-6) -> float:
+    """Gauge polarity (+1 or -1) that makes DSFB on ``joint`` add damping.
+
+    Luo's rule for a velocity-driven joint: the fed-back signal must be positive when the
+    link is bent towards the joint's positive direction of rotation (see
+    :class:`DSFBController`). For the modal coordinate that dominates the strain of
+    (``link``, ``component``) at pose ``theta`` (deflection at static equilibrium), the sign
+    of ``d(strain)/d(delta)`` times ``d(tip)/d(delta) . d(tip)/d(theta_joint)`` is returned.
+    Uses only ``model.root_strains``, ``model.tip_position`` and ``model.static_deflection``.
+    """
+    theta = np.asarray(theta, dtype=float)
+    N, M = int(model.n_joints), int(model.n_modes)
+    q0 = np.r_[theta, np.asarray(model.static_deflection(theta), dtype=float)]
+
+    def d_dq(f, i):
+        e = np.zeros(N + M)
+        e[i] = h
+        return (np.asarray(f(q0 + e), dtype=float) - np.asarray(f(q0 - e), dtype=float)) / (2 * h)
+
+    Jj = d_dq(model.tip_position, joint)
+    ds = np.array([d_dq(model.root_strains, N + i)[link, component] for i in range(M)])
+    if not np.any(ds):
+        raise FlexarmError(f"no modal coordinate strains link {link} component {component}")
+    i = int(np.argmax(np.abs(ds)))
+    align = float(d_dq(model.tip_position, N + i) @ Jj)
+    if align == 0.0:
+        raise FlexarmError(f"the mode straining link {link} does not move the tip along joint "
+                           f"{joint}'s motion; DSFB polarity undefined")
+    return float(np.sign(ds[i]) * np.sign(align))
