@@ -1,0 +1,119 @@
+"""Excitation signals for identification experiments: multisine, PRBS and chirp.
+
+Each returns ``(t, u)`` with ``t`` (N,) [s] and ``u`` (N, m) joint references [rad]
+``= operating_point + signal``; channel j gets its own frequencies, phases or sequence so
+that the inputs are mutually uncorrelated (needed for MIMO identification). All randomness
+comes from ``seed`` (:func:`numpy.random.default_rng`).
+
+References: seed 000, section 5 (joint-angle inputs about the working pose).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.signal
+
+from flexarm.errors import FlexarmError, require_positive
+
+
+def _setup(duration, dt, n_channels, amplitude, operating_point):
+    duration = require_positive("duration", duration)
+    dt = require_positive("dt", dt)
+    m = int(n_channels)
+    if m < 1:
+        raise FlexarmError(f"n_channels must be >= 1, got {n_channels!r}")
+    N = int(round(duration / dt))
+    if N < 2:
+        raise FlexarmError(f"duration {duration} s is shorter than two samples of {dt} s")
+    amp = np.broadcast_to(np.asarray(amplitude, dtype=float), (m,)).copy()
+    if np.any(~np.isfinite(amp)) or np.any(amp <= 0):
+        raise FlexarmError(f"amplitude must be positive, got {amplitude!r}")
+    op = np.zeros(m) if operating_point is None else np.asarray(operating_point, dtype=float)
+    if op.shape != (m,) or not np.all(np.isfinite(op)):
+        raise FlexarmError(f"operating_point must be {m} finite angles [rad], got {op!r}")
+    return N, dt, m, amp, op
+
+
+def multisine(duration: float, dt: float, n_channels: int = 3, amplitude=0.05,
+              f_min: float = 0.1, f_max: float = 10.0, operating_point=None,
+              seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Periodic multisine with Schroeder phases, peak ``amplitude`` [rad] per channel.
+
+    The harmonics of ``1/duration`` in ``[f_min, f_max]`` [Hz] are dealt to the channels in
+    turn (zippered), so the channels share no frequency. Phases
+    ``phi_k = -pi k (k - 1) / K`` (Schroeder, low crest factor) plus a seeded random offset
+    per channel.
+    """
+    N, dt, m, amp, op = _setup(duration, dt, n_channels, amplitude, operating_point)
+    T = N * dt
+    f_min = require_positive("f_min", f_min)
+    f_max = require_positive("f_max", f_max)
+    if f_max <= f_min or f_max >= 0.5 / dt:
+        raise FlexarmError(f"need f_min < f_max < Nyquist {0.5 / dt} Hz, got {f_min}, {f_max}")
+    harmonics = np.arange(int(np.ceil(f_min * T)), int(np.floor(f_max * T)) + 1)
+    harmonics = harmonics[harmonics > 0]
+    if harmonics.size < m:
+        raise FlexarmError(f"duration {T} s too short for {m} channels in [{f_min}, {f_max}] Hz")
+    rng = np.random.default_rng(seed)
+    t = np.arange(N) * dt
+    u = np.empty((N, m))
+    for j in range(m):
+        h = harmonics[j::m]
+        K = h.size
+        k = np.arange(1, K + 1)
+        phase = -np.pi * k * (k - 1) / K + rng.uniform(0, 2 * np.pi)
+        s = np.cos(2 * np.pi * np.outer(t, h / T) + phase).sum(axis=1)
+        u[:, j] = op[j] + amp[j] * s / np.max(np.abs(s))
+    return t, u
+
+
+def prbs(duration: float, dt: float, n_channels: int = 3, amplitude=0.05, hold: int = 1,
+         operating_point=None, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Pseudo-random binary sequences of levels ``+-amplitude`` [rad], held ``hold`` samples.
+
+    Maximum-length sequences (:func:`scipy.signal.max_len_seq`) long enough to cover the
+    record, one seeded random circular shift per channel.
+    """
+    N, dt, m, amp, op = _setup(duration, dt, n_channels, amplitude, operating_point)
+    hold = int(hold)
+    if hold < 1:
+        raise FlexarmError(f"hold must be >= 1 sample, got {hold}")
+    n_bits = max(4, int(np.ceil(np.log2(N / hold + 1))))
+    seq = scipy.signal.max_len_seq(n_bits)[0].astype(float) * 2.0 - 1.0
+    rng = np.random.default_rng(seed)
+    t = np.arange(N) * dt
+    u = np.empty((N, m))
+    L = seq.size
+    for j in range(m):
+        shift = int(rng.integers(0, L)) + j * (L // max(m, 1))
+        bits = np.roll(seq, -shift)
+        v = np.repeat(bits, hold)
+        v = np.resize(v, N)
+        u[:, j] = op[j] + amp[j] * v
+    return t, u
+
+
+def chirp(duration: float, dt: float, n_channels: int = 3, amplitude=0.05, f0: float = 0.1,
+          f1: float = 10.0, method: str = "logarithmic", operating_point=None,
+          seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Swept sines from ``f0`` to ``f1`` [Hz], amplitude [rad].
+
+    Even channels sweep up, odd ones down; channels 2k and 2k+1 are shifted by k quarter
+    periods (cos / sin pairs) on top of one seeded random start phase, so that up to four
+    channels are nearly uncorrelated.
+    """
+    N, dt, m, amp, op = _setup(duration, dt, n_channels, amplitude, operating_point)
+    f0 = require_positive("f0", f0)
+    f1 = require_positive("f1", f1)
+    if max(f0, f1) >= 0.5 / dt:
+        raise FlexarmError(f"chirp frequencies must stay below Nyquist {0.5 / dt} Hz")
+    rng = np.random.default_rng(seed)
+    t = np.arange(N) * dt
+    T = t[-1]
+    u = np.empty((N, m))
+    base = float(rng.uniform(0, 360))
+    for j in range(m):
+        a, b = (f0, f1) if j % 2 == 0 else (f1, f0)
+        phi = base + 90.0 * (j // 2)
+        u[:, j] = op[j] + amp[j] * scipy.signal.chirp(t, a, T, b, method=method, phi=phi)
+    return t, u

@@ -1,0 +1,152 @@
+"""Model validation: simulation, one-step prediction, NRMSE fit and VAF, comparison plots.
+
+Fit (as MATLAB's ``compare``), per output channel i, in percent::
+
+    fit_i = 100 (1 - ||y_i - yhat_i|| / ||y_i - mean(y_i)||)
+
+Variance accounted for::
+
+    VAF_i = 100 (1 - var(y_i - yhat_i) / var(y_i))
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.signal
+
+from flexarm.errors import FlexarmError
+from flexarm.ident.data import IOData
+from flexarm.ident.model import IdentifiedModel
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Measured and model outputs on one record.
+
+    Attributes: ``kind`` ("simulation" or "prediction"), ``time`` (N,) [s], ``y`` (N, p)
+    measured (deviation from the model's operating point), ``y_model`` (N, p),
+    ``fit_percent`` (p,), ``vaf_percent`` (p,), ``output_names``.
+    """
+
+    kind: str
+    time: np.ndarray
+    y: np.ndarray
+    y_model: np.ndarray
+    fit_percent: np.ndarray
+    vaf_percent: np.ndarray
+    output_names: tuple[str, ...]
+
+
+def fit_percent(y, y_model) -> np.ndarray:
+    """NRMSE fit per output column [%] (100 = perfect, can be negative)."""
+    y, yh = np.atleast_2d(np.asarray(y, float)), np.atleast_2d(np.asarray(y_model, float))
+    num = np.linalg.norm(y - yh, axis=0)
+    den = np.linalg.norm(y - y.mean(axis=0), axis=0)
+    return 100.0 * (1.0 - num / np.where(den > 0, den, np.nan))
+
+
+def vaf_percent(y, y_model) -> np.ndarray:
+    """Variance accounted for per output column [%]."""
+    y, yh = np.atleast_2d(np.asarray(y, float)), np.atleast_2d(np.asarray(y_model, float))
+    v = y.var(axis=0)
+    return 100.0 * (1.0 - (y - yh).var(axis=0) / np.where(v > 0, v, np.nan))
+
+
+def _aligned(model: IdentifiedModel, data: IOData) -> tuple[np.ndarray, np.ndarray]:
+    """u, y of ``data`` as deviations from the model's operating point."""
+    if data.n_inputs != model.n_inputs or data.n_outputs != model.n_outputs:
+        raise FlexarmError(
+            f"data has {data.n_inputs} inputs / {data.n_outputs} outputs, the model "
+            f"{model.n_inputs} / {model.n_outputs}"
+        )
+    u = data.u + data.u_offset - model.u_offset
+    y = data.y + data.y_offset - model.y_offset
+    return u, y
+
+
+def _dsim(A, B, C, D, u, x0):
+    sys = (A, B, C, D, 1.0)
+    _, y, _ = scipy.signal.dlsim(sys, u, x0=x0)
+    return np.atleast_2d(y.T).T if y.ndim == 1 else y
+
+
+def _initial_state(A, B, C, D, u, y, n_init):
+    """Least-squares x0 from the first ``n_init`` samples: y_k - y0_k = C A^k x0."""
+    n = A.shape[0]
+    n_init = int(min(n_init, u.shape[0]))
+    y0 = _dsim(A, B, C, D, u[:n_init], np.zeros(n))
+    obs = np.empty((n_init, C.shape[0], n))
+    M = C.copy()
+    for k in range(n_init):
+        obs[k] = M
+        M = M @ A
+    x0 = np.linalg.lstsq(obs.reshape(-1, n), (y[:n_init] - y0).reshape(-1), rcond=None)[0]
+    return x0
+
+
+def simulate(model: IdentifiedModel, data: IOData, estimate_x0: bool = True) -> np.ndarray:
+    """Simulated outputs (N, p) of the deterministic part driven by ``data.u``.
+
+    With ``estimate_x0`` the initial state is fitted by least squares to the first
+    ``max(50, 5 n)`` samples (as MATLAB ``compare``); otherwise x0 = 0.
+    """
+    u, y = _aligned(model, data)
+    A, B, C, D = model.A, model.B, model.C, model.D
+    x0 = (_initial_state(A, B, C, D, u, y, max(50, 5 * model.order)) if estimate_x0
+          else np.zeros(model.order))
+    return _dsim(A, B, C, D, u, x0)
+
+
+def predict(model: IdentifiedModel, data: IOData) -> np.ndarray:
+    """One-step-ahead predictions (N, p) with the Kalman predictor (x0 = 0).
+
+    ``x_{k+1} = (A - K C) x_k + (B - K D) u_k + K y_k``, ``yhat_k = C x_k + D u_k``.
+    """
+    u, y = _aligned(model, data)
+    P = model.predictor()
+    return _dsim(P.A, P.B, P.C, P.D, np.hstack([u, y]), np.zeros(model.order))
+
+
+def compare(model: IdentifiedModel, data: IOData, kind: str = "simulation") -> Comparison:
+    """Fit and VAF of the model on ``data`` (typically held-out) by simulation or prediction."""
+    if kind not in ("simulation", "prediction"):
+        raise FlexarmError(f"kind must be 'simulation' or 'prediction', got {kind!r}")
+    _, y = _aligned(model, data)
+    yh = simulate(model, data) if kind == "simulation" else predict(model, data)
+    return Comparison(kind=kind, time=data.time, y=y, y_model=yh, fit_percent=fit_percent(y, yh),
+                      vaf_percent=vaf_percent(y, yh), output_names=data.output_names)
+
+
+def plot_comparison(comparisons: Comparison | list[Comparison], path: str | os.PathLike[str],
+                    title: str | None = None) -> Path:
+    """PNG with one panel per output: measured vs model (one line per comparison)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from flexarm.io import save_figure
+
+    comps = [comparisons] if isinstance(comparisons, Comparison) else list(comparisons)
+    if not comps:
+        raise FlexarmError("nothing to plot: no comparison given")
+    first = comps[0]
+    p = first.y.shape[1]
+    fig, axes = plt.subplots(p, 1, figsize=(8, 2.2 * p), sharex=True, squeeze=False)
+    for i in range(p):
+        ax = axes[i, 0]
+        ax.plot(first.time, first.y[:, i], color="0.3", lw=1.0, label="measured")
+        for c in comps:
+            ax.plot(c.time, c.y_model[:, i], lw=0.9,
+                    label=f"{c.kind} (fit {c.fit_percent[i]:.1f} %)")
+        ax.set_ylabel(first.output_names[i] if i < len(first.output_names) else f"y{i + 1}")
+        ax.legend(loc="upper right", fontsize=7)
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    if title:
+        fig.suptitle(title)
+    return save_figure(fig, path)

@@ -1,0 +1,145 @@
+"""Subspace identification: poles of random 3x3 order-10 systems, order choice, options."""
+
+import numpy as np
+import pytest
+
+from flexarm.errors import FlexarmError
+from flexarm.ident import IdentifiedModel, identify, load_model, make_iodata, select_order
+from tests._ident_systems import pole_errors, random_discrete_system, simulate_record
+
+
+@pytest.fixture(scope="module")
+def records():
+    out = []
+    for seed in (0, 1, 2):
+        sys = random_discrete_system(n=10, m=3, p=3, seed=seed)
+        t, u, y = simulate_record(sys, N=10_000, snr_db=40.0, seed=seed)
+        out.append((sys, make_iodata(u, y, dt=sys.dt)))
+    return out
+
+
+@pytest.mark.parametrize("method", ["n4sid", "moesp", "cva"])
+def test_poles_within_one_percent(records, method):
+    for sys, data in records:
+        model = identify(data, order=10, method=method)
+        assert isinstance(model, IdentifiedModel)
+        assert model.A.shape == (10, 10) and model.B.shape == (10, 3)
+        assert model.C.shape == (3, 10) and model.K.shape == (10, 3)
+        err = pole_errors(np.linalg.eigvals(sys.A), model.poles)
+        assert err.max() < 0.01, (method, err)
+
+
+@pytest.mark.parametrize("method", ["n4sid", "moesp", "cva"])
+def test_automatic_order_finds_the_gap(records, method):
+    _, data = records[0]
+    model = identify(data, method=method)
+    assert model.order == 10
+    s = model.singular_values
+    assert s.size == model.horizon * 3
+    assert np.all(np.diff(s) <= 1e-12)
+
+
+def test_gain_and_markov_parameters(records):
+    sys, data = records[0]
+    model = identify(data, order=10, method="moesp", include_d=True)
+    # D is estimated (true D = 0) and small; Markov parameters C A^k B match
+    assert np.abs(model.D).max() < 0.05 * np.abs(sys.C @ sys.B).max()
+    for k in range(4):
+        true = sys.C @ np.linalg.matrix_power(sys.A, k) @ sys.B
+        est = model.C @ np.linalg.matrix_power(model.A, k) @ model.B
+        assert np.abs(est - true).max() < 0.02 * np.abs(true).max()
+
+
+def test_no_d_option_gives_zero_feedthrough(records):
+    _, data = records[1]
+    model = identify(data, order=10, method="cva", include_d=False)
+    assert np.all(model.D == 0.0)
+    ss = model.to_statespace()
+    assert ss.dt == pytest.approx(data.dt)
+    assert ss.nstates == 10 and ss.ninputs == 3 and ss.noutputs == 3
+
+
+def test_kalman_gain_recovers_process_noise():
+    # innovations model with a known K: the identified one-step predictor must beat simulation
+    rng = np.random.default_rng(5)
+    sys = random_discrete_system(n=4, m=2, p=2, seed=5)
+    K = 0.1 * rng.standard_normal((4, 2))
+    assert np.abs(np.linalg.eigvals(sys.A - K @ sys.C)).max() < 1  # true innovations form
+    N = 20_000
+    u, e = rng.standard_normal((N, 2)), 0.3 * rng.standard_normal((N, 2))
+    x = np.zeros(4)
+    y = np.empty((N, 2))
+    for k in range(N):
+        y[k] = sys.C @ x + e[k]
+        x = sys.A @ x + sys.B @ u[k] + K @ e[k]
+    data = make_iodata(u, y, dt=0.01)
+    model = identify(data, order=4, method="n4sid", horizon=20)
+    err = pole_errors(np.linalg.eigvals(sys.A), model.poles)
+    assert err.max() < 0.02
+    # the Kalman predictor's residual variance approaches the innovation variance 0.09
+    from flexarm.ident.validation import predict, simulate
+
+    pred_var = (y - predict(model, data))[100:].var(axis=0)
+    sim_var = (y - simulate(model, data))[100:].var(axis=0)
+    assert np.all(pred_var < 1.02 * 0.09), pred_var
+    assert np.all(pred_var < 0.98 * sim_var), (pred_var, sim_var)
+    assert np.all(np.diag(model.noise_cov) > 0.5 * 0.09)
+    assert np.all(np.diag(model.noise_cov) < 2.0 * 0.09)
+
+
+def test_chunked_lq_equals_single_block(records):
+    _, data = records[2]
+    a = identify(data, order=10, chunk_rows=100_000)
+    b = identify(data, order=10, chunk_rows=500)
+    assert np.allclose(a.singular_values, b.singular_values, rtol=1e-8)
+    assert np.allclose(np.sort_complex(a.poles), np.sort_complex(b.poles), atol=1e-8)
+
+
+def test_save_and_load_roundtrip(tmp_path, records):
+    _, data = records[0]
+    model = identify(data.detrend(), order=10, method="cva")
+    path = model.save(tmp_path / "model.npz")
+    back = load_model(path)
+    for name in ("A", "B", "C", "D", "K", "singular_values", "noise_cov", "u_offset"):
+        assert np.array_equal(getattr(back, name), getattr(model, name))
+    assert back.method == "cva" and back.order == 10 and back.dt == model.dt
+    assert back.input_names == model.input_names
+
+
+def test_continuous_conversion_matches_zoh():
+    import control
+
+    sc = control.ss([[0, 1], [-4, -0.4]], [[0], [1]], [[1, 0]], [[0]])
+    sd = control.c2d(sc, 0.01)
+    m = IdentifiedModel(A=sd.A, B=sd.B, C=sd.C, D=sd.D, K=np.zeros((2, 1)), dt=0.01,
+                        singular_values=np.ones(2), method="n4sid", order=2)
+    back = m.to_continuous()
+    assert np.allclose(np.sort_complex(np.linalg.eigvals(back.A)),
+                       np.sort_complex(np.linalg.eigvals(sc.A)), atol=1e-8)
+    assert np.allclose(control.dcgain(back), control.dcgain(sc), rtol=1e-8)
+
+
+@pytest.mark.parametrize("A, cause", [([[-0.5]], "negative real axis"), ([[0.0]], "singular")])
+def test_continuous_conversion_errors(A, cause):
+    m = IdentifiedModel(A=np.array(A), B=np.ones((1, 1)), C=np.ones((1, 1)),
+                        D=np.zeros((1, 1)), K=np.zeros((1, 1)), dt=0.1,
+                        singular_values=np.ones(1), method="n4sid", order=1)
+    with pytest.raises(FlexarmError, match=cause):
+        m.to_continuous()
+
+
+def test_select_order_largest_gap():
+    assert select_order(np.array([10, 9, 8, 1e-3, 9e-4, 8e-4]), 5) == 3
+    assert select_order(np.array([1.0, 1e-9]), 1) == 1
+
+
+def test_bad_options(records):
+    _, data = records[0]
+    with pytest.raises(FlexarmError, match="method"):
+        identify(data, method="arx")
+    with pytest.raises(FlexarmError, match="order"):
+        identify(data, order=0)
+    with pytest.raises(FlexarmError, match="too large for horizon"):
+        identify(data, order=30, horizon=5)
+    with pytest.raises(FlexarmError, match="horizon"):
+        identify(data, horizon=1)

@@ -1,0 +1,70 @@
+"""Validation (fit, VAF, simulation, prediction, plots) and excitation signals."""
+
+import numpy as np
+import pytest
+
+from flexarm.errors import FlexarmError
+from flexarm.ident import identify, make_iodata
+from flexarm.ident.excitation import chirp, multisine, prbs
+from flexarm.ident.validation import compare, fit_percent, plot_comparison, vaf_percent
+from tests._ident_systems import random_discrete_system, simulate_record
+
+
+def test_fit_and_vaf_definitions():
+    y = np.column_stack([np.sin(np.arange(100)), np.cos(np.arange(100))])
+    assert np.allclose(fit_percent(y, y), 100.0)
+    assert np.allclose(fit_percent(y, np.zeros_like(y) + y.mean(axis=0)), 0.0)
+    assert np.allclose(vaf_percent(y, 0.9 * y), 99.0)
+    assert np.allclose(fit_percent(y, 0.9 * y), 90.0)
+
+
+def test_held_out_fit_and_plot(tmp_path):
+    sys = random_discrete_system(n=6, m=3, p=3, seed=3)
+    t, u, y = simulate_record(sys, N=8000, snr_db=40.0, seed=3)
+    est, val = make_iodata(u, y, dt=sys.dt).detrend().split(0.3)
+    model = identify(est, order=6, method="cva")
+    sim = compare(model, val, "simulation")
+    pred = compare(model, val, "prediction")
+    # 40 dB SNR: about 1 % noise -> fit ~ 99 %
+    assert np.all(sim.fit_percent > 97.0) and np.all(sim.vaf_percent > 99.5)
+    assert np.all(pred.fit_percent > 97.0)
+    png = plot_comparison([sim, pred], tmp_path / "cmp.png", title="held out")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # a wrong model fits badly
+    bad = identify(est, order=1, method="n4sid")
+    assert np.all(compare(bad, val).fit_percent < 80.0)
+    with pytest.raises(FlexarmError, match="kind"):
+        compare(model, val, "nonsense")
+
+
+@pytest.mark.parametrize("gen", [multisine, prbs, chirp])
+def test_excitation_is_seeded_and_about_the_pose(gen):
+    pose = np.array([0.1, -0.4, 0.8])
+    t, u = gen(20.0, 0.01, 3, amplitude=0.05, operating_point=pose, seed=4)
+    t2, u2 = gen(20.0, 0.01, 3, amplitude=0.05, operating_point=pose, seed=4)
+    _, u3 = gen(20.0, 0.01, 3, amplitude=0.05, operating_point=pose, seed=5)
+    assert u.shape == (2000, 3) and np.array_equal(u, u2) and not np.array_equal(u, u3)
+    assert np.all(np.abs(u - pose) <= 0.05 + 1e-12)
+    d = u - u.mean(axis=0)
+    corr = np.corrcoef(d.T)
+    assert np.abs(corr[np.triu_indices(3, 1)]).max() < 0.3
+    assert np.linalg.matrix_rank(d) == 3
+
+
+def test_multisine_schroeder_crest_factor_and_band():
+    t, u = multisine(50.0, 0.01, 1, amplitude=1.0, f_min=0.5, f_max=5.0)
+    spec = np.abs(np.fft.rfft(u[:, 0] - u[:, 0].mean()))
+    f = np.fft.rfftfreq(u.shape[0], 0.01)
+    inband = (f >= 0.5) & (f <= 5.0)
+    assert spec[~inband].max() < 1e-6 * spec[inband].max()
+    crest = np.abs(u).max() / np.sqrt(np.mean(u ** 2))
+    assert crest < 2.0  # Schroeder phases: crest factor well below random phases' ~3-4
+
+
+def test_excitation_errors():
+    with pytest.raises(FlexarmError, match="Nyquist"):
+        multisine(10.0, 0.01, 3, f_max=80.0)
+    with pytest.raises(FlexarmError, match="amplitude"):
+        prbs(10.0, 0.01, 3, amplitude=-1)
+    with pytest.raises(FlexarmError, match="operating_point"):
+        chirp(10.0, 0.01, 3, operating_point=[0, 0])
