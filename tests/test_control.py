@@ -226,3 +226,31 @@ def test_shaped_reference_removes_residual_vibration_on_plant():
     assert residual(shaped) < 0.2 * residual(step)
     p, v, a = shaped.sample(np.array([0.0, 10.0]))
     assert np.allclose(p[1], 0.5) and np.allclose(v, 0)
+
+
+def test_nominal_feedforward_pd_and_state_feedback_on_toy_model():
+    from flexarm.control import (
+        FeedforwardPDController,
+        NominalJointFeedforward,
+        StateFeedbackController,
+    )
+    m = ToyModel(d=1.0)
+    ref = CycloidalTrajectory([0.0], [np.pi / 4], T=3.0)
+    ff = NominalJointFeedforward(m, ref, duration=4.0, dt=0.005)
+    d0 = m.static_deflection([0.0])[0]
+    x0 = [0.0, d0, 0.0, 0.0]
+    ctrl = FeedforwardPDController(ref, ff, kp=30.0, kd=10.0)
+    sensors = [Encoder(pulses_per_rev=10**8), Tachometer()]
+    log = run_loop(TorquePlant(m), ctrl, 4.0, sensors=sensors, period=0.005, x0=x0)
+    e = log.q[:, 0] - ref.sample(log.t)[0][:, 0]
+    assert np.max(np.abs(np.degrees(e))) < 0.5
+    # feedforward alone (zero gains would drift); check the nominal deflection matches the run
+    assert np.max(np.abs(np.interp(log.t, ff.t, ff.delta[:, 0]) - log.delta[:, 0])) < 2e-3
+    th_d = 0.5
+    xd = np.array([th_d, m.static_deflection([th_d])[0], 0, 0])
+    sf = StateFeedbackController([[25.0, 0.0, 10.0, 0.0]], xd,
+                                 u_ff=m.gravity_forces(xd[:2])[:1])
+    log2 = run_loop(TorquePlant(m), sf, 10.0, sensors=[StateSensor()], x0=x0)
+    assert abs(log2.q[-1, 0] - th_d) < 1e-3
+    with pytest.raises(FlexarmError, match="gain expects"):
+        sf.step(0, {"state": np.zeros(3)})

@@ -160,3 +160,11 @@ def test_log_after_and_errors():
         run_loop(IntegratorPlant(), JointPController([0.0]), 0.1)
     with pytest.raises(FlexarmError, match="unique"):
         run_loop(IntegratorPlant(), Recorder(1.0), 0.1, sensors=[Encoder(), Encoder()])
+
+
+def test_to_simulation_log_round_trip(tmp_path):
+    log = run_loop(FlexLinkPlant(), Recorder(0.1), 0.2)
+    sl = log.to_simulation_log()
+    assert sl.q.shape == (20, 2) and np.allclose(sl.theta[:, 0], log.q[:, 0])
+    sl.save(tmp_path / "run.csv")
+    assert (tmp_path / "run.csv").read_text().startswith("t,theta1,delta1")

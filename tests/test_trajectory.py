@@ -127,3 +127,14 @@ def test_via_points_errors():
         ViaPointTrajectory([0, 2, 1], [[0], [1], [2]])
     with pytest.raises(FlexarmError, match="method"):
         ViaPointTrajectory([0, 1], [[0], [1]], method="cubic")
+
+
+def test_delayed_trajectory_rests_then_follows():
+    from flexarm.trajectory import DelayedTrajectory
+    c = CircleTrajectory()
+    d = DelayedTrajectory(c, 1.0)
+    p, v, a = d.sample(np.array([0.0, 0.5, 1.0, 2.0]))
+    assert np.allclose(p[:3], c.sample(0.0)[0]) and np.allclose(v[:2], 0)
+    assert np.allclose(p[3], c.sample(1.0)[0]) and np.allclose(v[3], c.sample(1.0)[1])
+    with pytest.raises(FlexarmError, match="t_start"):
+        DelayedTrajectory(c, -1)

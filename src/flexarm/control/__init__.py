@@ -32,10 +32,17 @@ from flexarm.control.shaping import (
     zv_shaper,
     zvd_shaper,
 )
-from flexarm.control.tracking import JointTrackingController, inversion_torque
+from flexarm.control.tracking import (
+    FeedforwardPDController,
+    JointTrackingController,
+    NominalJointFeedforward,
+    StateFeedbackController,
+    inversion_torque,
+)
 
 __all__ = [
     "PAPER_KP", "PAPER_KS", "Controller", "ControllerBase", "DSFBController", "GravityBound",
+    "FeedforwardPDController", "NominalJointFeedforward", "StateFeedbackController",
     "JointPController", "JointTrackingController", "PDGravityRegulator", "ShapedTrajectory",
     "Shaper", "VelocityEstimator", "check_regulation_gains", "convolve", "desired_deflection",
     "dsfb_polarity",

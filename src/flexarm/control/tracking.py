@@ -77,3 +77,101 @@ class JointTrackingController(ControllerBase):
         th_d, thd_d, thdd_d = self.reference.sample(float(t))
         a = thdd_d + self.kd * (thd_d - qd[: self.N]) + self.kp * (th_d - q[: self.N])
         return inversion_torque(self.model, q, qd, a)
+
+
+class NominalJointFeedforward:
+    """Nominal torque ``tau_d(t)`` for a joint trajectory by integrating the flexible dynamics.
+
+    Lecture, "Joint trajectory tracking — final remarks": along ``theta_d(t)`` integrate
+    ``delta_dd = -M_dd^-1 (c_d + g_d + D delta_d + K delta + M_td^T theta_dd_d)`` from
+    ``delta(0) = delta0``, ``delta_dot(0) = 0`` (RK45 on a grid of step ``dt``), then
+    ``tau_d = inversion_torque(q_d, qd_d, theta_dd_d)``. Evaluated by linear interpolation.
+
+    Parameters
+    ----------
+    model : multi-link model; reference : joint trajectory; duration : [s];
+    dt : grid step [s]; delta0 : initial deflection (default: static deflection at
+    ``theta_d(0)``, i.e. starting at rest in equilibrium).
+    """
+
+    def __init__(self, model, reference, duration: float, dt: float = 1e-3, delta0=None) -> None:
+        from scipy.integrate import solve_ivp
+
+        self.model = model
+        self.reference = as_trajectory(reference)
+        N, nq = int(model.n_joints), int(model.nq)
+        K = np.asarray(model.stiffness, dtype=float)
+        D = np.asarray(model.damping, dtype=float)
+        th0 = self.reference.sample(0.0)[0]
+        d0 = (np.asarray(model.static_deflection(th0), dtype=float) if delta0 is None
+              else np.asarray(delta0, dtype=float))
+        M_ = nq - N
+
+        def rhs(t, z):
+            th, thd, thdd = self.reference.sample(t)
+            q = np.r_[th, z[:M_]]
+            qd = np.r_[thd, z[M_:]]
+            Mq = np.asarray(model.mass_matrix(q), dtype=float)
+            h = (np.asarray(model.bias_forces(q, qd)) + np.asarray(model.gravity_forces(q)))[N:]
+            dd = -np.linalg.solve(Mq[N:, N:], h + D @ z[M_:] + K @ z[:M_] + Mq[N:, :N] @ thdd)
+            return np.r_[z[M_:], dd]
+
+        self.t = np.arange(0.0, float(duration) + dt / 2, dt)
+        sol = solve_ivp(rhs, (0.0, self.t[-1]), np.r_[d0, np.zeros(M_)], t_eval=self.t,
+                        rtol=1e-9, atol=1e-12)
+        if not sol.success:
+            raise FlexarmError(f"nominal feedforward integration failed: {sol.message}")
+        self.delta = sol.y[:M_].T
+        self.delta_dot = sol.y[M_:].T
+        th, thd, thdd = self.reference.sample(self.t)
+        self.tau = np.array([inversion_torque(model, np.r_[th[k], self.delta[k]],
+                                              np.r_[thd[k], self.delta_dot[k]], thdd[k])
+                             for k in range(self.t.size)])
+
+    def __call__(self, t: float) -> np.ndarray:
+        """Nominal torque at ``t`` [N m] (held at the end values beyond the grid)."""
+        return np.array([np.interp(t, self.t, self.tau[:, j]) for j in range(self.tau.shape[1])])
+
+
+class FeedforwardPDController(ControllerBase):
+    """Local tracking: ``tau = tau_d(t) + K_D (theta_d_dot - theta_dot) + K_P (theta_d - theta)``.
+
+    Lecture, "Joint trajectory tracking — final remarks". ``tau_d`` is a callable (e.g.
+    :class:`NominalJointFeedforward`); only joint positions and rates are measured
+    (``position_sensor``, ``velocity_sensor``; gains in N m/rad and N m s/rad).
+    """
+
+    def __init__(self, reference, tau_d, kp, kd, position_sensor: str = "encoder",
+                 velocity_sensor: str = "tacho") -> None:
+        self.reference = as_trajectory(reference)
+        self.tau_d = tau_d
+        self.kp = gain_vector("kp", kp, self.reference.n)
+        self.kd = gain_vector("kd", kd, self.reference.n)
+        self.position_sensor, self.velocity_sensor = position_sensor, velocity_sensor
+
+    def step(self, t, measurement):
+        th = self.read(measurement, self.position_sensor)
+        thd = self.read(measurement, self.velocity_sensor)
+        r, rd, _ = self.reference.sample(float(t))
+        return np.asarray(self.tau_d(float(t))) + self.kd * (rd - thd) + self.kp * (r - th)
+
+
+class StateFeedbackController(ControllerBase):
+    """Full-state torque control ``u = u_ff + K (x_d - x)`` (e.g. an LQR gain from
+    ``model.linearize``); ``x_d``, ``u_ff`` constants or callables of t. Reads ``sensor``
+    (default ``"state"``)."""
+
+    def __init__(self, gain, x_d, u_ff=0.0, sensor: str = "state") -> None:
+        self.K = np.atleast_2d(np.asarray(gain, dtype=float))
+        self.x_d = x_d
+        self.u_ff = u_ff
+        self.sensor = sensor
+
+    def step(self, t, measurement):
+        x = self.read(measurement, self.sensor).reshape(-1)
+        xd = np.asarray(self.x_d(t) if callable(self.x_d) else self.x_d, dtype=float)
+        uff = np.asarray(self.u_ff(t) if callable(self.u_ff) else self.u_ff, dtype=float)
+        if x.size != self.K.shape[1]:
+            raise FlexarmError(f"state reading has {x.size} entries, the gain expects "
+                               f"{self.K.shape[1]}")
+        return uff + self.K @ (xd - x)

@@ -62,6 +62,20 @@ class LoopLog:
         """Sample rate [Hz]."""
         return 1.0 / self.period
 
+    def to_simulation_log(self):
+        """The true signals as a :class:`flexarm.sim.log.SimulationLog` (for CSV/NPZ),
+        with the applied commands as ``u``; needs ``x`` = [q_full, qd_full] from the plant."""
+        from flexarm.sim.log import SimulationLog
+
+        if self.x is None or self.q is None:
+            raise FlexarmError("the plant logged no full state x; cannot build a SimulationLog")
+        nq = self.x.shape[1] // 2
+        strain = self.strain if self.strain is not None else np.zeros((len(self.t), 0, 3))
+        tip = self.tip if self.tip is not None else np.full((len(self.t), 3), np.nan)
+        return SimulationLog(t=self.t, q=self.x[:, :nq], qd=self.x[:, nq:], tip=tip,
+                             strain=strain, u=self.applied, n_joints=self.q.shape[1],
+                             meta={"period": self.period, "delay": self.delay})
+
     def after(self, t_start: float) -> LoopLog:
         """The part of the log with ``t >= t_start`` (e.g. to drop a start transient)."""
         m = self.t >= t_start - 1e-12

@@ -1,7 +1,12 @@
 """Trajectories and kinematics: the paper's DH kinematics and IK, its tip circle, rest-to-rest
 polynomials and via-point paths. Every trajectory offers ``sample(t) -> (p, v, a)``."""
 
-from flexarm.trajectory.base import ConstantTrajectory, Trajectory, as_trajectory
+from flexarm.trajectory.base import (
+    ConstantTrajectory,
+    DelayedTrajectory,
+    Trajectory,
+    as_trajectory,
+)
 from flexarm.trajectory.circle import (
     PAPER_CENTRE,
     PAPER_OMEGA,
@@ -26,7 +31,7 @@ from flexarm.trajectory.polynomial import (
 
 __all__ = [
     "A1", "A2", "PAPER_CENTRE", "PAPER_OMEGA", "PAPER_RADIUS",
-    "CircleTrajectory", "ConstantTrajectory", "CycloidalTrajectory", "IKJointTrajectory",
+    "CircleTrajectory", "ConstantTrajectory", "CycloidalTrajectory", "DelayedTrajectory", "IKJointTrajectory",
     "PolynomialTrajectory", "Trajectory", "ViaPointTrajectory", "as_trajectory",
     "forward_kinematics", "inverse_kinematics", "jacobian", "joint_rates",
     "rest_to_rest_coefficients",

@@ -73,3 +73,26 @@ class _CallableTrajectory:
         pp = np.atleast_1d(np.asarray(self.f(t + h), dtype=float))
         pm = np.atleast_1d(np.asarray(self.f(t - h), dtype=float))
         return p0, (pp - pm) / (2 * h), (pp - 2 * p0 + pm) / (h * h)
+
+
+class DelayedTrajectory:
+    """``reference`` started ``t_start`` seconds late: it rests at its t = 0 point before.
+
+    ``sample(t) = reference.sample(t - t_start)`` for ``t >= t_start``; before, the start
+    position with zero velocity and acceleration (e.g. to let the arm settle at the first
+    point of the circle before tracing it).
+    """
+
+    def __init__(self, reference, t_start: float) -> None:
+        self.reference = as_trajectory(reference)
+        self.t_start = float(t_start)
+        if not np.isfinite(self.t_start) or self.t_start < 0:
+            raise FlexarmError(f"t_start must be >= 0, got {t_start!r}")
+        self.n = self.reference.n
+
+    def sample(self, t):
+        t = np.asarray(t, dtype=float)
+        tau = t - self.t_start
+        p, v, a = self.reference.sample(np.maximum(tau, 0.0))
+        before = (tau < 0)[..., None] if tau.ndim else bool(tau < 0)
+        return p, np.where(before, 0.0, v), np.where(before, 0.0, a)
