@@ -31,7 +31,8 @@ from flexarm.trajectory.polynomial import (
 
 __all__ = [
     "A1", "A2", "PAPER_CENTRE", "PAPER_OMEGA", "PAPER_RADIUS",
-    "CircleTrajectory", "ConstantTrajectory", "CycloidalTrajectory", "DelayedTrajectory", "IKJointTrajectory",
+    "CircleTrajectory", "ConstantTrajectory", "CycloidalTrajectory", "DelayedTrajectory",
+    "IKJointTrajectory",
     "PolynomialTrajectory", "Trajectory", "ViaPointTrajectory", "as_trajectory",
     "forward_kinematics", "inverse_kinematics", "jacobian", "joint_rates",
     "rest_to_rest_coefficients",
