@@ -1,0 +1,135 @@
+"""Experiment 2 of the paper: direct strain feedback (DSFB) added to IK + P control.
+
+Three runs on the same circle (paper, section 4): P control alone (experiment 1), P control
+plus DSFB with K_S = 0.4 on joints 2 and 3 (root in-plane bending strain of link 1 to joint
+2, of link 2 to joint 3), and DSFB with the static gravity strain predicted at the measured
+pose subtracted (the compensation the paper proposes at the end of section 4).
+
+Scaling: the strain signal is the amplifier output in volts (0.005 V per indicated
+microstrain, 2-gauge bending bridge: 0.01 V per microstrain of surface strain; see
+:class:`flexarm.sim.sensors.StrainGauge`), the command a joint rate [rad/s], so K_S = 0.4
+(rad/s)/V. The gauge polarity is wired so that the feedback adds damping
+(:func:`flexarm.control.dsfb_polarity`).
+
+References
+----------
+Paper (Maeno et al.), section 4 (Figs. 6-8): "strain feedback significantly suppressed
+vibration at the resonant frequency of 3 Hz with little suppression of the higher harmonics
+at 7 Hz"; "The error of the displacement of the drawn circle is larger than in Figure 4a ...
+the effect of steady strain due to self-weight"; "it is necessary to feed back the amount
+obtained by subtracting the magnitude of steady strain".
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from flexarm.control import PAPER_KP, PAPER_KS, DSFBController, JointPController
+from flexarm.experiments import _circle
+from flexarm.experiments.result import ExperimentResult, Finding
+from flexarm.io import write_json
+
+SOURCE = "paper, section 4"
+RUNS = ("p", "dsfb", "dsfb_comp")
+LABELS = {"p": "IK + P", "dsfb": "IK + P + DSFB", "dsfb_comp": "DSFB, steady strain removed"}
+
+
+def steady_strain_model(model, gauge):
+    """``q -> gauge.ideal(root_strains(theta, delta_e(theta)))``: the amplifier output [V]
+    the static gravity deflection gives at joint angles ``q`` [rad]."""
+
+    def strain_model(q):
+        return gauge.ideal(model.root_strains(model.equilibrium(np.asarray(q, dtype=float))))
+
+    return strain_model
+
+
+def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: bool = False,
+        kp: float = PAPER_KP, ks: float = PAPER_KS, **opts) -> ExperimentResult:
+    """Run experiment 2 (three runs) and return metrics, figures and findings.
+
+    Parameters
+    ----------
+    robot, out, seed, quick : as :func:`flexarm.experiments.ik.run`.
+    kp : joint P gain [(rad/s)/rad] (paper: 3).
+    ks : strain feedback gain [(rad/s)/V] on joints 2 and 3 (paper: 0.4).
+    opts : passed to :func:`flexarm.experiments._circle.setup`.
+    """
+    s = _circle.setup(robot, seed=seed, quick=quick, **opts)
+    logs, res = {}, {}
+    for i, name in enumerate(RUNS):
+        sens = _circle.sensors(s, seed_offset=i)
+        gauge = _circle.gauge_of(sens)
+        if name == "p":
+            ctrl = JointPController(s.reference, kp=kp)
+        else:
+            model_fn = steady_strain_model(s.model, gauge) if name == "dsfb_comp" else None
+            ctrl = DSFBController(s.reference, kp=kp, ks=ks, joints=(1, 2),
+                                  channels=tuple(_circle.STRAIN_CHANNELS.values()),
+                                  strain_model=model_fn)
+        logs[name] = _circle.simulate(s, ctrl, sens)
+        res[name] = _circle.analyse(s, logs[name], gauge)
+    metrics = {"experiment": "dsfb", "kp": kp, "ks": ks,
+               "periods": (s.duration - s.settle) / s.circle.period,
+               "gauge_polarity": s.gauge_polarity.tolist(),
+               **_circle.trajectory_keys(res["dsfb"]), "resonance_hz": res["dsfb"]["resonance_hz"],
+               "runs": {n: {**_circle.trajectory_keys(res[n]),
+                            "resonance_hz": res[n]["resonance_hz"],
+                            "tip_peak_3hz_m": res[n]["tip_peak_3hz_m"],
+                            "tip_peak_7hz_m": res[n]["tip_peak_7hz_m"],
+                            "strain_resonance_hz": res[n]["strain_resonance_hz"],
+                            "strain_mean_ue": res[n]["strain_mean_ue"]} for n in RUNS}}
+    for link in _circle.STRAIN_CHANNELS:
+        for fk, key in (("3hz", "strain_peak_3hz_v"), ("7hz", "strain_peak_7hz_v")):
+            for n in RUNS:
+                metrics[f"strain_{fk}_{link}_{n}_v"] = res[n][key][link]
+            p = res["p"][key][link]
+            metrics[f"strain_{fk}_{link}_ratio_dsfb"] = res["dsfb"][key][link] / p
+            metrics[f"strain_{fk}_{link}_ratio_dsfb_comp"] = res["dsfb_comp"][key][link] / p
+    findings = findings_dsfb(metrics)
+    figures = {}
+    d = _circle.out_dir(out)
+    if d is not None:
+        from flexarm.analysis.plots import figure_dsfb_tip, figure_strain_spectra
+
+        tails = {n: logs[n].after(s.settle) for n in RUNS}
+        chans = list(_circle.STRAIN_CHANNELS.values())
+        figure_strain_spectra({LABELS[n]: tails[n].measurements["strain"][:, chans] for n in RUNS},
+                              logs["p"].fs, path=d / "fig7_strain_spectra.png")
+        figure_dsfb_tip({LABELS[n]: tails[n].measurements["mocap"] for n in RUNS}, s.circle,
+                        logs["p"].fs, path=d / "fig8_dsfb_tip.png")
+        figures = {"fig7_strain_spectra": d / "fig7_strain_spectra.png",
+                   "fig8_dsfb_tip": d / "fig8_dsfb_tip.png"}
+        write_json(d / "metrics.json", metrics)
+    return ExperimentResult("dsfb", metrics, figures, findings)
+
+
+def findings_dsfb(m: dict) -> list[Finding]:
+    """The paper's claims of experiment 2 beside our numbers."""
+    r3 = [m[f"strain_3hz_{k}_ratio_dsfb"] for k in _circle.STRAIN_CHANNELS]
+    r7 = [m[f"strain_7hz_{k}_ratio_dsfb"] for k in _circle.STRAIN_CHANNELS]
+    r3c = [m[f"strain_3hz_{k}_ratio_dsfb_comp"] for k in _circle.STRAIN_CHANNELS]
+    runs = m["runs"]
+    worse = runs["dsfb"]["rms_error_m"] > runs["p"]["rms_error_m"]
+    comp_track = all(abs(runs["dsfb_comp"][k] - runs["p"][k]) <= 2e-3
+                     for k in ("radius_error_m", "centre_deviation_m", "rms_error_m"))
+    keeps = all((1 - c) >= 0.5 * (1 - d) for c, d in zip(r3c, r3))
+    fmt = lambda v: ", ".join(f"link {i + 1}: {x:.2f}" for i, x in enumerate(v))
+    return [
+        Finding("DSFB at least halves the ~3 Hz root-strain peaks (ratio <= 0.5)",
+                fmt(r3), all(x <= 0.5 for x in r3), SOURCE + ", Fig. 7"),
+        Finding("the ~7 Hz peak is reduced much less than the 3 Hz peak",
+                fmt(r7), all(b > a for a, b in zip(r3, r7)), SOURCE + ", Fig. 7"),
+        Finding("the tip path is worse than with IK alone (steady strain fed back)",
+                f"rms {runs['dsfb']['rms_error_m'] * 1e3:.2f} mm vs "
+                f"{runs['p']['rms_error_m'] * 1e3:.2f} mm", worse, SOURCE + ", Fig. 8a"),
+        Finding("compensated DSFB keeps >= half the 3 Hz reduction",
+                fmt(r3c), keeps, SOURCE + " (steady-strain subtraction)"),
+        Finding("compensated DSFB tracks within 2 mm of the IK run",
+                "radius/centre/rms differences " + ", ".join(
+                    f"{abs(runs['dsfb_comp'][k] - runs['p'][k]) * 1e3:.2f}"
+                    for k in ("radius_error_m", "centre_deviation_m", "rms_error_m")) + " mm",
+                comp_track, SOURCE + " (steady-strain subtraction)"),
+    ]
