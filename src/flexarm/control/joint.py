@@ -146,18 +146,54 @@ class DSFBController(JointPController):
 
 
 def dsfb_polarity(model, theta, joint: int, link: int, component: int = 0,
-                  h: float = 1e-6) -> float:
+                  kp: float = PAPER_KP, method: str = "auto", h: float = 1e-6) -> float:
     """Gauge polarity (+1 or -1) that makes DSFB on ``joint`` add damping.
 
-    Luo's rule for a velocity-driven joint: the fed-back signal must be positive when the
-    link is bent towards the joint's positive direction of rotation (see
-    :class:`DSFBController`). For the modal coordinate that dominates the strain of
-    (``link``, ``component``) at pose ``theta`` (deflection at static equilibrium), the sign
-    of ``d(strain)/d(delta)`` times ``d(tip)/d(delta) . d(tip)/d(theta_joint)`` is returned.
-    Uses only ``model.root_strains``, ``model.tip_position`` and ``model.static_deflection``.
+    On the rig the bridge polarity is chosen so that strain feedback damps the vibration
+    (Luo's DSFB); this finds it from a model at pose ``theta`` [rad].
+
+    Parameters
+    ----------
+    model : arm model; theta : (N,) joint angles [rad]; joint : 0-based fed-back joint;
+    link, component : the strain channel (0-based link; 0 in-plane, 1 out-of-plane bending).
+    kp : joint P gain [(rad/s)/rad] closing the joint loops (``method="linear"``).
+    method : {"auto", "linear", "kinematic"}
+        ``"linear"``: from ``model.linearize(theta, inputs="velocity", outputs=("joints",
+        "strain"))`` with all joints under P control, the first-order eigenvalue sensitivity
+        ``d lambda / d k = (w^H b_j c_s v) / (w^H v)`` of every oscillatory mode to a strain
+        feedback gain k; the mode with the largest sensitivity decides: polarity
+        ``= -sign(Re d lambda / d k)`` (moves it left). This holds for any servo bandwidth.
+        ``"kinematic"``: Luo's rule for an ideal velocity source (``theta_dot = u``): the
+        signal must be positive when the link is bent towards the joint's positive
+        rotation, i.e. ``sign(d strain / d delta) * sign(d tip / d delta . d tip / d theta_j)``
+        for the modal coordinate that dominates the strain. ``"auto"``: linear when the
+        model can be linearised, else kinematic.
     """
     theta = np.asarray(theta, dtype=float)
     N, M = int(model.n_joints), int(model.n_modes)
+    if method == "auto":
+        method = "linear" if hasattr(model, "linearize") else "kinematic"
+    if method == "linear":
+        inputs = "velocity" if getattr(model, "actuator", "servo") == "servo" else None
+        lin = model.linearize(theta, inputs=inputs, outputs=("joints", "strain"))
+        A, B, C = (np.asarray(x, dtype=float) for x in (lin.A, lin.B, lin.C))
+        A0 = A - kp * B @ C[:N]
+        b = B[:, joint]
+        c = C[N + 3 * link + component]
+        if not np.any(c):
+            raise FlexarmError(f"no modal coordinate strains link {link} component {component}")
+        lam, V = np.linalg.eig(A0)
+        W = np.linalg.inv(V).conj().T  # left eigenvectors: W^H A0 = diag(lam) W^H
+        osc = np.flatnonzero(lam.imag > 1e-6)
+        if osc.size == 0:
+            raise FlexarmError("the linearised arm has no oscillatory mode; DSFB polarity "
+                               "undefined")
+        sens = np.array([(W[:, i].conj() @ b) * (c @ V[:, i]) / (W[:, i].conj() @ V[:, i])
+                         for i in osc])
+        k = int(np.argmax(np.abs(sens) / np.maximum(np.abs(lam[osc]), 1e-12)))
+        return float(-np.sign(sens[k].real) or 1.0)
+    if method != "kinematic":
+        raise FlexarmError(f"method must be 'auto', 'linear' or 'kinematic', got {method!r}")
     q0 = np.r_[theta, np.asarray(model.static_deflection(theta), dtype=float)]
 
     def d_dq(f, i):

@@ -1,0 +1,88 @@
+"""The lecture's numerical examples on the planar-2link presets (lecture, "Regulation with
+joint PD + feedforward" and "Joint trajectory tracking", numerical results)."""
+
+import numpy as np
+import pytest
+
+from flexarm.control import (
+    JointTrackingController,
+    PDGravityRegulator,
+    check_regulation_gains,
+    desired_deflection,
+    gravity_gradient_bound,
+)
+from flexarm.sim.loop import run_loop
+from flexarm.sim.sensors import Encoder, StateSensor, Tachometer
+from flexarm.trajectory import CycloidalTrajectory
+
+dynamics = pytest.importorskip("flexarm.dynamics")
+
+
+def _model(name):
+    try:
+        return dynamics.load_model(name)
+    except Exception as exc:  # preset not shipped yet
+        pytest.skip(f"preset {name} unavailable: {exc}")
+
+
+def _plant(model):
+    from flexarm.experiments._circle import make_plant
+
+    try:
+        return make_plant(model)
+    except Exception as exc:
+        pytest.skip(f"simulator unavailable: {exc}")
+
+
+def test_pd_gravity_regulation_vertical_planar_2link():
+    m = _model("planar-2link")
+    th0, th_d = np.radians([-90.0, 0.0]), np.radians([-45.0, 0.0])
+    kp, kd = np.array([18.0, 18.0]), np.array([10.0, 2.0])
+    d_d = desired_deflection(m, th_d)
+    # delta_d = -K^-1 g_delta(theta_d) (nonlinear: K d + g_d(theta_d, d) = 0)
+    g = m.gravity_forces(np.r_[th_d, d_d])
+    assert np.allclose(m.stiffness @ d_d + g[2:], 0, atol=1e-9)
+    reg = PDGravityRegulator(m, th_d, kp, kd)
+    x0 = np.r_[th0, m.static_deflection(th0), np.zeros(m.nq)]
+    log = run_loop(_plant(m), reg, 10.0, sensors=[Encoder(), Tachometer()], x0=x0)
+    enc = Encoder().resolution
+    assert np.max(np.abs(log.q[-1] - th_d)) < 3 * enc
+    assert np.max(np.abs(log.delta[-1] - d_d)) < 1e-2 * np.max(np.abs(d_d)) + 1e-6
+    assert np.max(np.abs(log.qd[-1])) < 1e-2
+
+
+def test_gravity_bound_planar_2link_and_gain_condition():
+    m = _model("planar-2link")
+    b = gravity_gradient_bound(m, n_samples=60, seed=0)
+    assert 0 < b.alpha0 <= b.alpha
+    ok, lam = check_regulation_gains(m, [18.0, 18.0], b.alpha)
+    # the lecture quotes alpha ~ 17 < 18 = lambda_min(K_P) for its arm
+    assert lam <= 18.0
+    assert ok == (lam > b.alpha)
+
+
+def _link2_tip_angle(m, q):
+    """y_t2 = theta_2 + w_2(l_2)/l_2 (lecture), from link 2's frame and tip point."""
+    R, r = m.link_frames(q)[1]
+    length = m.description.joints[1].link.length
+    p, _ = m.point_pose(q, 1, length)
+    w = (R.T @ (p - r))[1]
+    return q[1] + np.arctan2(w, length)
+
+
+@pytest.mark.slow
+def test_joint_tracking_by_inversion_horizontal_planar_2link():
+    m = _model("planar-2link-horizontal")
+    ref = CycloidalTrajectory([0.0, 0.0], np.radians([45.0, 45.0]), T=8.0)
+    ctrl = JointTrackingController(m, ref, kp=[1.0, 4.0], kd=[2.0, 4.0])
+    log = run_loop(_plant(m), ctrl, 10.0, sensors=[StateSensor()], period=0.002)
+    th_d = ref.sample(log.t)[0]
+    e = np.degrees(log.q - th_d)
+    assert np.max(np.abs(e[log.t > 1.0])) < 0.01
+    yt2 = np.array([_link2_tip_angle(m, x[: m.nq]) for x in log.x])
+    e_tip = np.degrees(yt2 - th_d[:, 1])
+    moving = (log.t > 0.5) & (log.t < 7.5) & (np.abs(e_tip) > 1e-3)
+    assert np.any(moving)
+    # non-minimum phase: the link-2 tip error has the opposite sign of its joint error
+    frac = np.mean(np.sign(e_tip[moving]) != np.sign(e[moving, 1]))
+    assert frac > 0.9
