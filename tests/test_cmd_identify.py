@@ -1,0 +1,118 @@
+"""``flexarm identify``: the JSON contract, the table, the model file, user errors."""
+
+import json
+
+import numpy as np
+import pytest
+
+from flexarm.cli import main
+from flexarm.ident import load_model
+from tests._ident_systems import pole_errors, random_discrete_system, simulate_record
+
+
+@pytest.fixture(scope="module")
+def record(tmp_path_factory):
+    sys = random_discrete_system(n=4, m=2, p=2, seed=7)
+    t, u, y = simulate_record(sys, N=4000, snr_db=40.0, seed=7)
+    path = tmp_path_factory.mktemp("rec") / "log.csv"
+    lines = ["t,u1,u2,y1,y2,extra"] + [
+        ",".join(f"{v:.17g}" for v in (t[k], *(u[k] + [0.5, -0.2]), *(y[k] + 1.0), 0.0))
+        for k in range(t.size)
+    ]
+    path.write_text("\n".join(lines) + "\n")
+    return sys, path
+
+
+def _run(capsys, argv):
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_json_contract(capsys, record):
+    sys, path = record
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                   "y1,y2", "--order", "4", "--method", "cva", "--json"])
+    assert code == 0, err
+    obj = json.loads(out)  # exactly one JSON object
+    for key in ("dt", "order", "A", "B", "C", "D", "poles", "singular_values", "fit_percent"):
+        assert key in obj
+    assert obj["dt"] == pytest.approx(0.01) and obj["order"] == 4
+    assert np.shape(obj["A"]) == (4, 4) and np.shape(obj["B"]) == (4, 2)
+    assert np.shape(obj["C"]) == (2, 4) and np.shape(obj["D"]) == (2, 2)
+    poles = np.array([complex(re, im) for re, im in obj["poles"]])
+    assert np.allclose(np.linalg.eigvals(np.array(obj["A"])).prod(), poles.prod())
+    assert pole_errors(np.linalg.eigvals(sys.A), poles).max() < 0.01
+    assert len(obj["singular_values"]) == obj["horizon"] * 2
+    assert len(obj["fit_percent"]) == 2 and min(obj["fit_percent"]) > 95.0
+
+
+def test_auto_order_no_d_validate_and_save(capsys, record, tmp_path):
+    _, path = record
+    model_path = tmp_path / "m.npz"
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                   "y1,y2", "--no-d", "--validate", "0.3", "--json",
+                                   "--save", str(model_path)])
+    assert code == 0, err
+    obj = json.loads(out)
+    assert obj["order"] == 4 and obj["fit_on"] == "validation"
+    assert np.all(np.array(obj["D"]) == 0.0)
+    m = load_model(model_path)
+    assert np.allclose(m.A, obj["A"]) and m.output_names == ("y1", "y2")
+    assert np.allclose(m.u_offset, [0.5, -0.2], atol=0.1)
+
+
+def test_rich_table(capsys, record, tmp_path):
+    _, path = record
+    png = tmp_path / "cmp.png"
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                   "y1,y2", "--order", "4", "--plot", str(png)])
+    assert code == 0, err
+    assert "Singular values" in out and "Poles" in out and "fit" in out
+    assert "◀ order" in out
+    assert png.exists() and png.stat().st_size > 0
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--inputs", "u1,u2", "--outputs", "y1,nope"], "missing column(s) nope"),
+    (["--inputs", "u1,extra", "--outputs", "y1,y2"], "no excitation"),
+    (["--inputs", "u1,u2", "--outputs", "y1,y2", "--order", "0"], "order must be >= 1"),
+    (["--inputs", "u1,u2", "--outputs", "y1,y2", "--validate", "2"], "fraction"),
+    (["--inputs", "u1,u2", "--outputs", "y1,y2", "--horizon", "1000"], "too few samples"),
+])
+def test_user_errors_exit_2_with_one_line(capsys, record, argv, message):
+    _, path = record
+    code, out, err = _run(capsys, ["identify", str(path), *argv])
+    assert code == 2
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_bad_files(capsys, tmp_path):
+    code, _, err = _run(capsys, ["identify", str(tmp_path / "none.csv"), "--inputs", "a",
+                                 "--outputs", "b"])
+    assert code == 2 and "not found" in err
+    bad = tmp_path / "nan.csv"
+    rows = ["t,a,b"] + [f"{k * 0.01},{np.sin(k)},{np.cos(k)}" for k in range(500)]
+    rows[100] = "0.99,nan,1"
+    bad.write_text("\n".join(rows) + "\n")
+    code, _, err = _run(capsys, ["identify", str(bad), "--inputs", "a", "--outputs", "b"])
+    assert code == 2 and "NaN" in err
+    jitter = tmp_path / "jitter.csv"
+    rows = ["t,a,b"] + [f"{k * 0.01 + (0.003 if k == 50 else 0)},{np.sin(k)},{np.cos(k)}"
+                        for k in range(500)]
+    jitter.write_text("\n".join(rows) + "\n")
+    code, _, err = _run(capsys, ["identify", str(jitter), "--inputs", "a", "--outputs", "b"])
+    assert code == 2 and "non-uniform time" in err
+
+
+def test_npz_input(capsys, tmp_path):
+    from flexarm.ident import make_iodata, save_npz
+
+    sys = random_discrete_system(n=2, m=1, p=1, seed=3)
+    t, u, y = simulate_record(sys, N=2000, seed=3)
+    path = save_npz(tmp_path / "r.npz", make_iodata(u, y, time=t, input_names=["q"],
+                                                    output_names=["x"]))
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "q", "--outputs", "x",
+                                   "--order", "2", "--json"])
+    assert code == 0, err
+    assert json.loads(out)["order"] == 2
