@@ -1,0 +1,282 @@
+"""The multi-link flexible arm model: M(q), c(q, q̇), g(q), K, D, kinematics and strains.
+
+Public coordinate order (docs/INTERFACES.md, "Multi-link arm model"):
+``q = [θ_1..θ_N, δ_1..δ_M]``, the modal coordinates link by link, in-plane modes first.
+Equations of motion (lecture seed, "Planar robots with multiple flexible links: dynamic
+model", here in space):
+
+    M(q) q̈ + c(q, q̇) + g(q) + [0; D δ̇ + K δ] + F_v θ̇ = B τ,   B = [I_N; 0].
+
+The reflected motor inertia J_rotor n² of each joint is part of M's joint diagonal.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from functools import cached_property
+
+import numpy as np
+
+from flexarm.dynamics import kernels as kn
+from flexarm.dynamics.build import BuiltArm, build
+from flexarm.errors import FlexarmError, require_finite_array
+from flexarm.robot.description import RobotDescription, load_robot
+
+
+class ArmModel:
+    """A spatial open chain of flexible links (build with :func:`load_model`).
+
+    Attributes
+    ----------
+    description : RobotDescription
+    n_joints, n_modes, nq : int
+        N, M and N + M.
+    n_links : int
+        Number of links (joints that carry a beam).
+    actuator : str
+        ``"torque"`` (inputs are joint torques [N m]) or ``"servo"`` (inputs are joint
+        velocity commands [rad/s] to the speed-control servo amplifiers).
+    """
+
+    def __init__(self, description: RobotDescription, actuator: str | None = None) -> None:
+        self.description = description
+        self.built: BuiltArm = build(description, actuator)
+        self.data = self.built.data
+        self.actuator = actuator or description.actuator
+        self.n_joints = self.built.n_joints
+        self.n_modes = self.built.n_modes
+        self.nq = self.n_joints + self.n_modes
+        self.n_links = len(self.built.links)
+        self.perm = self.built.perm
+        self._ws = kn.make_workspace(self.data)
+        n = self.nq
+        self._M = np.zeros((n, n))
+        self._c = np.zeros(n)
+        self._g = np.zeros(n)
+
+    # ------------------------------------------------------------------ ordering
+    def to_kinematic(self, v: np.ndarray) -> np.ndarray:
+        """Public-order vector (nq,) → kinematic order used by the kernels."""
+        out = np.empty(self.nq)
+        out[self.perm] = v
+        return out
+
+    def to_public(self, v: np.ndarray) -> np.ndarray:
+        """Kinematic-order vector (nq,) → public order."""
+        return np.asarray(v)[self.perm]
+
+    def _q(self, q, name="q") -> np.ndarray:
+        q = require_finite_array(name, q)
+        if q.shape != (self.nq,):
+            raise FlexarmError(f"{name} must have {self.nq} entries (N={self.n_joints} joint "
+                               f"angles then M={self.n_modes} modal coordinates), got {q.shape}")
+        return q
+
+    def split(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(θ, δ) parts of a public-order vector."""
+        return q[: self.n_joints], q[self.n_joints :]
+
+    def join(self, theta, delta=None) -> np.ndarray:
+        """Public q from joint angles θ [rad] and modal coordinates δ (zeros if None)."""
+        theta = require_finite_array("theta", theta)
+        if theta.shape != (self.n_joints,):
+            raise FlexarmError(f"theta must have {self.n_joints} joint angles, got {theta.shape}")
+        d = np.zeros(self.n_modes) if delta is None else require_finite_array("delta", delta)
+        return np.concatenate([theta, d])
+
+    # ------------------------------------------------------------------ dynamics
+    def _eval(self, q, qd):
+        qk = self.to_kinematic(self._q(q))
+        qdk = self.to_kinematic(self._q(qd, "qd")) if qd is not None else np.zeros(self.nq)
+        kn.evaluate(self.data, qk, qdk, self._M, self._c, self._g, self._ws)
+        return qk
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """M(q) (nq, nq) [kg, kg m, kg m²], symmetric positive definite, including the
+        reflected motor inertias on the joint diagonal."""
+        self._eval(q, None)
+        P = self.perm
+        M = self._M[np.ix_(P, P)].copy()
+        M[np.diag_indices(self.nq)] += self.data.Jm[P]
+        return M
+
+    def bias_forces(self, q, qd) -> np.ndarray:
+        """c(q, q̇) (nq,): Coriolis and centrifugal generalised forces [N m or N]."""
+        self._eval(q, qd)
+        return self._c[self.perm].copy()
+
+    def gravity_forces(self, q) -> np.ndarray:
+        """g(q) = ∂U_g/∂q (nq,) [N m or N] (lecture: gravitational energy of hubs, links
+        and payload)."""
+        self._eval(q, None)
+        return self._g[self.perm].copy()
+
+    @cached_property
+    def stiffness(self) -> np.ndarray:
+        """K (M, M): EI∫ψ_a''ψ_b'' dx, acting on δ."""
+        return self.built.K_pub.copy()
+
+    @cached_property
+    def damping(self) -> np.ndarray:
+        """D (M, M): modal damping 2 ζ_a sqrt(K_aa m_aa), acting on δ̇."""
+        return self.built.D_pub.copy()
+
+    @cached_property
+    def input_matrix(self) -> np.ndarray:
+        """B (nq, N) = [I_N; 0]: joint torques enter the joint equations."""
+        B = np.zeros((self.nq, self.n_joints))
+        B[: self.n_joints] = np.eye(self.n_joints)
+        return B
+
+    @cached_property
+    def joint_viscous(self) -> np.ndarray:
+        """Viscous joint friction F_v (N,) [N m s/rad]."""
+        return self.data.visc[self.data.jidx].copy()
+
+    def generalized_forces(self, q, qd) -> np.ndarray:
+        """All non-inertial terms h = c + g + [0; Dδ̇ + Kδ] + F_v θ̇ (nq,)."""
+        q = self._q(q)
+        qd = self._q(qd, "qd")
+        h = self.bias_forces(q, qd) + self.gravity_forces(q)
+        N = self.n_joints
+        h[N:] += self.stiffness @ q[N:] + self.damping @ qd[N:]
+        h[:N] += self.joint_viscous * qd[:N]
+        return h
+
+    def forward_dynamics(self, q, qd, tau) -> np.ndarray:
+        """q̈ (nq,) for joint torques ``tau`` (N,) [N m]: M⁻¹(Bτ - h)."""
+        tau = require_finite_array("tau", tau)
+        if tau.shape != (self.n_joints,):
+            raise FlexarmError(f"tau must have {self.n_joints} joint torques, got {tau.shape}")
+        h = self.generalized_forces(q, qd)
+        return np.linalg.solve(self.mass_matrix(q), self.input_matrix @ tau - h)
+
+    def actuator_torque(self, qd, u) -> np.ndarray:
+        """Joint torques [N m] the actuators produce for input ``u`` at rates ``qd``.
+
+        Torque actuator: τ = u. Servo (paper, section 2): τ = sat(Kv (u - θ̇), τ_max)."""
+        qdk = self.to_kinematic(self._q(qd, "qd"))
+        tau = np.zeros(self.n_joints)
+        kn.joint_torque(self.data, qdk, np.asarray(u, dtype=float), tau)
+        return tau
+
+    def energy(self, q, qd) -> dict[str, float]:
+        """Kinetic, gravitational, elastic and total energy [J] at (q, q̇)."""
+        q = self._q(q)
+        qd = self._q(qd, "qd")
+        M = self.mass_matrix(q)
+        T = 0.5 * qd @ M @ qd
+        Ug = float(self._ws.out[3])
+        d = q[self.n_joints :]
+        Ue = 0.5 * d @ self.stiffness @ d
+        return {"kinetic": float(T), "gravity": Ug, "elastic": float(Ue),
+                "total": float(T + Ug + Ue)}
+
+    # ------------------------------------------------------------------ kinematics
+    def tip_position(self, q) -> np.ndarray:
+        """Tip position (3,) in the base frame [m], with deflection."""
+        self._eval(q, None)
+        return self._ws.out[:3].copy()
+
+    def link_frames(self, q) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Base frames (R, r) of every joint's body and, last, the tip frame."""
+        from flexarm.dynamics.kinematics import frames
+
+        return frames(self, self._q(q))
+
+    def point_pose(self, q, link: int, x: float) -> tuple[np.ndarray, np.ndarray]:
+        """Position (3,) [m] and orientation (3, 3) of the section at abscissa ``x`` [m]
+        of link ``link`` (0-based among the links), with deflection."""
+        from flexarm.dynamics.kinematics import point_pose
+
+        return point_pose(self, self._q(q), link, x)
+
+    def tip_jacobian(self, q, eps: float = 1e-7) -> np.ndarray:
+        """∂ tip / ∂q (3, nq) [m per unit q] by central differences."""
+        q = self._q(q)
+        J = np.empty((3, self.nq))
+        for k in range(self.nq):
+            dq = np.zeros(self.nq)
+            dq[k] = eps
+            J[:, k] = (self.tip_position(q + dq) - self.tip_position(q - dq)) / (2 * eps)
+        return J
+
+    @cached_property
+    def strain_matrix(self) -> np.ndarray:
+        """S (n_links*3, M): root surface strains = S δ, per link (in-plane bending,
+        out-of-plane bending, torsional shear): ε = (h/2) w''(0) (paper, section 2:
+        strain gauges at the link roots)."""
+        S = np.zeros((self.n_links * 3, self.n_modes))
+        N = self.n_joints
+        for j, ln in enumerate(self.built.links):
+            for row, modes, idx, h in ((0, ln.modes_in, ln.public_in, ln.props.get("h_in", 0)),
+                                       (1, ln.modes_out, ln.public_out,
+                                        ln.props.get("h_out", 0))):
+                if modes is None:
+                    continue
+                S[3 * j + row, np.asarray(idx) - N] = 0.5 * h * modes.phi(0.0, 2)[:, 0]
+        return S
+
+    def root_strains(self, q) -> np.ndarray:
+        """Root surface strains (n_links, 3) [-]: in-plane bending, out-of-plane bending,
+        torsional shear (0: torsion is not modelled yet)."""
+        q = self._q(q)
+        return (self.strain_matrix @ q[self.n_joints :]).reshape(self.n_links, 3)
+
+    # ------------------------------------------------------------------ statics / linear
+    def static_deflection(self, theta, tol: float = 1e-12, max_iter: int = 50) -> np.ndarray:
+        """δ_e solving K δ + g_δ(θ, δ) = 0 at joint angles θ [rad] (Newton)."""
+        from flexarm.dynamics.statics import static_deflection
+
+        return static_deflection(self, theta, tol=tol, max_iter=max_iter)
+
+    def equilibrium(self, theta) -> np.ndarray:
+        """Public q_e = (θ, δ_e(θ))."""
+        return self.join(theta, self.static_deflection(theta))
+
+    def linearize(self, theta, inputs: str | None = None, outputs=("joints", "tip", "strain"),
+                  delta=None):
+        """Linearisation about the equilibrium at θ as a ``control.StateSpace``.
+
+        See :func:`flexarm.dynamics.linearize.linearize`."""
+        from flexarm.dynamics.linearize import linearize
+
+        return linearize(self, theta, inputs=inputs, outputs=outputs, delta=delta)
+
+    def modal_analysis(self, theta, joints: str = "held"):
+        """Frequencies [Hz], damping and mode shapes of the arm linearised at θ.
+
+        See :func:`flexarm.dynamics.linearize.modal_analysis`."""
+        from flexarm.dynamics.linearize import modal_analysis
+
+        return modal_analysis(self, theta, joints=joints)
+
+
+def load_model(robot: str | os.PathLike[str] | RobotDescription = "gifu-3dof",
+               actuator: str | None = None) -> ArmModel:
+    """Build an :class:`ArmModel` from a preset name, YAML path or description."""
+    return ArmModel(load_robot(robot), actuator)
+
+
+def circle_centre_pose(model: ArmModel | None = None) -> np.ndarray:
+    """Joint angles [rad] of the gifu-3dof arm with its rigid tip at the paper's circle
+    centre (0, 0.8, 0.5) m, elbow branch θ3 = +acos(...) of eq. (3.13)."""
+    return tip_pose((0.0, 0.8, 0.5))
+
+
+def tip_pose(p) -> np.ndarray:
+    """Rigid inverse kinematics of the paper's arm (eq. 3.13, θ3 = +acos branch) [rad]."""
+    try:
+        from flexarm.trajectory.kinematics import inverse_kinematics
+
+        return np.asarray(inverse_kinematics(np.asarray(p, dtype=float), elbow="down"), float)
+    except ImportError:  # pragma: no cover - fallback while trajectory is absent
+        a1, a2 = 0.569, 0.57
+        x, y, z = (float(v) for v in p)
+        c3 = (x * x + y * y + z * z - a1 * a1 - a2 * a2) / (2 * a1 * a2)
+        if abs(c3) > 1:
+            raise FlexarmError(f"tip target {list(p)} m is out of reach") from None
+        t3 = math.acos(c3)
+        t2 = math.atan2(z, math.hypot(x, y)) - math.atan2(a2 * math.sin(t3), a1 + a2 * c3)
+        return np.array([math.atan2(y, x), t2, t3])

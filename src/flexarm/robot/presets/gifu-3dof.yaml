@@ -1,0 +1,35 @@
+# The paper's 2-link 3-DOF spatial flexible arm (Maeno et al., Gifu University).
+# Geometry: DH table (paper Table 2, FK eq. 3.12). Sections, masses and motor data are
+# our calibration (see docs/robot-description.md, "gifu-3dof calibration").
+name: gifu-3dof
+description: 2-link 3-DOF spatial flexible manipulator (paper seed, sections 2-3)
+gravity: [0.0, 0.0, -9.81]
+actuator: servo
+joints:
+  - name: joint1            # twist about the vertical axis
+    dh: {alpha: 1.5707963267948966, d: 0.0}
+    hub: {mass: 0.0, inertia: [0.02, 0.02, 0.02]}
+    motor: {rotor_inertia: 1.0e-5, gear_ratio: 50, velocity_gain: 60.0, torque_limit: 30.0}
+  - name: joint2            # shoulder elevation
+    dh: {alpha: 0.0, d: 0.0}
+    hub: {mass: 0.0, inertia: [0.001, 0.001, 0.001]}
+    counterweight: {mass: 3.0, distance: 0.12}
+    motor: {rotor_inertia: 1.0e-5, gear_ratio: 50, velocity_gain: 60.0, torque_limit: 30.0}
+    link:
+      length: 0.569
+      material: SUS304
+      section: {shape: rectangle, height: 0.030, width: 0.012}
+      modes: {in_plane: 2, out_of_plane: 2}
+      damping: 0.01
+  - name: joint3            # elbow elevation
+    dh: {alpha: 0.0, d: 0.0}
+    hub: {mass: 1.0, inertia: [0.001, 0.001, 0.001]}
+    counterweight: {mass: 1.0, distance: 0.10}
+    motor: {rotor_inertia: 1.0e-5, gear_ratio: 50, velocity_gain: 30.0, torque_limit: 15.0}
+    link:
+      length: 0.57
+      material: A2017
+      section: {shape: rectangle, height: 0.020, width: 0.008}
+      modes: {in_plane: 2, out_of_plane: 2}
+      damping: 0.01
+      payload: {mass: 0.5, inertia: [0.0001, 0.0001, 0.0001]}
