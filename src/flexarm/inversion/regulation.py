@@ -22,13 +22,14 @@ tracking by regulation — numerical results".
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import control
 import numpy as np
 import scipy.linalg as sla
 
+from flexarm.control.base import ControllerBase
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
 
 __all__ = [
@@ -354,10 +355,10 @@ def regulator_gain(
         K = control.acker(A, B, list(poles))
     else:
         raise FlexarmError(f"method must be 'place', 'acker' or 'lqr', got {method!r}")
-    return -np.asarray(K, dtype=float)
+    return -np.asarray(K, dtype=float).reshape(m, n)
 
 
-class RegulatorController:
+class RegulatorController(ControllerBase):
     """State feedback plus feedforward ``u = F (x - Pi w(t)) + Gamma w(t)``.
 
     ``w(t) = expm(S (t - t0)) w0`` is evaluated exactly (no integration drift); ``t0`` is
@@ -409,8 +410,12 @@ class RegulatorController:
 
     def step(self, t: float, measurement) -> np.ndarray:
         """Control input ``u = F (x - Pi w) + Gamma w`` [N m] at time ``t`` [s]."""
-        x = measurement["x"] if isinstance(measurement, dict) else measurement
-        x = np.asarray(x, dtype=float).ravel()
+        if isinstance(measurement, Mapping):
+            x = self.read(measurement, "x").ravel()
+        else:
+            x = np.asarray(measurement, dtype=float).ravel()
+        if x.size != self.F.shape[1]:
+            raise FlexarmError(f"state must have {self.F.shape[1]} entries, got {x.size}")
         w = self.exo.state(t - self.t0)
         return self.F @ (x - self.Pi @ w) + self.Gamma @ w
 
