@@ -148,8 +148,12 @@ class IOData:
         A constant (after detrending) or duplicated input column makes the input block of
         the Hankel matrix rank deficient and the identification meaningless.
         """
-        u = self.u - self.u.mean(axis=0)
-        s = np.linalg.svd(u / np.sqrt(self.n_samples), compute_uv=False)
+        mean = self.u.mean(axis=0)
+        G = np.zeros((self.n_inputs, self.n_inputs))
+        for k in range(0, self.n_samples, 65536):  # centred Gram matrix, bounded memory
+            c = self.u[k:k + 65536] - mean
+            G += c.T @ c
+        s = np.sqrt(np.clip(np.linalg.eigvalsh(G / self.n_samples), 0.0, None))[::-1]
         scale = max(float(np.abs(self.u).max()), 1e-300)
         if s.size == 0 or s[-1] <= rtol * max(s[0], scale):
             dead = [self.input_names[j] for j in range(self.n_inputs) if np.ptp(self.u[:, j]) == 0]

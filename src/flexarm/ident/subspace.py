@@ -2,8 +2,9 @@
 
 The data enter only through the lower-triangular factor ``L`` of the stacked block Hankel
 matrix ``H = [U_f; U_p; Y_p; Y_f] = L Q^T`` (``Q`` orthonormal, never formed). ``L`` is
-accumulated chunk by chunk, ``R <- qr([R; H_chunk^T])``, so memory is bounded by
-``chunk_rows x 2 i (m + p)`` whatever the record length: no N x N (nor N x k Q) matrix.
+accumulated chunk by chunk (Householder ``R <- qr([R; H_chunk^T])``, or CholeskyQR2 over the
+chunks, see :func:`hankel_lq`), so memory is bounded by ``chunk_rows x 2 i (m + p)``
+whatever the record length: no N x N (nor N x k Q) matrix.
 
 Every row-space operation of Van Overschee & De Moor's unified theorem is then done on the
 coefficient rows of ``L`` (a data row ``X = x Q^T`` is represented by its (k,) coefficients):
@@ -53,13 +54,22 @@ _RANK_RTOL = 1e-10
 
 
 # ---------------------------------------------------------------------------- LQ factor
-def hankel_lq(u: np.ndarray, y: np.ndarray, horizon: int, chunk_rows: int = 8192) -> np.ndarray:
+def hankel_lq(u: np.ndarray, y: np.ndarray, horizon: int, chunk_rows: int = 8192,
+              algorithm: str = "auto") -> np.ndarray:
     """Lower-triangular ``L`` (k x k, k = 2 i (m + p)) with ``H / sqrt(j) = L Q^T``.
 
     ``H`` stacks the block Hankel matrices (block rows of m resp. p, ``j = N - 2i + 1``
-    columns) in the order ``[U_{i|2i-1}; U_{0|i-1}; Y_{0|i-1}; Y_{i|2i-1}]``. Built from
-    ``chunk_rows`` Hankel columns at a time by QR of ``[R; H_chunk^T]``; peak memory
-    ~ (chunk_rows + k) k doubles.
+    columns) in the order ``[U_{i|2i-1}; U_{0|i-1}; Y_{0|i-1}; Y_{i|2i-1}]``. Only
+    ``chunk_rows`` Hankel columns exist at any time (peak memory ~ chunk_rows x k doubles).
+
+    algorithm
+        ``"householder"``: ``R <- qr([R; H_chunk^T])`` chunk by chunk (LAPACK geqrf).
+        ``"cholqr2"``: CholeskyQR2 over the chunks -- ``R1 = chol(sum H_c H_c^T)``, then
+        ``R2 = chol(sum Q_c^T Q_c)`` with ``Q_c = H_c^T R1^{-1}``, ``R = R2 R1``: two passes
+        of level-3 BLAS, as accurate as Householder while cond(H) << 1/sqrt(eps)
+        (Fukaya et al. 2014).
+        ``"auto"`` (default): cholqr2, falling back to householder when the data matrix is
+        rank deficient or ill conditioned (cond(R1) > 1e6), e.g. noise-free data.
     """
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -68,15 +78,47 @@ def hankel_lq(u: np.ndarray, y: np.ndarray, horizon: int, chunk_rows: int = 8192
     i = int(horizon)
     j = N - 2 * i + 1
     k = 2 * i * (m + p)
-    R = np.zeros((0, k))
     chunk = max(int(chunk_rows), k)
-    for start in range(0, j, chunk):
-        stop = min(start + chunk, j)
-        Ht = _hankel_chunk(u, y, i, start, stop)
-        R = np.linalg.qr(np.vstack([R, Ht]) if R.size else Ht, mode="r")
-    if R.shape[0] < k:  # fewer columns than rows: pad (rank deficient, caught later)
-        R = np.vstack([R, np.zeros((k - R.shape[0], k))])
+    if algorithm not in ("auto", "cholqr2", "householder"):
+        raise FlexarmError(f"algorithm must be auto, cholqr2 or householder, got {algorithm!r}")
+    starts = range(0, j, chunk)
+    R = None
+    if algorithm in ("auto", "cholqr2"):
+        R = _cholqr2(u, y, i, j, k, chunk, strict=algorithm == "cholqr2")
+    if R is None:
+        R = np.zeros((0, k))
+        for start in starts:
+            Ht = _hankel_chunk(u, y, i, start, min(start + chunk, j))
+            R = np.linalg.qr(np.vstack([R, Ht]) if R.size else Ht, mode="r")
+        if R.shape[0] < k:  # fewer columns than rows: pad (rank deficient, caught later)
+            R = np.vstack([R, np.zeros((k - R.shape[0], k))])
     return R.T / np.sqrt(j)
+
+
+def _cholqr2(u, y, i, j, k, chunk, strict):
+    """R factor by chunked CholeskyQR2, or None if ill conditioned (and not ``strict``)."""
+    G = np.zeros((k, k))
+    for start in range(0, j, chunk):
+        Ht = _hankel_chunk(u, y, i, start, min(start + chunk, j))
+        G += Ht.T @ Ht
+    try:
+        R1 = scipy.linalg.cholesky(G, lower=False, check_finite=False)
+    except np.linalg.LinAlgError:
+        if strict:
+            raise FlexarmError("cholqr2: the data matrix is rank deficient "
+                               "(use algorithm='householder')") from None
+        return None
+    d = np.abs(np.diag(R1))
+    if not strict and (d.min() <= 1e-6 * d.max() or np.linalg.cond(R1) > 1e6):
+        return None
+    G2 = np.zeros((k, k))
+    for start in range(0, j, chunk):
+        Ht = _hankel_chunk(u, y, i, start, min(start + chunk, j))
+        Qc = scipy.linalg.solve_triangular(R1, Ht.T, trans="T", lower=False,
+                                           check_finite=False).T
+        G2 += Qc.T @ Qc
+    R2 = scipy.linalg.cholesky(G2, lower=False, check_finite=False)
+    return R2 @ R1
 
 
 def _hankel_chunk(u, y, i, start, stop):
@@ -156,6 +198,7 @@ def identify(
     horizon: int | None = None,
     include_d: bool = True,
     chunk_rows: int = 8192,
+    lq_algorithm: str = "auto",
 ) -> IdentifiedModel:
     """Identify a discrete innovations model ``(A, B, C, D, K)`` from an input/output record.
 
@@ -176,6 +219,8 @@ def identify(
         Estimate the feed-through D; ``False`` fixes D = 0 (as the seed).
     chunk_rows : int
         Hankel columns per QR step (memory ~ chunk_rows x 2 i (m + p) doubles).
+    lq_algorithm : {"auto", "cholqr2", "householder"}
+        How the LQ factor is computed (see :func:`hankel_lq`).
 
     Returns
     -------
@@ -217,7 +262,7 @@ def identify(
         )
     data.check_excitation()
 
-    L = hankel_lq(data.u, data.y, i, chunk_rows)
+    L = hankel_lq(data.u, data.y, i, chunk_rows, lq_algorithm)
     rows = _Rows(i, m, p)
     Uf, Up = L[rows.u(i, 2 * i)], L[rows.u(0, i)]
     Yp, Yf = L[rows.y(0, i)], L[rows.y(i, 2 * i)]
