@@ -143,3 +143,43 @@ def test_bad_options(records):
         identify(data, order=30, horizon=5)
     with pytest.raises(FlexarmError, match="horizon"):
         identify(data, horizon=1)
+
+
+def test_noise_free_data_is_exact_via_householder_fallback():
+    sys = random_discrete_system(n=6, m=3, p=3, seed=11)
+    t, u, y = simulate_record(sys, N=3000, snr_db=None, seed=11)
+    data = make_iodata(u, y, dt=sys.dt)
+    model = identify(data, method="n4sid")  # cholqr2 declines: H is rank deficient
+    assert model.order == 6
+    assert pole_errors(np.linalg.eigvals(sys.A), model.poles).max() < 1e-7
+    with pytest.raises(FlexarmError, match="CVA weighting undefined"):
+        identify(data, method="cva")
+
+
+def test_lq_algorithms_agree(records):
+    from flexarm.ident import hankel_lq
+
+    _, data = records[0]
+    L1 = hankel_lq(data.u, data.y, 8, chunk_rows=1000, algorithm="householder")
+    L2 = hankel_lq(data.u, data.y, 8, chunk_rows=3000, algorithm="cholqr2")
+    assert np.allclose(L1 @ L1.T, L2 @ L2.T, rtol=0, atol=1e-10 * np.abs(L1 @ L1.T).max())
+    assert np.allclose(np.abs(L1), np.abs(L2), atol=1e-9 * np.abs(L1).max())
+    with pytest.raises(FlexarmError, match="algorithm"):
+        hankel_lq(data.u, data.y, 8, algorithm="svd")
+
+
+def test_memory_is_bounded_by_the_chunk():
+    import tracemalloc
+
+    rng = np.random.default_rng(0)
+    N = 200_000
+    sys = random_discrete_system(n=4, m=3, p=3, seed=0)
+    u = rng.standard_normal((N, 3))
+    y = u @ rng.standard_normal((3, 3)) + 0.1 * rng.standard_normal((N, 3))
+    data = make_iodata(u, y, dt=sys.dt)
+    tracemalloc.start()
+    identify(data, order=4, chunk_rows=4096)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    # a Q factor would take N * k * 8 = 192 MB (k = 120), the data 9.6 MB; chunks ~ 4 MB
+    assert peak < 20e6, peak
