@@ -46,11 +46,14 @@ from flexarm.errors import FlexarmError, require_finite_array, require_positive
 
 __all__ = [
     "ClampedJointPD",
+    "ForearmArm",
+    "ForearmRestToRest",
     "RestToRestCheck",
     "RestToRestPlan",
     "bang_bang_profile",
     "damped_flat_output",
     "flat_output_coefficients",
+    "plan_forearm_rest_to_rest",
     "plan_rest_to_rest",
     "polynomial_profile",
     "simulate_rest_to_rest",
@@ -517,3 +520,228 @@ class ClampedJointPD:
         dref = float(self.plan.clamped(tt, 1)[0])
         tau = float(self.plan.tau(tt)[0]) + self.kp * (ref - thc) + self.kd * (dref - thcd)
         return np.array([tau])
+
+
+# --------------------------------------------------------------------------- two-link FLEXARM
+
+
+class ForearmArm:
+    """Planar two-link arm, rigid upper arm and flexible forearm with one clamped mode.
+
+    A simplified stand-in for the lecture's two-link FLEXARM (horizontal plane, no
+    gravity), with the ``flexarm.dynamics`` model interface (``n_joints``, ``n_modes``,
+    ``mass_matrix``, ``bias_forces``, ``gravity_forces``, ``stiffness``, ``damping``,
+    ``forward_dynamics``). ``q = (theta_1, theta_2, delta)``, ``theta_2`` relative.
+
+    The forearm deflection is ``w(x, t) = phi(x) delta(t)`` with the first clamped-free
+    Euler-Bernoulli mode (``rho int phi^2 = 1``, stiffness ``omega^2``). Kinetic energy
+    (small deflection: the ``delta^2`` term of the forearm inertia is neglected)::
+
+        M11 = A1 + 2 h + I2,  M12 = h + I2,  M22 = I2,
+        M13 = l1 v cos(theta_2) + w,  M23 = w,  M33 = 1,
+        h = l1 (d2 cos(theta_2) - v delta sin(theta_2))
+
+    with ``A1 = I1 + (m2 + m_h2) l1^2``, ``I2 = rho l2^3 / 3 + J_h2``, ``d2 = rho l2^2 / 2``,
+    ``v = rho int phi``, ``w = rho int x phi``.
+
+    Parameters
+    ----------
+    l1 : float
+        Upper-arm length [m].
+    I1 : float
+        Upper-arm inertia about joint 1, motor included [kg m^2].
+    m_h2, J_h2 : float
+        Elbow motor mass [kg] and hub inertia [kg m^2].
+    l2, rho2, EI2 : float
+        Forearm length [m], linear density [kg/m], bending stiffness [N m^2].
+    zeta : float
+        Modal damping ratio of the forearm mode.
+    """
+
+    n_joints = 2
+    n_modes = 1
+    nq = 3
+
+    def __init__(self, l1=0.3, I1=0.2, m_h2=1.0, J_h2=0.005, l2=0.7, rho2=1.0, EI2=17.0,
+                 zeta=0.0):
+        from flexarm.link import LinkParameters, link_modes
+
+        self.l1, self.l2 = float(l1), float(l2)
+        m = link_modes(LinkParameters(length=l2, rho=rho2, EI=EI2, clamped=True), n=1)
+        self.modes = m
+        x = np.linspace(0.0, l2, 2001)
+        phi = m.phi(x)[0]
+        wq = np.full(x.size, x[1] - x[0])
+        wq[0] = wq[-1] = 0.5 * wq[0]
+        self.v = float(rho2 * np.sum(wq * phi))
+        self.w = float(rho2 * np.sum(wq * x * phi))
+        self.phi_tip = float(m.phiL[0])
+        self.omega = float(m.omega[0])
+        m2 = rho2 * l2
+        self.A1 = float(I1 + (m2 + m_h2) * l1**2)
+        self.I2 = float(rho2 * l2**3 / 3.0 + J_h2)
+        self.d2 = float(rho2 * l2**2 / 2.0)
+        self.L = self.l1 * self.v
+        self.stiffness = np.array([[self.omega**2]])
+        self.damping = np.array([[2.0 * zeta * self.omega]])
+
+    @property
+    def tip_output_matrix(self) -> np.ndarray:
+        """``C_e`` of the tip angles ``y = theta + C_e delta`` (``phi(l2)/l2`` on joint 2)."""
+        return np.array([[0.0], [self.phi_tip / self.l2]])
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """``M(q)`` [kg m^2 and modal units]."""
+        th2, dl = q[1], q[2]
+        c2, s2 = np.cos(th2), np.sin(th2)
+        h = self.l1 * (self.d2 * c2 - self.v * dl * s2)
+        m13 = self.L * c2 + self.w
+        return np.array(
+            [
+                [self.A1 + 2 * h + self.I2, h + self.I2, m13],
+                [h + self.I2, self.I2, self.w],
+                [m13, self.w, 1.0],
+            ]
+        )
+
+    def _dM(self, q):
+        th2, dl = q[1], q[2]
+        c2, s2 = np.cos(th2), np.sin(th2)
+        h2 = -self.l1 * (self.d2 * s2 + self.v * dl * c2)
+        hd = -self.l1 * self.v * s2
+        d_th2 = np.array([[2 * h2, h2, -self.L * s2], [h2, 0, 0], [-self.L * s2, 0, 0]])
+        d_dl = np.array([[2 * hd, hd, 0], [hd, 0, 0], [0, 0, 0]])
+        return [np.zeros((3, 3)), d_th2, d_dl]
+
+    def bias_forces(self, q, qd) -> np.ndarray:
+        """Coriolis/centrifugal ``c(q, q')`` from the Christoffel symbols [N m]."""
+        dM = self._dM(q)
+        qd = np.asarray(qd, dtype=float)
+        Mdot = sum(dM[k] * qd[k] for k in range(3))
+        return Mdot @ qd - 0.5 * np.array([qd @ dM[i] @ qd for i in range(3)])
+
+    def gravity_forces(self, q) -> np.ndarray:
+        """Zero: the arm moves in the horizontal plane."""
+        return np.zeros(3)
+
+    def forward_dynamics(self, q, qd, tau) -> np.ndarray:
+        """``q''`` for joint torques ``tau`` [N m]."""
+        K = np.zeros(3)
+        K[2] = self.stiffness[0, 0] * q[2] + self.damping[0, 0] * qd[2]
+        rhs = np.array([tau[0], tau[1], 0.0]) - self.bias_forces(q, qd) - K
+        return np.linalg.solve(self.mass_matrix(q), rhs)
+
+
+@dataclass
+class ForearmRestToRest:
+    """Rest-to-rest plan of :class:`ForearmArm` on its flat outputs.
+
+    Flat outputs ``y_1 = theta_1``, ``y_2 = theta_2 + delta / w``. The deflection equation
+    becomes algebraic in ``delta``::
+
+        omega^2 delta + (l1 v cos(theta_2) + w) y_1'' + w y_2'' + l1 v sin(theta_2) y_1'^2 = 0,
+        theta_2 = y_2 - delta / w
+
+    (solved by Newton at each time), so ``q`` depends on ``y`` up to its 2nd derivative,
+    ``q''`` and the torques ``tau = [M q'' + c + K q]_(1,2)`` up to the 4th: relative
+    degrees 4 + 4 after a dynamic extension with two integrators on the torques (state
+    dimension 6 + 2 = 8). ``delta(t)`` is represented by a Chebyshev interpolant on
+    ``[0, T]`` (spectrally accurate derivatives).
+    """
+
+    arm: ForearmArm
+    T: float
+    y0: np.ndarray
+    yf: np.ndarray
+    profiles: list
+    delta_cheb: object
+
+    def y(self, t, k: int = 0) -> np.ndarray:
+        """Flat outputs' ``k``-th derivative, shape ``(2, len(t))``."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        tc = np.clip(t, 0.0, self.T)
+        out = np.vstack([(p.derivative(k) if k else p)(tc) for p in self.profiles])
+        if k:
+            out[:, (t < 0) | (t > self.T)] = 0.0
+        return out
+
+    def delta(self, t, k: int = 0) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        f = self.delta_cheb.deriv(k) if k else self.delta_cheb
+        out = f(np.clip(t, 0.0, self.T))
+        out[(t < 0) | (t > self.T)] = 0.0
+        return out
+
+    def q(self, t, k: int = 0) -> np.ndarray:
+        """Joint/modal trajectory ``q^(k)(t)``, shape ``(3, len(t))``."""
+        Y = self.y(t, k)
+        d = self.delta(t, k)
+        return np.vstack([Y[0], Y[1] - d / self.arm.w, d])
+
+    def tau(self, t) -> np.ndarray:
+        """Joint torques [N m], shape ``(2, len(t))``."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        Q, Qd, Qdd = self.q(t), self.q(t, 1), self.q(t, 2)
+        out = np.zeros((2, t.size))
+        for j in range(t.size):
+            f = self.arm.mass_matrix(Q[:, j]) @ Qdd[:, j] + self.arm.bias_forces(Q[:, j], Qd[:, j])
+            out[:, j] = f[:2]
+        return out
+
+    def deflection_residual(self, t) -> float:
+        """max |third equation of motion| along ``t`` (checks the Chebyshev representation)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        Q, Qd, Qdd = self.q(t), self.q(t, 1), self.q(t, 2)
+        worst = 0.0
+        for j in range(t.size):
+            f = self.arm.mass_matrix(Q[:, j]) @ Qdd[:, j] + self.arm.bias_forces(Q[:, j], Qd[:, j])
+            r = f[2] + self.arm.stiffness[0, 0] * Q[2, j] + self.arm.damping[0, 0] * Qd[2, j]
+            worst = max(worst, abs(r))
+        return float(worst)
+
+
+def plan_forearm_rest_to_rest(
+    arm: ForearmArm, y0=(0.0, 0.0), yf=(np.pi / 2, np.pi / 2), T: float = 2.0,
+    n_zero: int = 5, cheb_degree: int = 120,
+) -> ForearmRestToRest:
+    """Rest-to-rest motion of the two-link arm on its flat outputs.
+
+    ``y_i`` are rest-to-rest polynomials of degree ``2 n_zero + 1`` (11 for the lecture's
+    ``n_zero = 5``: the torques and their first derivative are continuous), from ``y0`` to
+    ``yf`` [rad] in ``T`` [s]; at rest ``delta = 0`` so ``y = (theta_1, theta_2)``.
+
+    Requires an undamped forearm (with modal damping ``delta'`` enters the algebraic
+    relation and the outputs are no longer flat in this form).
+
+    References
+    ----------
+    Lecture seeds/002, "Rest-to-rest motion — numerical results on FLEXARM".
+    """
+    if arm.damping[0, 0] != 0.0:
+        raise FlexarmError("the forearm flat outputs assume an undamped mode (zeta = 0)")
+    T = require_positive("T", T)
+    y0 = np.asarray(y0, dtype=float)
+    yf = np.asarray(yf, dtype=float)
+    profiles = [polynomial_profile(a, b, T, n_zero) for a, b in zip(y0, yf)]
+    k = arm.stiffness[0, 0]
+    w, L = arm.w, arm.L
+
+    def delta_of_t(t):
+        t = np.asarray(t, dtype=float)
+        y1d = profiles[0].derivative(1)(t)
+        y1dd = profiles[0].derivative(2)(t)
+        y2 = profiles[1](t)
+        y2dd = profiles[1].derivative(2)(t)
+        d = np.zeros_like(t)
+        for _ in range(50):
+            th2 = y2 - d / w
+            G = k * d + (L * np.cos(th2) + w) * y1dd + w * y2dd + L * np.sin(th2) * y1d**2
+            dG = k + (L * np.sin(th2) / w) * y1dd - (L * np.cos(th2) / w) * y1d**2
+            step = G / dG
+            d = d - step
+            if np.max(np.abs(step)) < 1e-15:
+                break
+        return d
+
+    cheb = np.polynomial.Chebyshev.interpolate(delta_of_t, cheb_degree, domain=[0.0, T])
+    return ForearmRestToRest(arm=arm, T=T, y0=y0, yf=yf, profiles=profiles, delta_cheb=cheb)
