@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from math import comb
 
 import numpy as np
-from scipy.interpolate import PPoly
+from scipy.interpolate import BPoly
 
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
 
@@ -164,60 +164,48 @@ def _smoothstep(k: int) -> np.ndarray:
     return c
 
 
-def polynomial_profile(y0: float, yf: float, T: float, n_zero: int) -> PPoly:
-    """Rest-to-rest polynomial on ``[0, T]`` of degree ``2 n_zero + 1`` as a PPoly [rad].
+def polynomial_profile(y0: float, yf: float, T: float, n_zero: int) -> BPoly:
+    """Rest-to-rest polynomial on ``[0, T]`` of degree ``2 n_zero + 1`` [rad].
 
     ``y^(i)(0) = y^(i)(T) = 0`` for ``i = 1..n_zero`` (``n_zero = 2 n_e + 1`` gives the
     lecture's degree ``4 n_e + 3``; ``2 n_e + 3`` gives degree 19 for three modes and a
     torque with a continuous first derivative).
+
+    Notes
+    -----
+    In Bernstein form the polynomial is exact and well conditioned: coefficients ``y0`` for
+    ``j <= n_zero`` and ``yf`` for ``j > n_zero`` (a scipy ``BPoly``, whose high
+    derivatives stay accurate).
     """
     T = require_positive("T", T)
-    c = _smoothstep(int(n_zero))
-    c = c / T ** np.arange(c.size) * (yf - y0)
-    c[0] += y0
-    return PPoly(c[::-1, None], np.array([0.0, T]))
+    n = int(n_zero)
+    if n < 0:
+        raise FlexarmError(f"n_zero must be >= 0, got {n_zero}")
+    c = np.concatenate([np.full(n + 1, float(y0)), np.full(n + 1, float(yf))])
+    return BPoly(c[:, None], np.array([0.0, T]))
 
 
-def bang_bang_profile(y0: float, yf: float, T: float, n_cont: int, ramp: float = 0.1) -> PPoly:
+def bang_bang_profile(y0: float, yf: float, T: float, n_cont: int, ramp: float = 0.1) -> BPoly:
     """Smoothed bang-bang acceleration profile: ``y'' = +a, -a`` with polynomial phases.
 
     ``y''`` rises from 0 to ``a`` on ``[0, ramp T]``, stays, switches to ``-a`` on
     ``[T/2 - ramp T, T/2 + ramp T]``, and returns to 0 on ``[T - ramp T, T]``; every phase
     is a smoothstep with ``n_cont`` vanishing derivatives at its ends, so ``y`` is
     ``C^(n_cont + 2)`` and ``y^(i)(0) = y^(i)(T) = 0`` for ``i = 1..n_cont + 2``. ``a`` is
-    fixed by ``y(T) = yf``. Returns ``y`` as a PPoly [rad] on ``[0, T]``.
+    fixed by ``y(T) = yf``. Returns ``y`` [rad] on ``[0, T]`` (Bernstein pieces).
     """
     T = require_positive("T", T)
     if not 0.0 < ramp <= 0.25:
         raise FlexarmError(f"ramp must be in (0, 0.25] (fraction of T), got {ramp}")
     k = int(n_cont)
-    st = _smoothstep(k)
     tr = ramp * T
     bps = np.array([0.0, tr, T / 2 - tr, T / 2 + tr, T - tr, T])
-    deg = st.size - 1
-
-    def scaled(c_asc, width, lo, hi):
-        # lo + (hi - lo) s(u), u = x / width -> descending coefficients in x
-        c = c_asc * (hi - lo) / width ** np.arange(c_asc.size)
-        c = c.copy()
-        c[0] += lo
-        return c[::-1]
-
-    const = lambda v: np.concatenate([np.zeros(deg), [v]])
-    pieces = [
-        scaled(st, tr, 0.0, 1.0),
-        const(1.0),
-        scaled(st, 2 * tr, 1.0, -1.0),
-        const(-1.0),
-        scaled(st, tr, -1.0, 0.0),
-    ]
-    acc = PPoly(np.column_stack(pieces), bps)
+    step = lambda lo, hi: np.concatenate([np.full(k + 1, lo), np.full(k + 1, hi)])
+    pieces = [step(0.0, 1.0), step(1.0, 1.0), step(1.0, -1.0), step(-1.0, -1.0), step(-1.0, 0.0)]
+    acc = BPoly(np.column_stack(pieces), bps)
     y = acc.antiderivative(2)
-    disp = float(y(T))
-    scale = (yf - y0) / disp
-    cc = y.c * scale
-    cc[-1, :] += y0
-    return PPoly(cc, y.x)
+    scale = (yf - y0) / float(y(T))
+    return BPoly(y.c * scale + y0, y.x)
 
 
 # --------------------------------------------------------------------------- plan
@@ -235,7 +223,7 @@ class RestToRestPlan:
     ----------
     J, omega, zeta, dphi0 : design model [kg m^2], [rad/s], [-], [1/(m sqrt(kg))]
     c, gamma, d : flat-output coefficients
-    profile : PPoly
+    profile : scipy.interpolate.BPoly
         ``y_d(t)`` on ``[0, T]`` [rad].
     T : float
         Transfer time [s].
@@ -248,7 +236,7 @@ class RestToRestPlan:
     c: np.ndarray
     gamma: float
     d: np.ndarray
-    profile: PPoly
+    profile: BPoly
     T: float
     _derivs: list = field(default_factory=list, repr=False)
 
@@ -396,7 +384,7 @@ def plan_rest_to_rest(
     if profile == "polynomial":
         pp = polynomial_profile(theta0, thetaf, T, n_zero)
     elif profile == "bang-bang":
-        pp = bang_bang_profile(theta0, thetaf, T, n_zero - 2, ramp)
+        pp = bang_bang_profile(theta0, thetaf, T, n_zero - 1, ramp)
     else:
         raise FlexarmError(f"profile must be 'polynomial' or 'bang-bang', got {profile!r}")
     return RestToRestPlan(J=J, omega=omega, zeta=zeta, dphi0=dphi0, c=c, gamma=gamma, d=d,
@@ -448,19 +436,26 @@ def simulate_rest_to_rest(
     sys = state_space(modes, ("clamped",))
     A = np.asarray(sys.A)
     n = modes.n
-    N = max(2, int(np.ceil(plan.T / h)))
-    t1 = np.linspace(0.0, plan.T, N + 1)
     x0 = np.zeros(2 * n + 2)
     x0[0] = float(plan.y(0.0))
-    tau1 = plan.tau(t1)
-    dtau1 = plan.tau_rate(t1)
-    # one-sided values at the ends (the torque jumps at 0 and T)
-    eps = 1e-12 * plan.T
-    tau1[0], tau1[-1] = plan.tau(np.array([eps]))[0], plan.tau(np.array([plan.T - eps]))[0]
-    dtau1[0] = plan.tau_rate(np.array([eps]))[0]
-    dtau1[-1] = plan.tau_rate(np.array([plan.T - eps]))[0]
-    X1, _ = simulate_exact(sys, t1, tau1[None], x0, dtau1[None])
-    hh = t1[1] - t1[0]
+    # integrate piece by piece of the profile with one-sided end values: the torque and
+    # its rate may jump at the breakpoints (and do at 0 and T)
+    bps = np.unique(np.clip(np.asarray(plan.profile.x, dtype=float), 0.0, plan.T))
+    ts, xs = [np.array([0.0])], [x0[:, None]]
+    cur = x0
+    for a, b in zip(bps[:-1], bps[1:]):
+        N = max(2, int(np.ceil((b - a) / h)))
+        tk = np.linspace(a, b, N + 1)
+        eps = 1e-12 * plan.T
+        te = tk.copy()
+        te[0], te[-1] = a + eps, b - eps
+        Xk, _ = simulate_exact(sys, tk, plan.tau(te)[None], cur, plan.tau_rate(te)[None])
+        ts.append(tk[1:])
+        xs.append(Xk[:, 1:])
+        cur = Xk[:, -1]
+    t1 = np.concatenate(ts)
+    X1 = np.hstack(xs)
+    hh = h
     n2 = max(1, int(np.ceil(t_after / hh)))
     Ph = sla.expm(A * hh)
     X2 = np.zeros((A.shape[0], n2))

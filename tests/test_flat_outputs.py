@@ -1,0 +1,179 @@
+"""Rest-to-rest motion by flat outputs: single link (lecture's algorithm) and two-link arm."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.interpolate import CubicSpline
+
+from flexarm.errors import FlexarmError
+from flexarm.inversion.flat import (
+    ClampedJointPD,
+    ForearmArm,
+    bang_bang_profile,
+    damped_flat_output,
+    flat_output_coefficients,
+    plan_forearm_rest_to_rest,
+    plan_rest_to_rest,
+    polynomial_profile,
+    simulate_rest_to_rest,
+)
+from flexarm.link import LinkParameters, link_modes, zero_free_point
+
+P = LinkParameters(length=1.0, rho=0.5, EI=1.0, J0=0.002)
+
+
+@pytest.fixture(scope="module")
+def m3():
+    return link_modes(P, n=3)
+
+
+@pytest.fixture(scope="module")
+def m5():
+    return link_modes(P, n=5)
+
+
+def test_vandermonde_coefficients_remove_the_input_from_low_derivatives(m3):
+    c = flat_output_coefficients(m3.omega, m3.dphi0, m3.J)
+    # sum c_i phi_i'(0) omega_i^(2k) = -1/J (k = 0), 0 (k = 1..n-1)
+    for k in range(3):
+        val = np.sum(c * m3.dphi0 * m3.omega ** (2 * k))
+        expected = -1.0 / m3.J if k == 0 else 0.0
+        assert val == pytest.approx(expected, abs=1e-9 * m3.omega[-1] ** (2 * k) / m3.J)
+    c2, gamma, d = damped_flat_output(m3.omega, np.zeros(3), m3.dphi0, m3.J)
+    np.testing.assert_allclose(c2, c, rtol=1e-9)
+    assert abs(gamma) < 1e-12 and np.max(np.abs(d)) < 1e-12
+
+
+def test_coefficients_equal_mode_shapes_at_the_zero_free_point():
+    m1 = link_modes(P, n=1)
+    xs = zero_free_point(m1)
+    if xs is None:
+        pytest.skip("flexarm.link provides no zero-free point")
+    c = flat_output_coefficients(m1.omega, m1.dphi0, m1.J)
+    np.testing.assert_allclose(c, m1.phi(xs)[:, 0] / xs, rtol=1e-8)
+
+
+def test_plan_polynomial_degree_and_rest_conditions(m3):
+    plan = plan_rest_to_rest(m3, 0.0, np.pi / 2, 2.0)
+    assert plan.profile.c.shape[0] - 1 == 4 * 3 + 3  # degree 4 n_e + 3
+    assert plan.relative_degree == 8
+    t = np.linspace(-0.5, 2.5, 601)
+    np.testing.assert_allclose(plan.output(t), plan.y(t), atol=1e-12)  # design output = y_d
+    before, after = t < 0, t > 2.0
+    assert np.all(plan.tau(t[before]) == 0) and np.all(plan.tau(t[after]) == 0)
+    np.testing.assert_allclose(plan.delta(t[after]), 0.0, atol=1e-12)
+    np.testing.assert_allclose(plan.theta(t[after]), np.pi / 2, atol=1e-12)
+    smooth = plan_rest_to_rest(m3, 0.0, np.pi / 2, 2.0, extra_smoothness=2)
+    assert smooth.profile.c.shape[0] - 1 == 19  # the lecture's 19th-degree polynomial
+    assert abs(smooth.tau(np.array([1e-9]))[0]) < 1e-6  # torque continuous at the start
+
+
+def test_rest_to_rest_no_residual_vibration_in_designed_modes(m3):
+    plan = plan_rest_to_rest(m3, 0.0, np.pi / 2, 2.0)
+    chk = simulate_rest_to_rest(m3, plan, h=5e-4)
+    assert np.all(chk.residual < 1e-6)
+    assert chk.theta_error < 1e-6 and chk.theta_rate < 1e-6
+    # follows the design state during the motion
+    inside = chk.t <= 2.0
+    np.testing.assert_allclose(chk.x[0, inside], plan.theta(chk.t[inside]), atol=1e-6)
+
+
+def test_truncation_leaves_residual_in_unmodelled_modes(m3, m5):
+    plan = plan_rest_to_rest(m3, 0.0, np.pi / 2, 0.5)  # fast slew, designed on 3 modes
+    chk3 = simulate_rest_to_rest(m3, plan)
+    chk5 = simulate_rest_to_rest(m5, plan)
+    assert np.all(chk5.residual[:3] < 1e-6)  # designed modes still at rest
+    spill = chk5.residual[3:]
+    assert np.all(spill > 1e-6) and np.all(spill < 1e-2)  # nonzero but small
+    assert np.all(spill > 100 * np.max(chk3.residual))
+
+
+def test_damped_flat_output_gives_rest_to_rest_on_damped_link():
+    md = link_modes(LinkParameters(length=1.0, rho=0.5, EI=1.0, J0=0.002, damping=0.03), n=3)
+    plan = plan_rest_to_rest(md, 0.0, np.pi / 2, 1.5)
+    assert abs(plan.gamma) > 0 and np.all(plan.d != 0)
+    t = np.linspace(0, 1.5, 301)
+    np.testing.assert_allclose(plan.output(t), plan.y(t), atol=1e-10)
+    chk = simulate_rest_to_rest(md, plan)
+    assert np.all(chk.residual < 1e-6) and chk.theta_error < 1e-6
+
+
+def test_bang_bang_profile(m3):
+    y = bang_bang_profile(0.0, 1.0, 2.0, n_cont=6, ramp=0.1)
+    assert y(0.0) == pytest.approx(0.0) and y(2.0) == pytest.approx(1.0)
+    tt = np.linspace(0.0, 2.0, 2001)
+    for k in range(1, 9):
+        scale = np.max(np.abs(y.derivative(k)(tt)))
+        assert abs(y.derivative(k)(0.0)) < 1e-9 * scale
+        assert abs(y.derivative(k)(2.0)) < 1e-8 * scale
+    acc = y.derivative(2)
+    assert acc(0.5) > 0 and acc(1.5) < 0 and acc(0.5) == pytest.approx(-acc(1.5))
+    plan = plan_rest_to_rest(m3, 0.0, np.pi / 2, 2.0, profile="bang-bang")
+    chk = simulate_rest_to_rest(m3, plan)
+    assert np.all(chk.residual < 1e-6)
+    poly = plan_rest_to_rest(m3, 0.0, np.pi / 2, 2.0)
+    t = np.linspace(0, 2, 801)
+    assert np.max(np.abs(plan.tau(t))) < np.max(np.abs(poly.tau(t)))  # lower peak torque
+
+
+def test_clamped_joint_pd_is_pure_feedforward_on_the_plan(m3):
+    plan = plan_rest_to_rest(m3, 0.0, 1.0, 1.0)
+    pd = ClampedJointPD(plan, kp=5.0, kd=0.5)
+    pd.reset()
+    for t in (0.0, 0.3, 0.8):
+        x = plan.state(np.array([t]))[:, 0]
+        assert pd.step(t, {"x": x})[0] == pytest.approx(plan.tau(np.array([t]))[0], abs=1e-12)
+    x = plan.state(np.array([0.3]))[:, 0].copy()
+    x[0] += 0.01  # joint 0.01 rad ahead: the PD pushes back
+    assert pd.step(0.3, x)[0] == pytest.approx(plan.tau(np.array([0.3]))[0] - 0.05, abs=1e-12)
+
+
+def test_user_errors(m3):
+    with pytest.raises(FlexarmError, match="distinct"):
+        flat_output_coefficients([10.0, 10.0], [1.0, 2.0], 1.0)
+    with pytest.raises(FlexarmError, match="profile"):
+        plan_rest_to_rest(m3, profile="triangle")
+    with pytest.raises(FlexarmError, match="n_modes"):
+        plan_rest_to_rest(m3, n_modes=4)
+    with pytest.raises(FlexarmError, match="ramp"):
+        bang_bang_profile(0.0, 1.0, 1.0, 3, ramp=0.4)
+    assert polynomial_profile(0.0, 1.0, 1.0, 5).c.shape[0] == 12
+
+
+@pytest.fixture(scope="module")
+def forearm_plan():
+    arm = ForearmArm()
+    return arm, plan_forearm_rest_to_rest(arm, (0.0, 0.0), (np.pi / 2, np.pi / 2), 2.0)
+
+
+def test_forearm_flat_outputs_reproduce_the_deflection_equation(forearm_plan):
+    arm, plan = forearm_plan
+    assert arm.omega / (2 * np.pi) == pytest.approx(4.7, abs=0.05)
+    assert plan.profiles[0].c.shape[0] - 1 == 11  # 11th-order polynomials
+    t = np.linspace(0.0, 2.0, 401)
+    assert plan.deflection_residual(t) < 1e-9
+    q_end = plan.q(np.array([2.0]))[:, 0]
+    np.testing.assert_allclose(q_end, [np.pi / 2, np.pi / 2, 0.0], atol=1e-12)
+    assert np.max(np.abs(plan.q(t)[2])) > 1e-3  # the forearm does deflect on the way
+
+
+def test_forearm_rest_to_rest_on_the_nonlinear_model(forearm_plan):
+    arm, plan = forearm_plan
+    tg = np.linspace(0.0, 2.0, 2001)
+    sp = CubicSpline(tg, plan.tau(tg), axis=1)
+
+    def f(t, x):
+        tau = sp(t) if t <= 2.0 else np.zeros(2)
+        return np.concatenate([x[3:], arm.forward_dynamics(x[:3], x[3:], tau)])
+
+    sol = solve_ivp(f, (0.0, 3.0), np.zeros(6), method="DOP853", rtol=1e-10, atol=1e-12,
+                    dense_output=True)
+    X = sol.sol(np.linspace(2.0, 3.0, 51))
+    np.testing.assert_allclose(X[0], np.pi / 2, atol=1e-6)
+    np.testing.assert_allclose(X[1], np.pi / 2, atol=1e-6)
+    assert np.max(np.abs(X[2])) < 1e-6 and np.max(np.abs(X[3:])) < 1e-6
+
+
+def test_forearm_damped_is_refused():
+    with pytest.raises(FlexarmError, match="undamped"):
+        plan_forearm_rest_to_rest(ForearmArm(zeta=0.01))
