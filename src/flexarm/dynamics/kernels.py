@@ -33,6 +33,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+_FM = {"contract", "reassoc", "nsz", "arcp"}
+
 
 class KernelData(NamedTuple):
     """Constant arrays of one arm (built by :func:`flexarm.dynamics.build.build_kernel_data`).
@@ -77,9 +79,18 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 @njit(cache=True, inline="always")
 def _rot(e, s, out):
-    """Rodrigues rotation about unit axis e by angle s into out (3,3)."""
-    c = math.cos(s)
-    sn = math.sin(s)
+    """Rodrigues rotation about unit axis e by angle s into out (3,3).
+
+    Small angles (|s| < 0.05, e.g. tip slopes) use the Taylor series of sin and cos to
+    machine precision (error < 1e-19), which is cheaper than two libm calls."""
+    if abs(s) < 0.05:
+        s2 = s * s
+        sn = s * (1.0 - s2 / 6.0 * (1.0 - s2 / 20.0 * (1.0 - s2 / 42.0 * (1.0 - s2 / 72.0))))
+        c = 1.0 - s2 / 2.0 * (1.0 - s2 / 12.0 * (1.0 - s2 / 30.0 * (1.0 - s2 / 56.0
+                                                                      * (1.0 - s2 / 90.0))))
+    else:
+        c = math.cos(s)
+        sn = math.sin(s)
     v = 1.0 - c
     x, y, z = e[0], e[1], e[2]
     out[0, 0] = c + x * x * v
@@ -193,13 +204,12 @@ class Workspace(NamedTuple):
     w: np.ndarray
     alb: np.ndarray
     ab: np.ndarray
-    Jt: np.ndarray  # (4,3,n) contracted Jacobians
-    Z: np.ndarray  # (4,3,n)
+    Y: np.ndarray  # (n,6) spatial inertia times the body Jacobian
+    Th: np.ndarray  # (3,3) body inertia tensor (world)
     at: np.ndarray  # (4,3)
     Gh: np.ndarray  # (K,4)
     Gt: np.ndarray  # (4,4)
     s: np.ndarray  # (K,3)
-    un: np.ndarray  # (4,2,n)
     tmp: np.ndarray
     tmp2: np.ndarray
     cols: np.ndarray  # int (A+1,)
@@ -215,67 +225,79 @@ def make_workspace(data: KernelData) -> Workspace:
     Kb = A + 2
     return Workspace(
         np.eye(3), np.zeros(3), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(3), np.zeros(3),
-        np.zeros(3), np.zeros((n, 12)), np.zeros((n, 12)), np.zeros((4, 3)),
-        np.zeros((Kb, 4)), np.zeros((4, 4)), np.zeros((Kb, 3)), np.zeros((n, 8)),
+        np.zeros(3), np.zeros((n, 6)), np.zeros((3, 3)), np.zeros((4, 3)),
+        np.zeros((Kb, 4)), np.zeros((4, 4)), np.zeros((Kb, 3)),
         np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(A + 1, dtype=np.int64), np.zeros(A + 1),
         np.zeros(3), np.zeros(4),
     )
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
 def evaluate(d, q, qd, M, c, g, ws):
     """Fill M (upper and lower), c (bias: Coriolis/centrifugal) and g (gravity) at (q, q̇).
 
     Kinematic coordinate order. M excludes the reflected motor inertia (added by
-    :func:`accel`). Also leaves the tip position in ``ws.out[:3]`` and the gravitational
-    potential energy U_g [J] in ``ws.out[3]``.
+    :func:`accel`). Also leaves the tip position in ``out[:3]`` and the gravitational
+    potential energy U_g [J] in ``out[3]``.
     """
     n = q.shape[0]
     R, r, Jw, Jr, w, alb, ab = ws.R, ws.r, ws.Jw, ws.Jr, ws.w, ws.alb, ws.ab
-    Jt, Z, at, Gh, Gt, s, un = ws.Jt, ws.Z, ws.at, ws.Gh, ws.Gt, ws.s, ws.un
+    Y, Th, at, Gh, Gt, s = ws.Y, ws.Th, ws.at, ws.Gh, ws.Gt, ws.s
     tmp, tmp2, cols, wts = ws.tmp, ws.tmp2, ws.cols, ws.wts
     gv = d.gvec
-    M[:, :] = 0.0
-    c[:] = 0.0
-    g[:] = 0.0
-    R[:, :] = 0.0
-    R[0, 0] = 1.0
-    R[1, 1] = 1.0
-    R[2, 2] = 1.0
-    r[:] = 0.0
-    Jw[:, :] = 0.0
-    Jr[:, :] = 0.0
-    w[:] = 0.0
-    alb[:] = 0.0
-    ab[:] = 0.0
+    _midx = d.midx
+    _mdir = d.mdir
+    _psiL = d.psiL
+    _dpsiL = d.dpsiL
+    _length = d.length
+    _tip_p = d.tip_p
+    _tip_R = d.tip_R
+    _tipI = d.tipI
+    _pre_p = d.pre_p
+    _pre_R = d.pre_R
+    _post_p = d.post_p
+    _post_R = d.post_R
+    _offset = d.offset
+    _nm = d.nm
+    _ncol = d.ncol
+    _hubI = d.hubI
+    _flags = d.flags
+    _axis = d.axis
+    _G = d.G
+    _jidx = d.jidx
+    ev = ws.ev
+    out = ws.out
+    for i in range(n):
+        c[i] = 0.0
+        g[i] = 0.0
+        for j in range(n):
+            M[i, j] = 0.0
+        for j in range(3):
+            Jw[i, j] = 0.0
+            Jr[i, j] = 0.0
+    for i in range(3):
+        r[i] = 0.0
+        w[i] = 0.0
+        alb[i] = 0.0
+        ab[i] = 0.0
+        for j in range(3):
+            R[i, j] = 1.0 if i == j else 0.0
     Ug = 0.0
-    N = d.length.shape[0]
+    N = _length.shape[0]
     for i in range(N):
-        nc = d.ncol[i]
-        fl = d.flags[i]
-        if fl[0]:
-            _fixed(R, r, Jw, Jr, w, alb, ab, nc, d.pre_R[i], d.pre_p[i], tmp)
-        ji = d.jidx[i]
+        nc = _ncol[i]
+        if _flags[i, 0]:
+            _fixed(R, r, Jw, Jr, w, alb, ab, nc, _pre_R[i], _pre_p[i], tmp)
+        ji = _jidx[i]
         cols[0] = ji
         wts[0] = 1.0
-        _rotate(R, Jw, w, alb, d.axis[i], q[ji] + d.offset[i], qd[ji], cols, wts, 1, tmp, tmp2)
-        if fl[1]:
-            _fixed(R, r, Jw, Jr, w, alb, ab, nc, d.post_R[i], d.post_p[i], tmp)
+        _rotate(R, Jw, w, alb, _axis[i], q[ji] + _offset[i], qd[ji], cols, wts, 1, tmp, tmp2)
+        if _flags[i, 1]:
+            _fixed(R, r, Jw, Jr, w, alb, ab, nc, _post_R[i], _post_p[i], tmp)
         # ---- distributed + point masses of body i (link, hub, counterweight, payload)
-        nm = d.nm[i]
-        G = d.G[i]
+        nm = _nm[i]
         Kb = nm + 2
-        # contracted Jacobians J~ = (Jr, A1, Ay, Az), A = Jw x n (column-wise)
-        for j in range(nc):
-            Jt[j, 0] = Jr[j, 0]
-            Jt[j, 1] = Jr[j, 1]
-            Jt[j, 2] = Jr[j, 2]
-            for m in range(3):
-                c0, c1, c2 = _cross(Jw[j, 0], Jw[j, 1], Jw[j, 2], R[0, m], R[1, m], R[2, m])
-                Jt[j, 3 * m + 3 + 0] = c0
-                Jt[j, 3 * m + 3 + 1] = c1
-                Jt[j, 3 * m + 3 + 2] = c2
-        # bias accelerations a~ = (ab, alb x n + w x (w x n))
+        # bias accelerations a~ = (ab, alb x n_m + w x (w x n_m)), n_m = R e_m
         at[0, 0] = ab[0]
         at[0, 1] = ab[1]
         at[0, 2] = ab[2]
@@ -286,131 +308,171 @@ def evaluate(d, q, qd, M, c, g, ws):
             at[m + 1, 0] = e0 + h0
             at[m + 1, 1] = e1 + h1
             at[m + 1, 2] = e2 + h2
-        # Gh = G T, Gt = T^T G T
+        # Gh = G T, Gt = T^T G T  (T maps the K basis vectors onto (r, e1, e2, e3))
         for k in range(Kb):
-            Gh[k, 0] = G[k, 0]
-            Gh[k, 1] = G[k, 1]
+            Gh[k, 0] = _G[i, k, 0]
+            Gh[k, 1] = _G[i, k, 1]
             Gh[k, 2] = 0.0
             Gh[k, 3] = 0.0
             for a in range(nm):
-                Gh[k, 2 + d.mdir[i, a]] += G[k, 2 + a] * q[d.midx[i, a]]
+                Gh[k, 2 + _mdir[i, a]] += _G[i, k, 2 + a] * q[_midx[i, a]]
         for m in range(4):
             Gt[0, m] = Gh[0, m]
             Gt[1, m] = Gh[1, m]
             Gt[2, m] = 0.0
             Gt[3, m] = 0.0
         for a in range(nm):
-            eta = q[d.midx[i, a]]
-            dd = 2 + d.mdir[i, a]
+            eta = q[_midx[i, a]]
+            dd = 2 + _mdir[i, a]
             for m in range(4):
                 Gt[dd, m] += eta * Gh[2 + a, m]
-        # M += sum_mn Gt_mn Jt_m^T Jt_n   (upper triangle)
-        for m in range(4):
-            for cc in range(3):
-                for j in range(nc):
-                    Z[j, 3 * m + cc] = (Gt[m, 0] * Jt[j, cc] + Gt[m, 1] * Jt[j, 3 + cc]
-                                        + Gt[m, 2] * Jt[j, 6 + cc] + Gt[m, 3] * Jt[j, 9 + cc])
+        # spatial inertia of the deformed body about its base: mass, first moment S,
+        # inertia tensor Theta = tr(Gamma) I - Gamma (+ hub), Gamma = int rho u u^T
+        mass = Gt[0, 0]
+        trg = Gt[1, 1] + Gt[2, 2] + Gt[3, 3]
+        for ii in range(3):
+            for jj in range(3):
+                tmp[ii, jj] = (trg if ii == jj else 0.0) - Gt[1 + ii, 1 + jj] + _hubI[i, ii, jj]
+        for ii in range(3):
+            for jj in range(3):
+                tmp2[ii, jj] = R[ii, 0] * tmp[0, jj] + R[ii, 1] * tmp[1, jj] + R[ii, 2] * tmp[2, jj]
+        for ii in range(3):
+            for jj in range(3):
+                Th[ii, jj] = (tmp2[ii, 0] * R[jj, 0] + tmp2[ii, 1] * R[jj, 1]
+                              + tmp2[ii, 2] * R[jj, 2])
+        S0 = R[0, 0] * Gt[0, 1] + R[0, 1] * Gt[0, 2] + R[0, 2] * Gt[0, 3]
+        S1 = R[1, 0] * Gt[0, 1] + R[1, 1] * Gt[0, 2] + R[1, 2] * Gt[0, 3]
+        S2 = R[2, 0] * Gt[0, 1] + R[2, 1] * Gt[0, 2] + R[2, 2] * Gt[0, 3]
+        # M += [Jr; Jw]^T I6 [Jr; Jw]  via Y_j = I6 [Jr_j; Jw_j]
         for j in range(nc):
+            r0, r1, r2 = Jr[j, 0], Jr[j, 1], Jr[j, 2]
+            o0, o1, o2 = Jw[j, 0], Jw[j, 1], Jw[j, 2]
+            x0, x1, x2 = _cross(o0, o1, o2, S0, S1, S2)
+            y0, y1, y2 = _cross(S0, S1, S2, r0, r1, r2)
+            Y[j, 0] = mass * r0 + x0
+            Y[j, 1] = mass * r1 + x1
+            Y[j, 2] = mass * r2 + x2
+            Y[j, 3] = Th[0, 0] * o0 + Th[0, 1] * o1 + Th[0, 2] * o2 + y0
+            Y[j, 4] = Th[1, 0] * o0 + Th[1, 1] * o1 + Th[1, 2] * o2 + y1
+            Y[j, 5] = Th[2, 0] * o0 + Th[2, 1] * o1 + Th[2, 2] * o2 + y2
+        for j in range(nc):
+            y0, y1, y2, y3, y4, y5 = Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4], Y[j, 5]
             for ii in range(j + 1):
-                acc = 0.0
-                for r12 in range(12):
-                    acc += Jt[ii, r12] * Z[j, r12]
-                M[ii, j] += acc
-        # cross terms with the mode columns
-        if nm > 0:
-            for m in range(4):
-                for dd in range(2):
-                    for j in range(nc):
-                        un[j, 2 * m + dd] = (Jt[j, 3 * m] * R[0, 1 + dd]
-                                             + Jt[j, 3 * m + 1] * R[1, 1 + dd]
-                                             + Jt[j, 3 * m + 2] * R[2, 1 + dd])
-            for a in range(nm):
-                ca = d.midx[i, a]
-                dd = d.mdir[i, a]
-                for j in range(nc):
-                    v = (Gh[2 + a, 0] * un[j, dd] + Gh[2 + a, 1] * un[j, 2 + dd]
-                         + Gh[2 + a, 2] * un[j, 4 + dd] + Gh[2 + a, 3] * un[j, 6 + dd])
-                    if j < ca:
-                        M[j, ca] += v
-                    elif j > ca:
-                        M[ca, j] += v
-                    else:
-                        M[ca, ca] += 2.0 * v
-                for b in range(nm):
-                    if d.mdir[i, b] == dd:
-                        cb = d.midx[i, b]
-                        if ca <= cb:
-                            M[ca, cb] += G[2 + a, 2 + b]
+                M[ii, j] += (Jr[ii, 0] * y0 + Jr[ii, 1] * y1 + Jr[ii, 2] * y2
+                             + Jw[ii, 0] * y3 + Jw[ii, 1] * y4 + Jw[ii, 2] * y5)
+        # cross terms with the mode columns: v_a[j] = Gh_a0 (Jr_j . n_d) + Jw_j . R kappa_a,
+        # kappa_a = sum_m Gh_am (e_m x e_d)
+        for a in range(nm):
+            ca = _midx[i, a]
+            dd = _mdir[i, a]
+            e = 1 + dd
+            g1, g2, g3 = Gh[2 + a, 1], Gh[2 + a, 2], Gh[2 + a, 3]
+            if dd == 0:  # e_d = e2: e1 x e2 = e3, e3 x e2 = -e1
+                k0, k1, k2 = -g3, 0.0, g1
+            else:  # e_d = e3: e1 x e3 = -e2, e2 x e3 = e1
+                k0, k1, k2 = g2, -g1, 0.0
+            kw0 = R[0, 0] * k0 + R[0, 1] * k1 + R[0, 2] * k2
+            kw1 = R[1, 0] * k0 + R[1, 1] * k1 + R[1, 2] * k2
+            kw2 = R[2, 0] * k0 + R[2, 1] * k1 + R[2, 2] * k2
+            g0 = Gh[2 + a, 0]
+            nd0, nd1, nd2 = g0 * R[0, e], g0 * R[1, e], g0 * R[2, e]
+            for j in range(nc):
+                v = (Jr[j, 0] * nd0 + Jr[j, 1] * nd1 + Jr[j, 2] * nd2
+                     + Jw[j, 0] * kw0 + Jw[j, 1] * kw1 + Jw[j, 2] * kw2)
+                if j < ca:
+                    M[j, ca] += v
+                elif j > ca:
+                    M[ca, j] += v
+                else:
+                    M[ca, ca] += 2.0 * v
+            for b in range(nm):
+                if _mdir[i, b] == dd:
+                    cb = _midx[i, b]
+                    if ca <= cb:
+                        M[ca, cb] += _G[i, 2 + a, 2 + b]
         # bias: s_k = sum_m Gh_km a~_m + sum_b G_k,2+b 2 etadot_b (w x n_d(b))
         for k in range(Kb):
             for cc in range(3):
                 s[k, cc] = (Gh[k, 0] * at[0, cc] + Gh[k, 1] * at[1, cc] + Gh[k, 2] * at[2, cc]
                             + Gh[k, 3] * at[3, cc])
         for b in range(nm):
-            dd = d.mdir[i, b]
-            ed = 2.0 * qd[d.midx[i, b]]
+            dd = _mdir[i, b]
+            ed = 2.0 * qd[_midx[i, b]]
             f0, f1, f2 = _cross(w[0], w[1], w[2], R[0, 1 + dd], R[1, 1 + dd], R[2, 1 + dd])
             for k in range(Kb):
-                gk = G[k, 2 + b] * ed
+                gk = _G[i, k, 2 + b] * ed
                 s[k, 0] += gk * f0
                 s[k, 1] += gk * f1
                 s[k, 2] += gk * f2
-        # sigma_m = sum_k T_km s_k ; gamma_m = sum_k T_km mu_k (mu_k = G_0k)
+        # sigma_m = sum_k T_km s_k; force on Jr: sigma_0, moment on Jw: sum_m n_m x sigma_m
         for cc in range(3):
             at[0, cc] = s[0, cc]
             at[1, cc] = s[1, cc]
             at[2, cc] = 0.0
             at[3, cc] = 0.0
-        gam0 = G[0, 0]
-        gam1 = G[0, 1]
-        gam2 = 0.0
-        gam3 = 0.0
         for a in range(nm):
-            eta = q[d.midx[i, a]]
-            dd = d.mdir[i, a]
+            eta = q[_midx[i, a]]
+            dd = _mdir[i, a]
             for cc in range(3):
                 at[2 + dd, cc] += eta * s[2 + a, cc]
-            if dd == 0:
-                gam2 += eta * G[0, 2 + a]
-            else:
-                gam3 += eta * G[0, 2 + a]
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
+        for m in range(3):
+            x0, x1, x2 = _cross(R[0, m], R[1, m], R[2, m], at[1 + m, 0], at[1 + m, 1], at[1 + m, 2])
+            t0 += x0
+            t1 += x1
+            t2 += x2
+        # hub rotary inertia: I alpha + w x I w (its M part is inside Theta)
+        if _flags[i, 3]:
+            for ii in range(3):
+                for jj in range(3):
+                    tmp[ii, jj] = (R[ii, 0] * _hubI[i, 0, jj] + R[ii, 1] * _hubI[i, 1, jj]
+                                   + R[ii, 2] * _hubI[i, 2, jj])
+            for ii in range(3):
+                for jj in range(3):
+                    tmp2[ii, jj] = (tmp[ii, 0] * R[jj, 0] + tmp[ii, 1] * R[jj, 1]
+                                    + tmp[ii, 2] * R[jj, 2])
+            Iw0 = tmp2[0, 0] * w[0] + tmp2[0, 1] * w[1] + tmp2[0, 2] * w[2]
+            Iw1 = tmp2[1, 0] * w[0] + tmp2[1, 1] * w[1] + tmp2[1, 2] * w[2]
+            Iw2 = tmp2[2, 0] * w[0] + tmp2[2, 1] * w[1] + tmp2[2, 2] * w[2]
+            x0, x1, x2 = _cross(w[0], w[1], w[2], Iw0, Iw1, Iw2)
+            t0 += tmp2[0, 0] * alb[0] + tmp2[0, 1] * alb[1] + tmp2[0, 2] * alb[2] + x0
+            t1 += tmp2[1, 0] * alb[0] + tmp2[1, 1] * alb[1] + tmp2[1, 2] * alb[2] + x1
+            t2 += tmp2[2, 0] * alb[0] + tmp2[2, 1] * alb[1] + tmp2[2, 2] * alb[2] + x2
+        # gravity: force m g on Jr, moment S x g on Jw
+        fg0 = mass * gv[0]
+        fg1 = mass * gv[1]
+        fg2 = mass * gv[2]
+        mg0, mg1, mg2 = _cross(S0, S1, S2, gv[0], gv[1], gv[2])
+        s00, s01, s02 = at[0, 0], at[0, 1], at[0, 2]
         for j in range(nc):
-            acc = 0.0
-            accg = 0.0
-            for cc in range(3):
-                acc += (Jt[j, cc] * at[0, cc] + Jt[j, 3 + cc] * at[1, cc]
-                        + Jt[j, 6 + cc] * at[2, cc] + Jt[j, 9 + cc] * at[3, cc])
-                accg += (gam0 * Jt[j, cc] + gam1 * Jt[j, 3 + cc] + gam2 * Jt[j, 6 + cc]
-                         + gam3 * Jt[j, 9 + cc]) * gv[cc]
-            c[j] += acc
-            g[j] -= accg
+            c[j] += (Jr[j, 0] * s00 + Jr[j, 1] * s01 + Jr[j, 2] * s02
+                     + Jw[j, 0] * t0 + Jw[j, 1] * t1 + Jw[j, 2] * t2)
+            g[j] -= (Jr[j, 0] * fg0 + Jr[j, 1] * fg1 + Jr[j, 2] * fg2
+                     + Jw[j, 0] * mg0 + Jw[j, 1] * mg1 + Jw[j, 2] * mg2)
         for a in range(nm):
-            ca = d.midx[i, a]
-            dd = d.mdir[i, a]
-            e = 1 + dd
+            ca = _midx[i, a]
+            e = 1 + _mdir[i, a]
             c[ca] += R[0, e] * s[2 + a, 0] + R[1, e] * s[2 + a, 1] + R[2, e] * s[2 + a, 2]
-            g[ca] -= G[0, 2 + a] * (R[0, e] * gv[0] + R[1, e] * gv[1] + R[2, e] * gv[2])
-        # gravity potential
-        for cc in range(3):
-            Ug -= gv[cc] * (gam0 * r[cc] + gam1 * R[cc, 0] + gam2 * R[cc, 1] + gam3 * R[cc, 2])
-        # rigid rotary inertia fixed to the base frame
-        if fl[3]:
-            _rotary(R, Jw, w, alb, d.hubI[i], nc, M, c, tmp, tmp2)
+            g[ca] -= _G[i, 0, 2 + a] * (R[0, e] * gv[0] + R[1, e] * gv[1] + R[2, e] * gv[2])
+        # gravity potential U = -g . (m r + S)
+        Ug -= gv[0] * (mass * r[0] + S0) + gv[1] * (mass * r[1] + S1) + gv[2] * (mass * r[2] + S2)
         # ---- tip of the link: position, then slope rotations
-        L = d.length[i]
+        L = _length[i]
         u0 = L
         u1 = 0.0
         u2 = 0.0
         ud1 = 0.0
         ud2 = 0.0
         for a in range(nm):
-            pa = d.psiL[i, a]
-            if d.mdir[i, a] == 0:
-                u1 += pa * q[d.midx[i, a]]
-                ud1 += pa * qd[d.midx[i, a]]
+            pa = _psiL[i, a]
+            if _mdir[i, a] == 0:
+                u1 += pa * q[_midx[i, a]]
+                ud1 += pa * qd[_midx[i, a]]
             else:
-                u2 += pa * q[d.midx[i, a]]
-                ud2 += pa * qd[d.midx[i, a]]
+                u2 += pa * q[_midx[i, a]]
+                ud2 += pa * qd[_midx[i, a]]
         if L != 0.0 or nm > 0:
             Ru0 = R[0, 0] * u0 + R[0, 1] * u1 + R[0, 2] * u2
             Ru1 = R[1, 0] * u0 + R[1, 1] * u1 + R[1, 2] * u2
@@ -427,9 +489,9 @@ def evaluate(d, q, qd, M, c, g, ws):
                 Jr[j, 1] += c1
                 Jr[j, 2] += c2
             for a in range(nm):
-                ca = d.midx[i, a]
-                dd = 1 + d.mdir[i, a]
-                pa = d.psiL[i, a]
+                ca = _midx[i, a]
+                dd = 1 + _mdir[i, a]
+                pa = _psiL[i, a]
                 Jr[ca, 0] += pa * R[0, dd]
                 Jr[ca, 1] += pa * R[1, dd]
                 Jr[ca, 2] += pa * R[2, dd]
@@ -446,61 +508,62 @@ def evaluate(d, q, qd, M, c, g, ws):
             sdot = 0.0
             sign = 1.0 if dd == 0 else -1.0
             for a in range(nm):
-                if d.mdir[i, a] == dd:
-                    cols[ncols] = d.midx[i, a]
-                    wts[ncols] = sign * d.dpsiL[i, a]
+                if _mdir[i, a] == dd:
+                    cols[ncols] = _midx[i, a]
+                    wts[ncols] = sign * _dpsiL[i, a]
                     sang += wts[ncols] * q[cols[ncols]]
                     sdot += wts[ncols] * qd[cols[ncols]]
                     ncols += 1
             if ncols > 0:
-                ws.ev[0] = 0.0
-                ws.ev[1] = 0.0
-                ws.ev[2] = 0.0
-                ws.ev[2 - dd] = 1.0  # in-plane slope about local z, out-of-plane about local y
-                _rotate(R, Jw, w, alb, ws.ev, sang, sdot, cols, wts, ncols, tmp, tmp2)
-        if fl[4]:
-            _rotary(R, Jw, w, alb, d.tipI[i], nc, M, c, tmp, tmp2)
-        if fl[2]:
-            _fixed(R, r, Jw, Jr, w, alb, ab, nc, d.tip_R[i], d.tip_p[i], tmp)
+                ev[0] = 0.0
+                ev[1] = 0.0
+                ev[2] = 0.0
+                ev[2 - dd] = 1.0  # in-plane slope about local z, out-of-plane about local y
+                _rotate(R, Jw, w, alb, ev, sang, sdot, cols, wts, ncols, tmp, tmp2)
+        if _flags[i, 4]:
+            _rotary(R, Jw, w, alb, _tipI[i], nc, M, c, tmp, tmp2)
+        if _flags[i, 2]:
+            _fixed(R, r, Jw, Jr, w, alb, ab, nc, _tip_R[i], _tip_p[i], tmp)
     for j in range(n):
         for ii in range(j):
             M[j, ii] = M[ii, j]
-    ws.out[0] = r[0]
-    ws.out[1] = r[1]
-    ws.out[2] = r[2]
-    ws.out[3] = Ug
+    out[0] = r[0]
+    out[1] = r[1]
+    out[2] = r[2]
+    out[3] = Ug
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
 def _cholesky_solve(M, b, n):
-    """Solve M x = b in place (b ← x) by Cholesky; M is overwritten. Returns False if not SPD."""
+    """Solve M x = b in place (b ← x) by Cholesky; M is overwritten (its diagonal keeps
+    1/L_jj). Returns False if M is not positive definite."""
     for j in range(n):
         s = M[j, j]
         for k in range(j):
             s -= M[j, k] * M[j, k]
         if not s > 0.0:
             return False
-        s = math.sqrt(s)
-        M[j, j] = s
+        inv = 1.0 / math.sqrt(s)
+        M[j, j] = inv
         for i in range(j + 1, n):
             t = M[i, j]
             for k in range(j):
                 t -= M[i, k] * M[j, k]
-            M[i, j] = t / s
+            M[i, j] = t * inv
     for i in range(n):
         t = b[i]
         for k in range(i):
             t -= M[i, k] * b[k]
-        b[i] = t / M[i, i]
+        b[i] = t * M[i, i]
     for i in range(n - 1, -1, -1):
         t = b[i]
         for k in range(i + 1, n):
             t -= M[k, i] * b[k]
-        b[i] = t / M[i, i]
+        b[i] = t * M[i, i]
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def joint_torque(d, qd, u, tau):
     """Actuator torques τ [N m] at the joints (kinematic order positions of θ).
 
@@ -508,35 +571,51 @@ def joint_torque(d, qd, u, tau):
     amplifiers): τ = sat(Kv (u - θ̇), ±τ_max), u in rad/s. Viscous friction is added in
     :func:`accel`.
     """
-    N = d.jidx.shape[0]
+    jidx = d.jidx
+    Kv = d.Kv
+    tmax = d.tau_max
+    servo = d.servo[0] == 1
+    N = jidx.shape[0]
     for i in range(N):
-        ji = d.jidx[i]
-        if d.servo[0] == 1:
-            t = d.Kv[i] * (u[i] - qd[ji])
-            if t > d.tau_max[i]:
-                t = d.tau_max[i]
-            elif t < -d.tau_max[i]:
-                t = -d.tau_max[i]
+        ji = jidx[i]
+        if servo:
+            t = Kv[i] * (u[i] - qd[ji])
+            if t > tmax[i]:
+                t = tmax[i]
+            elif t < -tmax[i]:
+                t = -tmax[i]
             tau[i] = t
         else:
             tau[i] = u[i]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
 def accel(d, q, qd, u, qdd, M, c, g, tau, ws):
     """q̈ of M q̈ + c + g + K q + D q̇ + F_v θ̇ = B τ(u) (kinematic order). False if M not SPD."""
     n = q.shape[0]
     evaluate(d, q, qd, M, c, g, ws)
     joint_torque(d, qd, u, tau)
+    visc = d.visc
+    Kk = d.K
+    Dk = d.D
+    Jm = d.Jm
+    jidx = d.jidx
     for i in range(n):
-        acc = -c[i] - g[i] - d.visc[i] * qd[i]
-        for j in range(n):
-            acc -= d.K[i, j] * q[j] + d.D[i, j] * qd[j]
-        qdd[i] = acc
-        M[i, i] += d.Jm[i]
-    N = d.jidx.shape[0]
-    for i in range(N):
-        qdd[d.jidx[i]] += tau[i]
+        qdd[i] = -c[i] - g[i] - visc[i] * qd[i]
+        M[i, i] += Jm[i]
+    # K and D are block-diagonal per link (its modes only)
+    nm = d.nm
+    midx = d.midx
+    for b in range(nm.shape[0]):
+        for a1 in range(nm[b]):
+            i = midx[b, a1]
+            acc = 0.0
+            for a2 in range(nm[b]):
+                j = midx[b, a2]
+                acc += Kk[i, j] * q[j] + Dk[i, j] * qd[j]
+            qdd[i] -= acc
+    for i in range(jidx.shape[0]):
+        qdd[jidx[i]] += tau[i]
     return _cholesky_solve(M, qdd, n)
 
 
@@ -560,7 +639,7 @@ def make_rk4work(data: KernelData) -> RK4Work:
                    np.zeros(2 * n), np.zeros(n))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _deriv(d, x, u, out, rw, ws):
     n = x.shape[0] // 2
     ok = accel(d, x[:n], x[n:], u, rw.qdd, rw.M, rw.c, rw.g, rw.tau, ws)
@@ -570,7 +649,7 @@ def _deriv(d, x, u, out, rw, ws):
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rk4_hold(d, x, u, dt, nsub, bound, rw, ws):
     """Advance state x = (q, q̇) (kinematic order) in place over dt with u held, by nsub
     classical RK4 steps. Returns 0 on success, or 1 + the index of the first state
@@ -606,7 +685,7 @@ def rk4_hold(d, x, u, dt, nsub, bound, rw, ws):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rk4_run(d, x, U, dt, nsub, bound, X, tips, rw, ws):
     """Integrate over len(U) samples of length dt with U[k] held in sample k.
 
@@ -616,8 +695,10 @@ def rk4_run(d, x, U, dt, nsub, bound, X, tips, rw, ws):
     """
     n = x.shape[0] // 2
     K = U.shape[0]
+    m = x.shape[0]
     for kk in range(K):
-        X[kk, :] = x
+        for i in range(m):
+            X[kk, i] = x[i]
         evaluate(d, x[:n], x[n:], rw.M, rw.c, rw.g, ws)
         tips[kk, 0] = ws.out[0]
         tips[kk, 1] = ws.out[1]
@@ -625,7 +706,8 @@ def rk4_run(d, x, U, dt, nsub, bound, X, tips, rw, ws):
         st = rk4_hold(d, x, U[kk], dt, nsub, bound, rw, ws)
         if st != 0:
             return st, kk
-    X[K, :] = x
+    for i in range(m):
+        X[K, i] = x[i]
     evaluate(d, x[:n], x[n:], rw.M, rw.c, rw.g, ws)
     tips[K, 0] = ws.out[0]
     tips[K, 1] = ws.out[1]
