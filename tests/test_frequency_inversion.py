@@ -114,3 +114,23 @@ def test_multilink_iteration_converges_geometrically():
     assert res.rate < 0.5
     # the output trajectory is the desired one by construction; the rigid start differs
     assert res.torque_change[0] == pytest.approx(1.0)
+
+
+def test_generic_g11_equals_the_lecture_y_delta_form(link3):
+    from flexarm.inversion.frequency import lecture_g11
+    from flexarm.link import clamped_model
+
+    # clamped coordinates (theta_c, delta): torque on the first equation only, B = (1, 0)
+    Mc, Dc, Kc, Bc = clamped_model(link3)
+    ce = link3.phiL / link3.params.length - link3.dphi0  # tip = theta_c + c_e^T delta
+    c = np.concatenate([[1.0], ce])
+    acc = _acc(1.0)
+    fi = frequency_inversion(Mc, Dc, Kc, Bc, c, acc, (0.0, 1.0), n_samples=1024)
+    M, D, K, B = modal_model(link3)
+    fm = frequency_inversion(M, D, K, B, output_row(link3, "tip"), acc, (0.0, 1.0),
+                             n_samples=1024)
+    for k in (1, 7, 40, 200):
+        g = lecture_g11(Mc, Dc, Kc, ce, fi.omega[k])
+        assert fi.r[k] == pytest.approx(1.0 / g, rel=1e-9)
+        assert fm.r[k] == pytest.approx(1.0 / g, rel=1e-7)  # same link, modal coordinates
+    np.testing.assert_allclose(fi.tau, fm.tau, atol=1e-7 * np.max(np.abs(fm.tau)))

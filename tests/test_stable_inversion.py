@@ -40,6 +40,11 @@ def test_worked_example_bounded_initial_state_and_input(alpha):
     assert res.pre > 20.0
     assert np.max(np.abs(res.x0)) < 1e-10
     np.testing.assert_allclose(res.zeros_antistable, [1.0])
+    # Laplace-domain form: no unstable pole in u_d(s) iff N(x(0), s) = 3 alpha/(alpha + 1),
+    # i.e. x2(0) - x1(0) = 0 and 2 x1(0) + x2(0) = -3 alpha/(alpha + 1)
+    x1, x2 = res.x_start
+    assert abs(x2 - x1) < 1e-8
+    assert abs(2 * x1 + x2 + 3 * alpha / (alpha + 1)) < 1e-8
 
 
 def test_worked_example_normal_form():

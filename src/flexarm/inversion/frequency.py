@@ -42,6 +42,7 @@ __all__ = [
     "MultilinkInversionResult",
     "bang_bang_acceleration",
     "frequency_inversion",
+    "lecture_g11",
     "multilink_frequency_inversion",
     "output_transfer",
     "torque_support",
@@ -107,6 +108,33 @@ def output_transfer(M, D, K, B, c) -> control.StateSpace:
     Bs = np.vstack([np.zeros((n, 1)), Mi @ B])
     C = np.concatenate([c, np.zeros(n)])[None, :]
     return control.ss(A, Bs, C, np.zeros((1, 1)))
+
+
+def lecture_g11(M, D, K, c_e, omega: float) -> complex:
+    """``g11(omega)`` from the lecture's non-symmetric ``(y, delta)`` form (torque on theta).
+
+    For ``M = [[m_tt, m_dt^T], [m_dt, m_dd]]``, ``D``, ``K`` acting on ``delta`` only and
+    ``y = theta + c_e^T delta``::
+
+        [[m_tt, m_dt^T - m_tt c_e^T], [m_dt, m_dd - m_dt c_e^T + D/(j w) - K/w^2]]
+            (Y'', D'') = (T, 0)
+
+    and ``g11`` is the (1, 1) entry of the inverse. Equal to :func:`frequency_inversion`'s
+    ``-w^2 c H(w) B`` for ``B = (1, 0)``; kept as the lecture's formula for checking.
+    """
+    M = np.asarray(M, dtype=float)
+    D = np.zeros_like(M) if D is None else np.asarray(D, dtype=float)
+    K = np.asarray(K, dtype=float)
+    ce = np.asarray(c_e, dtype=float).ravel()
+    if omega == 0:
+        raise FlexarmError("lecture_g11 needs omega != 0")
+    mtt, mdt, mdd = M[0, 0], M[1:, 0], M[1:, 1:]
+    G = np.empty(M.shape, dtype=complex)
+    G[0, 0] = mtt
+    G[0, 1:] = mdt - mtt * ce
+    G[1:, 0] = mdt
+    G[1:, 1:] = mdd - np.outer(mdt, ce) + D[1:, 1:] / (1j * omega) - K[1:, 1:] / omega**2
+    return complex(np.linalg.inv(G)[0, 0])
 
 
 def _rigid_limit(M, K, B, c) -> float:

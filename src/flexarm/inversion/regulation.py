@@ -257,12 +257,11 @@ def solve_regulator_equations(sys, exo: Exosystem, rtol: float = 1e-9) -> Regula
     bot = np.hstack([np.kron(Is, C), np.zeros((p * s, m * s))])
     L = np.vstack([top, bot])
     rhs = np.concatenate([np.zeros(n * s), -Q.reshape(-1, order="F")])
-    scale = max(1.0, np.linalg.norm(L, np.inf))
+    # least squares: also covers non-square plants and consistent singular cases (then
+    # the minimum-norm solution); solvability is judged on the residual
     sol, *_ = np.linalg.lstsq(L, rhs, rcond=None)
     res_vec = L @ sol - rhs
     rel = np.linalg.norm(res_vec, np.inf) / max(1.0, np.linalg.norm(rhs, np.inf))
-    sv = np.linalg.svd(L, compute_uv=False)
-    singular = sv.size < L.shape[1] or sv[-1] <= 1e-12 * scale
     if rel > rtol or not np.all(np.isfinite(sol)):
         zeros = _transmission_zeros(A, B, C)
         lam = np.linalg.eigvals(S)
@@ -283,9 +282,6 @@ def solve_regulator_equations(sys, exo: Exosystem, rtol: float = 1e-9) -> Regula
         )
     Pi = sol[: n * s].reshape((n, s), order="F")
     Gamma = sol[n * s :].reshape((m, s), order="F")
-    if singular and p == m:
-        # consistent but not unique: keep the minimum-norm solution, say so in the residual
-        pass
     residual = max(
         np.max(np.abs(Pi @ S - A @ Pi - B @ Gamma), initial=0.0),
         np.max(np.abs(C @ Pi + Q), initial=0.0),

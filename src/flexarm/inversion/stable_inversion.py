@@ -596,10 +596,8 @@ def causal_inversion(sys, t: np.ndarray, yd, x0: np.ndarray | None = None):
     Dinv = np.linalg.inv(nf.Delta)
     Acl = A - B @ Dinv @ nf.Ar
     Bcl = B @ Dinv
-    # v' is not available: use the output chain's forcing through xi in normal form instead.
-    # In normal-form coordinates the closed loop is xi' = chain(xi, v) and eta' = ... ; the
-    # exact integration of x with the forcing v (known only pointwise) uses its finite
-    # differences for the Hermite slopes (second order) -- sufficient to show divergence.
+    # the forcing y_d^(r) is known only at the samples: its slope for the cubic-Hermite
+    # stepping comes from finite differences (second order, enough to show divergence)
     dv = np.gradient(v, h, axis=1)
     X = _propagate(Acl, Bcl, v, dv, h, np.asarray(x0, dtype=float))
     U = Dinv @ (v - nf.Ar @ X)
