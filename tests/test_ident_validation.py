@@ -61,6 +61,25 @@ def test_multisine_schroeder_crest_factor_and_band():
     assert crest < 2.0  # Schroeder phases: crest factor well below random phases' ~3-4
 
 
+def test_multisine_periods_and_excitation():
+    from flexarm.ident.subspace import hankel_lq
+
+    t, u = multisine(40.0, 0.01, 3, amplitude=0.1, f_min=0.05, period=10.0, seed=2)
+    assert np.allclose(u[:1000], u[1000:2000])
+    # whole periods: the input block Hankel matrix is well conditioned at horizon 20
+    L = hankel_lq(u[:3000] - u[:3000].mean(0), u[:3000, :1], 20, algorithm="householder")
+    s = np.linalg.svd(L[:120], compute_uv=False)
+    assert s[0] / s[-1] < 10
+    # a band ending far below Nyquist is weakly exciting: identify warns
+    from flexarm.ident import identify, make_iodata
+
+    _, ub = multisine(60.0, 0.01, 3, amplitude=0.1, f_min=0.05, f_max=25.0, seed=2)
+    yb = np.cumsum(ub, axis=0) * 0.01
+    with pytest.warns(UserWarning, match="weak excitation"):
+        m = identify(make_iodata(ub, yb, dt=0.01), order=3, horizon=10)
+    assert m.input_condition > 1e6
+
+
 def test_excitation_errors():
     with pytest.raises(FlexarmError, match="Nyquist"):
         multisine(10.0, 0.01, 3, f_max=80.0)

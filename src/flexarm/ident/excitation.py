@@ -35,9 +35,20 @@ def _setup(duration, dt, n_channels, amplitude, operating_point):
 
 
 def multisine(duration: float, dt: float, n_channels: int = 3, amplitude=0.05,
-              f_min: float = 0.1, f_max: float = 10.0, operating_point=None,
-              seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+              f_min: float = 0.1, f_max: float | None = None, operating_point=None,
+              seed: int = 0, period: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Periodic multisine with Schroeder phases, peak ``amplitude`` [rad] per channel.
+
+    ``period`` [s] (default ``duration``) sets the frequency grid ``1/period``; the record
+    repeats it. A Schroeder multisine sweeps its band once per period like a chirp, so
+    identify on whole periods (e.g. ``period = duration / 4`` and hold out one period):
+    a fraction of a period covers only part of the band.
+
+    ``f_max`` defaults to the last harmonic below the Nyquist frequency: subspace
+    identification needs the input to be persistently exciting over the whole horizon, and
+    a band ending below Nyquist leaves the input block Hankel matrix nearly singular for
+    long horizons (Szegő: a fraction of its eigenvalues ~ the empty fraction of the band
+    tends to zero), so ``identify`` warns or refuses.
 
     The harmonics of ``1/duration`` in ``[f_min, f_max]`` [Hz] are dealt to the channels in
     turn (zippered), so the channels share no frequency. Phases
@@ -45,15 +56,17 @@ def multisine(duration: float, dt: float, n_channels: int = 3, amplitude=0.05,
     per channel.
     """
     N, dt, m, amp, op = _setup(duration, dt, n_channels, amplitude, operating_point)
-    T = N * dt
+    T = N * dt if period is None else int(round(require_positive("period", period) / dt)) * dt
+    if T < 2 * dt:
+        raise FlexarmError(f"period {period} s is shorter than two samples of {dt} s")
     f_min = require_positive("f_min", f_min)
-    f_max = require_positive("f_max", f_max)
+    f_max = 0.5 / dt - 1.0 / T if f_max is None else require_positive("f_max", f_max)
     if f_max <= f_min or f_max >= 0.5 / dt:
         raise FlexarmError(f"need f_min < f_max < Nyquist {0.5 / dt} Hz, got {f_min}, {f_max}")
     harmonics = np.arange(int(np.ceil(f_min * T)), int(np.floor(f_max * T)) + 1)
     harmonics = harmonics[harmonics > 0]
     if harmonics.size < m:
-        raise FlexarmError(f"duration {T} s too short for {m} channels in [{f_min}, {f_max}] Hz")
+        raise FlexarmError(f"period {T} s too short for {m} channels in [{f_min}, {f_max}] Hz")
     rng = np.random.default_rng(seed)
     t = np.arange(N) * dt
     u = np.empty((N, m))

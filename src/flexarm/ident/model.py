@@ -32,6 +32,8 @@ class IdentifiedModel:
     order : int, n
     horizon : int, number of block rows i of the Hankel matrices
     noise_cov : (p, p) array, innovation covariance
+    input_condition : float, condition number of the input block Hankel matrix (excitation
+        diagnostic: ~1 for white inputs, large for band-limited ones)
     """
 
     A: np.ndarray
@@ -45,6 +47,7 @@ class IdentifiedModel:
     order: int
     horizon: int = 0
     noise_cov: np.ndarray = field(default=None)  # type: ignore[assignment]
+    input_condition: float = float("nan")
     input_names: tuple[str, ...] = ()
     output_names: tuple[str, ...] = ()
     u_offset: np.ndarray = field(default=None)  # type: ignore[assignment]
@@ -145,6 +148,7 @@ def save_model(path: str | os.PathLike[str], model: IdentifiedModel) -> Path:
             tmp, A=model.A, B=model.B, C=model.C, D=model.D, K=model.K, dt=model.dt,
             singular_values=model.singular_values, method=np.array(model.method),
             order=model.order, horizon=model.horizon, noise_cov=model.noise_cov,
+            input_condition=model.input_condition,
             input_names=np.array(model.input_names, dtype=str),
             output_names=np.array(model.output_names, dtype=str),
             u_offset=model.u_offset, y_offset=model.y_offset,
@@ -163,6 +167,8 @@ def load_model(path: str | os.PathLike[str]) -> IdentifiedModel:
                 A=z["A"], B=z["B"], C=z["C"], D=z["D"], K=z["K"], dt=float(z["dt"]),
                 singular_values=z["singular_values"], method=str(z["method"]),
                 order=int(z["order"]), horizon=int(z["horizon"]), noise_cov=z["noise_cov"],
+                input_condition=float(z["input_condition"]) if "input_condition" in z.files
+                else float("nan"),
                 input_names=tuple(str(s) for s in z["input_names"]),
                 output_names=tuple(str(s) for s in z["output_names"]),
                 u_offset=z["u_offset"], y_offset=z["y_offset"],

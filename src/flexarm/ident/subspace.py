@@ -40,6 +40,8 @@ Identification*, CUP 2007, ch. 9 (PO-MOESP, B/D estimation).
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import scipy.linalg
 from numpy.lib.stride_tricks import sliding_window_view
@@ -50,6 +52,8 @@ from flexarm.ident.model import IdentifiedModel
 
 METHODS = ("n4sid", "moesp", "cva")
 DEFAULT_HORIZON = 10
+#: condition number of the input block Hankel matrix above which identify() warns
+WEAK_EXCITATION_COND = 1e6
 _RANK_RTOL = 1e-10
 
 
@@ -231,7 +235,8 @@ def identify(
     ------
     FlexarmError
         Unknown method, bad order or horizon, too few samples for the horizon, inputs not
-        persistently exciting.
+        persistently exciting (input Hankel condition number >= 1e9; a ``UserWarning``
+        from 1e6: weak excitation, e.g. an input band-limited well below Nyquist).
     """
     method = str(method).lower()
     if method not in METHODS:
@@ -268,11 +273,19 @@ def identify(
     Yp, Yf = L[rows.y(0, i)], L[rows.y(i, 2 * i)]
     Uall = L[rows.u(0, 2 * i)]
     su = np.linalg.svd(Uall, compute_uv=False)
-    if su[-1] <= 1e-9 * su[0]:
+    input_cond = float(su[0] / max(su[-1], 1e-300))
+    if input_cond >= 1e9:
         raise FlexarmError(
             f"no excitation: the input is not persistently exciting of order {2 * i} "
-            f"(condition number {su[0] / max(su[-1], 1e-300):.3g}); use a richer input or "
-            "a smaller horizon"
+            f"(condition number {input_cond:.3g}); use a richer input (e.g. a band up to "
+            "near the Nyquist frequency) or a smaller horizon"
+        )
+    if input_cond >= WEAK_EXCITATION_COND:
+        warnings.warn(
+            f"weak excitation: the input Hankel matrix has condition number {input_cond:.3g} "
+            f"(horizon {i}); a band-limited input leaves directions unexcited and the model "
+            "is reliable only in the excited band",
+            stacklevel=2,
         )
     Wp = np.vstack([Up, Yp])
     O = _oblique(Yf, Uf, Wp)
@@ -321,7 +334,8 @@ def identify(
 
     return IdentifiedModel(
         A=A, B=B, C=C, D=D, K=K, dt=data.dt, singular_values=s, method=method, order=n,
-        horizon=i, noise_cov=noise_cov, input_names=data.input_names,
+        horizon=i, noise_cov=noise_cov, input_condition=input_cond,
+        input_names=data.input_names,
         output_names=data.output_names, u_offset=data.u_offset, y_offset=data.y_offset,
     )
 

@@ -258,34 +258,47 @@ def silverman_inverse(sys, require_minimum_phase: bool = False,
     return inv
 
 
-def invariant_zeros(sys, n_zeros: int | None = None, big: float = 1e5) -> np.ndarray:
+def _pencil_eigs(A, B, C, D) -> np.ndarray:
+    n = A.shape[0]
+    M = np.block([[A, B], [C, D]])
+    N = np.zeros_like(M)
+    N[:n, :n] = np.eye(n)
+    alpha, beta = scipy.linalg.eig(M, N, right=False, homogeneous_eigvals=True)
+    ok = np.abs(beta) > 0
+    return alpha[ok] / beta[ok]
+
+
+def invariant_zeros(sys, n_zeros: int | None = None, big: float = 1e5,
+                    rtol: float = 1e-6) -> np.ndarray:
     """Invariant zeros of a square system: finite generalized eigenvalues of the
     Rosenbrock pencil ``[[A, B], [C, D]] - s [[I, 0], [0, 0]]`` (:func:`scipy.linalg.eig`).
 
     Independent of the Silverman construction; used to cross-check ``SilvermanInverse.zeros``.
     The infinite eigenvalues of a pencil with relative degree r > 1 are ill conditioned and
-    come out as large finite numbers (~ eps^(-1/r)); they are discarded by keeping the
-    ``n_zeros`` eigenvalues of smallest modulus, or (default) those with
-    ``|s| < big * ||[[A, B], [C, D]]||_1``.
+    come out as large finite numbers (~ eps^(-1/r)). With ``n_zeros`` the ``n_zeros``
+    eigenvalues of smallest modulus are kept. Otherwise a value is kept only if it is
+    reproduced (within ``rtol`` relative) by the pencil of the same system in other
+    coordinates (fixed random orthogonal state, input and output transformations, which leave
+    the zeros invariant but move the spurious values) and ``|s| < big * ||[[A, B], [C, D]]||``.
     """
     A, B, C, D, _ = _abcd(sys)
     n, m = B.shape
     p = C.shape[0]
     if p != m:
         raise FlexarmError(f"invariant zeros need a square system: {p} outputs, {m} inputs")
-    M = np.block([[A, B], [C, D]])
-    N = np.zeros_like(M)
-    N[:n, :n] = np.eye(n)
-    w = scipy.linalg.eig(M, N, right=False, homogeneous_eigvals=True)
-    alpha, beta = w
-    scale = max(np.linalg.norm(M, 1), 1e-300)
-    ok = np.abs(beta) > 0
-    lam = alpha[ok] / beta[ok]
+    lam = _pencil_eigs(A, B, C, D)
     if n_zeros is not None:
-        lam = lam[np.argsort(np.abs(lam))][: int(n_zeros)]
-    else:
-        lam = lam[np.abs(lam) < big * scale]
-    return np.sort_complex(lam)
+        return np.sort_complex(lam[np.argsort(np.abs(lam))][: int(n_zeros)])
+    scale = max(np.linalg.norm(np.block([[A, B], [C, D]]), 1), 1e-300)
+    lam = lam[np.abs(lam) < big * scale]
+    rng = np.random.default_rng(12345)
+    Q = scipy.linalg.qr(rng.standard_normal((n, n)))[0]
+    Tu = scipy.linalg.qr(rng.standard_normal((m, m)))[0]
+    Ty = scipy.linalg.qr(rng.standard_normal((p, p)))[0]
+    other = _pencil_eigs(Q.T @ A @ Q, Q.T @ B @ Tu, Ty @ C @ Q, Ty @ D @ Tu)
+    keep = [z for z in lam
+            if other.size and np.min(np.abs(other - z)) <= rtol * max(1.0, abs(z), 1e-3 * scale)]
+    return np.sort_complex(np.array(keep, dtype=complex))
 
 
 def _mirror(z: complex, dt: float) -> complex:
