@@ -6,7 +6,8 @@ For each link the assumed-mode shape functions are the clamped-mass eigenfunctio
 everything downstream and its rotary inertia about the tip (downstream joints locked,
 arm straight). The modal integrals ``G_kl = ∫ρ b_k b_l dx`` with the point masses of the
 hub (x = 0), counterweight (x = -d) and payload (x = ℓ), the stiffness
-``K = EI ∫ψ_a''ψ_b'' dx`` and modal damping ``D_aa = 2 ζ_a sqrt(K_aa G_aa)`` are computed
+``K = EI ∫ψ_a''ψ_b'' dx`` and modal damping ``D_aa = 2 ζ_a ω_a`` (ω_a the clamped-mass
+frequency, unit modal mass with the carried load) are computed
 once here by Gauss-Legendre quadrature; nothing is integrated at run time.
 """
 
@@ -255,10 +256,13 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
             idx = midx[i, off : off + na]
             Kk[np.ix_(idx, idx)] = Kp
             off += na
+        # modal damping on the clamped-mass modes (unit modal mass including the carried
+        # tip load): D_aa = 2 zeta_a omega_a
+        omegas = np.concatenate([m.omega for m, _ in modes]) if modes else np.zeros(0)
         for a in range(a_in + a_out):
             za = zeta[min(a if a < a_in else a - a_in, zeta.size - 1)]
             k = midx[i, a]
-            Dk[k, k] = 2.0 * za * math.sqrt(Kk[k, k] * Gi[2 + a, 2 + a])
+            Dk[k, k] = 2.0 * za * omegas[a]
         links[li] = LinkInfo(i, L, props, mi, mo, links[li].public_in, links[li].public_out)
         li += 1
     eye = np.eye(3)

@@ -119,7 +119,7 @@ class ArmModel:
 
     @cached_property
     def damping(self) -> np.ndarray:
-        """D (M, M): modal damping 2 ζ_a sqrt(K_aa m_aa), acting on δ̇."""
+        """D (M, M): modal damping 2 ζ_a ω_a on the clamped-mass modes, acting on δ̇."""
         return self.built.D_pub.copy()
 
     @cached_property

@@ -220,7 +220,18 @@ class RobotDescription(_Strict):
     gravity: Vec3 | bool = (0.0, 0.0, -9.81)
     planar: Planar | None = None
     actuator: Literal["torque", "servo"] = "torque"
+    home: list[Finite] | None = None
     joints: Annotated[list[Joint], Field(min_length=1, max_length=12)]
+
+    @model_validator(mode="after")
+    def _home(self) -> RobotDescription:
+        if self.home is not None and len(self.home) != len(self.joints):
+            raise ValueError(
+                f"home must list one angle per joint ({len(self.joints)}), got {len(self.home)}"
+            )
+        if self.home is None:
+            object.__setattr__(self, "home", [0.0] * len(self.joints))
+        return self
 
     @property
     def gravity_vector(self) -> np.ndarray:

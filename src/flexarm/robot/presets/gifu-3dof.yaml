@@ -5,6 +5,8 @@ name: gifu-3dof
 description: 2-link 3-DOF spatial flexible manipulator (paper seed, sections 2-3)
 gravity: [0.0, 0.0, -9.81]
 actuator: servo
+# rest pose: rigid tip at the paper's circle centre (0, 0.8, 0.5) m, eq. 3.13 (theta3 = +acos)
+home: [1.5707963267948966, -0.036780310, 1.189571350]
 joints:
   - name: joint1            # twist about the vertical axis
     dh: {alpha: 1.5707963267948966, d: 0.0}
@@ -18,7 +20,7 @@ joints:
     link:
       length: 0.569
       material: SUS304
-      section: {shape: rectangle, height: 0.030, width: 0.012}
+      section: {shape: rectangle, height: 0.020, width: 0.0065}   # 20 x 6.5 mm flat bar
       modes: {in_plane: 2, out_of_plane: 2}
       damping: 0.01
   - name: joint3            # elbow elevation
@@ -29,7 +31,7 @@ joints:
     link:
       length: 0.57
       material: A2017
-      section: {shape: rectangle, height: 0.020, width: 0.008}
+      section: {shape: rectangle, height: 0.016, width: 0.011}    # 16 x 11 mm bar
       modes: {in_plane: 2, out_of_plane: 2}
       damping: 0.01
-      payload: {mass: 0.5, inertia: [0.0001, 0.0001, 0.0001]}
+      payload: {mass: 0.6, inertia: [0.0001, 0.0001, 0.0001]}   # the tip weight

@@ -1,0 +1,237 @@
+"""The nonlinear multi-link arm as a simulated plant (implements :class:`flexarm.sim.plant.Plant`).
+
+Integrates M(q) q̈ + c + g + [0; Dδ̇ + Kδ] + F_v θ̇ = B τ(u) (lecture seed, "Planar robots
+with multiple flexible links: dynamic model", here spatial) with the actuator of the
+model (torque or the paper's speed-control servo), the input held over each call of
+:meth:`ArmSimulator.advance` (zero-order hold, paper section 2: dSPACE D/A outputs).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from flexarm.dynamics import kernels as kn
+from flexarm.dynamics.model import ArmModel, load_model
+from flexarm.errors import FlexarmError, require_finite_array, require_positive
+from flexarm.sim.errors import SimulationDiverged
+from flexarm.sim.integrators import Dopri5State, dopri5_hold, scipy_hold
+from flexarm.sim.log import SimulationLog
+
+INTEGRATORS = ("rk4", "dopri5", "DOP853", "Radau", "RK45", "LSODA", "BDF")
+
+
+class ArmSimulator:
+    """Simulated flexible arm (a :class:`flexarm.sim.plant.Plant`).
+
+    Parameters
+    ----------
+    model : ArmModel or robot spec (preset name / YAML path)
+    actuator : {"torque", "servo"} or None
+        Overrides the description's actuator when ``model`` is a spec.
+    integrator : str
+        ``"rk4"`` (fixed step, compiled), ``"dopri5"`` (adaptive, compiled) or a
+        ``scipy.integrate.solve_ivp`` method name (``"DOP853"``, ``"Radau"``, ...).
+    max_step : float
+        RK4 sub-step bound [s] (default 1 ms: 1 kHz integration).
+    rtol, atol : float
+        Tolerances of the adaptive integrators.
+    bound : float
+        Blow-up bound on any state coordinate (|x_i| > bound counts as divergence).
+    record : bool
+        Keep a log of every :meth:`advance` (time, state, input) for :meth:`log`.
+    home : array_like or None
+        Joint angles [rad] of the default rest state (static equilibrium under gravity);
+        None: the description's ``home`` pose.
+    """
+
+    def __init__(self, model: ArmModel | str = "gifu-3dof", actuator: str | None = None,
+                 integrator: str = "rk4", max_step: float = 1e-3, rtol: float = 1e-9,
+                 atol: float = 1e-12, bound: float = 1e6, record: bool = False,
+                 home=None) -> None:
+        self.model = model if isinstance(model, ArmModel) else load_model(model, actuator)
+        if integrator not in INTEGRATORS:
+            raise FlexarmError(f"integrator must be one of {', '.join(INTEGRATORS)}, "
+                               f"got {integrator!r}")
+        self.integrator = integrator
+        self.max_step = require_positive("max_step", max_step)
+        self.rtol = require_positive("rtol", rtol)
+        self.atol = require_positive("atol", atol)
+        self.bound = require_positive("bound", bound)
+        self.record = bool(record)
+        m = self.model
+        self.n_inputs = m.n_joints
+        self.home = (np.asarray(m.description.home, float) if home is None
+                     else require_finite_array("home", home))
+        self._data = m.data
+        self._rw = kn.make_rk4work(m.data)
+        self._ws = kn.make_workspace(m.data)
+        self._dp = Dopri5State(m.data)
+        self._n = m.nq
+        self._x = np.zeros(2 * m.nq)
+        self.t = 0.0
+        self._rows: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self._rest: np.ndarray | None = None
+        self.reset()
+
+    # ---------------------------------------------------------------- state
+    def rest_state(self) -> np.ndarray:
+        """Default rest state (public order): static equilibrium at ``home``, at rest."""
+        if self._rest is None:
+            q = self.model.equilibrium(self.home)
+            self._rest = np.concatenate([q, np.zeros(self._n)])
+        return self._rest.copy()
+
+    def reset(self, x0=None, t0: float = 0.0) -> None:
+        """Set the state ``x0 = (q, q̇)`` (public order, 2 nq) or the rest state at ``t0``."""
+        x = self.rest_state() if x0 is None else require_finite_array("x0", x0)
+        if x.shape != (2 * self._n,):
+            raise FlexarmError(f"x0 must have 2*nq = {2 * self._n} entries (q then qd), "
+                               f"got {x.shape}")
+        n = self._n
+        self._x = np.concatenate([self.model.to_kinematic(x[:n]), self.model.to_kinematic(x[n:])])
+        self.t = float(t0)
+        self._dp.h = min(1e-4, self.max_step)
+        self._rows = []
+
+    @property
+    def state(self) -> np.ndarray:
+        """Current state (q, q̇) in public order."""
+        n = self._n
+        return np.concatenate([self.model.to_public(self._x[:n]),
+                               self.model.to_public(self._x[n:])])
+
+    def coordinate_name(self, k: int) -> str:
+        """Name of kinematic-order state index ``k`` (e.g. ``"theta2"``, ``"delta3_dot"``)."""
+        n, N = self._n, self.model.n_joints
+        vel = k >= n
+        kk = k - n if vel else k
+        p = int(np.flatnonzero(self.model.perm == kk)[0])
+        if p < N:
+            name = f"theta{p + 1}"
+        else:
+            name = f"delta{p - N + 1} ({self.model.built.mode_labels[p - N]})"
+        return name + ("_dot" if vel else "")
+
+    # ---------------------------------------------------------------- Plant protocol
+    def advance(self, u, dt: float) -> None:
+        """Integrate over ``dt`` [s] with ``u`` (N,) held (torques [N m] or, with the
+        servo, velocity commands [rad/s]). Raises :class:`SimulationDiverged`."""
+        u = np.ascontiguousarray(u, dtype=float).reshape(-1)
+        if u.shape != (self.n_inputs,):
+            raise FlexarmError(f"u must have {self.n_inputs} entries, got {u.shape}")
+        if not np.all(np.isfinite(u)):
+            raise FlexarmError("u contains NaN or infinite values")
+        dt = float(dt)
+        if not dt > 0:
+            raise FlexarmError(f"dt must be positive, got {dt}")
+        if self.record:
+            self._rows.append((self.t, self.state, u.copy()))
+        x = self._x
+        if self.integrator == "rk4":
+            nsub = max(1, math.ceil(dt / self.max_step - 1e-9))
+            st = int(kn.rk4_hold(self._data, x, u, dt, nsub, self.bound, self._rw, self._ws))
+            if st:
+                t_bad = self.t + (self._rw.xs[0] + 1) * dt / nsub
+                self._diverged(st - 1, t_bad)
+        else:
+            x_old = x.copy()
+            if self.integrator == "dopri5":
+                st = dopri5_hold(self._data, x, u, dt, self._dp, self.rtol, self.atol,
+                                 self.bound)
+                bad = st - 2 if st >= 2 else 0
+            else:
+                st = scipy_hold(self._data, x, u, dt, self.integrator, self.rtol, self.atol,
+                                self.bound)
+                bad = st - 1 if st else 0
+            if st:
+                self._x = x_old
+                self._diverged(bad, self.t + dt)
+        self.t += dt
+
+    def _diverged(self, k: int, t_bad: float) -> None:
+        name = self.coordinate_name(k)
+        log = self.log() if self.record else None
+        raise SimulationDiverged(
+            f"simulation diverged at t = {t_bad:.6g} s in {name} (NaN, |x| > {self.bound:g} or "
+            f"mass matrix not positive definite); state kept at t = {self.t:.6g} s",
+            time=t_bad, coordinate=name, log=log)
+
+    def outputs(self) -> dict[str, np.ndarray]:
+        """Signals now: q (N) [rad], qd (N) [rad/s], delta (M), tip (3) [m], strain
+        (n_links, 3) [-], x (2 nq) public-order state."""
+        x = self.state
+        m = self.model
+        n, N = self._n, m.n_joints
+        q = x[:n]
+        return {"q": q[:N].copy(), "qd": x[n : n + N].copy(), "delta": q[N:].copy(),
+                "tip": m.tip_position(q), "strain": m.root_strains(q), "x": x}
+
+    # ---------------------------------------------------------------- batch runs
+    def log(self) -> SimulationLog:
+        """The recorded :meth:`advance` history (plus the current state) as a log."""
+        rows = list(self._rows)
+        last_u = rows[-1][2] if rows else np.zeros(self.n_inputs)
+        rows.append((self.t, self.state, last_u))
+        return self._make_log(np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
+                              np.array([r[2] for r in rows]))
+
+    def _make_log(self, t, X, U) -> SimulationLog:
+        m = self.model
+        n = self._n
+        q = X[:, :n]
+        tips = np.array([m.tip_position(qi) for qi in q]) if len(q) else np.zeros((0, 3))
+        strain = (q[:, m.n_joints :] @ m.strain_matrix.T).reshape(len(q), m.n_links, 3)
+        return SimulationLog(t=t, q=q, qd=X[:, n:], tip=tips, strain=strain, u=U,
+                             n_joints=m.n_joints, meta={"robot": m.description.name,
+                                                        "actuator": m.actuator,
+                                                        "integrator": self.integrator})
+
+    def run(self, U, dt: float) -> SimulationLog:
+        """Apply the input sequence ``U`` (K, N), ``U[k]`` held over [k dt, (k+1) dt), from
+        the current state; returns the log at the K+1 sample instants.
+
+        The RK4 path runs entirely compiled. On divergence raises
+        :class:`SimulationDiverged` whose ``log`` holds the samples up to the failure.
+        """
+        U = require_finite_array("U", U)
+        if U.ndim != 2 or U.shape[1] != self.n_inputs:
+            raise FlexarmError(f"U must have shape (K, {self.n_inputs}), got {U.shape}")
+        dt = require_positive("dt", dt)
+        K = U.shape[0]
+        t0 = self.t
+        if self.integrator != "rk4":
+            Xs = [self.state]
+            try:
+                for k in range(K):
+                    self.advance(U[k], dt)
+                    Xs.append(self.state)
+            except SimulationDiverged as exc:
+                kk = len(Xs)
+                exc.log = self._make_log(t0 + dt * np.arange(kk), np.array(Xs),
+                                         U[:kk] if kk <= K else U)
+                raise
+            return self._make_log(t0 + dt * np.arange(K + 1), np.array(Xs),
+                                  np.vstack([U, U[-1:]]) if K else np.zeros((1, self.n_inputs)))
+        nsub = max(1, math.ceil(dt / self.max_step - 1e-9))
+        Xk = np.zeros((K + 1, 2 * self._n))
+        tips = np.zeros((K + 1, 3))
+        U = np.ascontiguousarray(U)
+        st, kk = kn.rk4_run(self._data, self._x, U, dt, nsub, self.bound, Xk, tips, self._rw,
+                            self._ws)
+        n = self._n
+        P = self.model.perm
+        Xp = np.hstack([Xk[:, :n][:, P], Xk[:, n:][:, P]])
+        if st:
+            t_bad = t0 + kk * dt + (self._rw.xs[0] + 1) * dt / nsub
+            self.t = t0 + kk * dt
+            log = self._make_log(t0 + dt * np.arange(kk + 1), Xp[: kk + 1], U[: kk + 1])
+            name = self.coordinate_name(int(st) - 1)
+            raise SimulationDiverged(
+                f"simulation diverged at t = {t_bad:.6g} s in {name} (NaN, |x| > "
+                f"{self.bound:g} or mass matrix not positive definite); log kept up to "
+                f"t = {self.t:.6g} s", time=t_bad, coordinate=name, log=log)
+        self.t = t0 + K * dt
+        return self._make_log(t0 + dt * np.arange(K + 1), Xp,
+                              np.vstack([U, U[-1:]]) if K else np.zeros((1, self.n_inputs)))
