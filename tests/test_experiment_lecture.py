@@ -18,7 +18,8 @@ KEYS = {
                      "residual_designed_max", "theta_final_error_rad", "residual_5mode_model",
                      "fast_T_s", "fast_residual_unmodelled", "fast_residual_designed_max",
                      "peak_torque_polynomial", "peak_torque_bang_bang",
-                     "bang_bang_residual_max"},
+                     "bang_bang_residual_max", "mismatch_J0", "pd_gains",
+                     "mismatch_tip_error_ff", "mismatch_tip_error_pd"},
     "bang_bang_frequency": {"T_s", "support_start_s", "support_end_s", "support_length_s",
                             "support_threshold", "period_s", "peak_torque"},
     "two_link_flat": {"T_s", "polynomial_degree", "forearm_mode_hz", "peak_torque",
@@ -62,6 +63,6 @@ def test_figures_and_findings(result):
     assert len(result.figures) == 7
     for path in result.figures.values():
         assert path.exists() and path.stat().st_size > 1000
-    assert len(result.findings) == 9
+    assert len(result.findings) == 10
     assert all(f.source.startswith("lecture") for f in result.findings)
     assert result.all_match, [f.claim for f in result.findings if not f.match]

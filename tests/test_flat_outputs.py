@@ -177,3 +177,15 @@ def test_forearm_rest_to_rest_on_the_nonlinear_model(forearm_plan):
 def test_forearm_damped_is_refused():
     with pytest.raises(FlexarmError, match="undamped"):
         plan_forearm_rest_to_rest(ForearmArm(zeta=0.01))
+
+
+def test_clamped_pd_corrects_a_model_mismatch(m3):
+    plan = plan_rest_to_rest(m3, 0.0, np.pi / 2, 2.0, extra_smoothness=2)
+    nominal = simulate_rest_to_rest(m3, plan, kp=20.0, kd=2.0)
+    assert np.all(nominal.residual < 1e-6) and nominal.tip_error < 1e-6  # PD idle on plan
+    heavy = link_modes(LinkParameters(length=1.0, rho=0.5, EI=1.0, J0=0.02), n=5)
+    ff = simulate_rest_to_rest(heavy, plan, t_after=2.0)
+    pd = simulate_rest_to_rest(heavy, plan, t_after=2.0, kp=20.0, kd=2.0)
+    assert ff.theta_error > 0.05  # feedforward alone misses by about 0.15 rad
+    assert pd.theta_error < 0.1 * ff.theta_error
+    assert pd.tip_error < 0.2 * ff.tip_error

@@ -251,6 +251,12 @@ def run(
     fast5 = simulate_rest_to_rest(m5, fast, h=hr)
     bb = plan_rest_to_rest(m3, 0.0, np.pi / 2, 2.0, profile="bang-bang")
     chkbb = simulate_rest_to_rest(m3, bb, h=hr)
+    # robustness: feedforward alone vs. with PD on the clamped-joint reference, on a link
+    # whose hub is ten times heavier than designed for (J about 10 % larger)
+    mism = link_modes(LinkParameters(length=1.0, rho=0.5, EI=1.0, J0=0.02), n=5)
+    kp, kd = 20.0, 2.0
+    ff = simulate_rest_to_rest(mism, plan, h=hr, t_after=2.0)
+    pdr = simulate_rest_to_rest(mism, plan, h=hr, t_after=2.0, kp=kp, kd=kd)
     tt = np.linspace(0.0, 2.0, 2001)
     metrics["rest_to_rest"] = {
         "T_s": 2.0,
@@ -267,6 +273,10 @@ def run(
         "peak_torque_polynomial": float(np.max(np.abs(plan.tau(tt)))),
         "peak_torque_bang_bang": float(np.max(np.abs(bb.tau(tt)))),
         "bang_bang_residual_max": float(np.max(chkbb.residual)),
+        "mismatch_J0": 0.02,
+        "pd_gains": [kp, kd],
+        "mismatch_tip_error_ff": ff.tip_error,
+        "mismatch_tip_error_pd": pdr.tip_error,
     }
     rr = metrics["rest_to_rest"]
     findings.append(Finding(
@@ -277,6 +287,13 @@ def run(
         f"{np.max(fast5.residual[3:]):.1e}",
         rr["residual_designed_max"] < 1e-6 and rr["theta_final_error_rad"] < 1e-6,
         f"{SRC}, 'Rest-to-rest motion — numerical results'",
+    ))
+    findings.append(Finding(
+        "feedforward made more robust by a PD action on the clamped-joint reference",
+        f"hub 10x heavier than designed: tip error after T {ff.tip_error:.2e} rad "
+        f"(feedforward) vs {pdr.tip_error:.2e} rad (with PD {kp:g}, {kd:g})",
+        pdr.tip_error < 0.2 * ff.tip_error,
+        f"{SRC}, 'Rest-to-rest motion — remarks'",
     ))
 
     # 5. bang-bang by FFT inversion ----------------------------------------------------

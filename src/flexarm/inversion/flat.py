@@ -393,7 +393,7 @@ def plan_rest_to_rest(
 
 @dataclass(frozen=True)
 class RestToRestCheck:
-    """Open-loop response of a linear link model to a plan's torque.
+    """Response of a linear link model to a plan's torque (open loop or with clamped PD).
 
     Attributes
     ----------
@@ -402,12 +402,15 @@ class RestToRestCheck:
     x : (2 n + 2, K) array
         State ``(theta, delta, theta', delta')`` of the simulated model.
     theta_error : float
-        ``|theta(T) - theta_f|`` [rad] (constant afterwards up to the drift ``theta'(T)``).
+        ``|theta(T) - theta_f|`` [rad].
     theta_rate : float
         ``|theta'(T)|`` [rad/s].
     residual : (n,) array
-        Amplitude of the free oscillation of each mode after ``T``,
-        ``sqrt(delta_i(T)^2 + (delta_i'(T)/omega_i)^2)`` (undamped) [modal units].
+        Residual vibration of each mode after ``T`` [modal units]: open loop (undamped),
+        the free-oscillation amplitude ``sqrt(delta_i(T)^2 + (delta_i'(T)/omega_i)^2)``;
+        with feedback, ``max |delta_i(t)|`` over ``[T, T + t_after]``.
+    tip_error : float
+        ``max |theta_t(t) - theta_f|`` over ``[T, T + t_after]`` [rad] (tip angle).
     """
 
     t: np.ndarray
@@ -415,62 +418,93 @@ class RestToRestCheck:
     theta_error: float
     theta_rate: float
     residual: np.ndarray
+    tip_error: float = 0.0
 
 
 def simulate_rest_to_rest(
-    modes, plan: RestToRestPlan, h: float = 5e-4, t_after: float = 1.0
+    modes, plan: RestToRestPlan, h: float = 5e-4, t_after: float = 1.0,
+    kp: float = 0.0, kd: float = 0.0,
 ) -> RestToRestCheck:
-    """Apply ``plan.tau`` to the linear model of ``modes`` (any number of modes) from rest.
+    """Apply the plan to the linear model of ``modes`` (any number of modes) from rest.
 
-    The motion interval is integrated exactly for a cubic-Hermite torque (the torque and
-    its rate are known in closed form, error O(h^4)); after ``T`` the torque is zero and the
-    free response is the matrix exponential, so the torque's jumps at ``0`` and ``T`` are
-    handled exactly.
+    Open loop (``kp = kd = 0``) the torque is ``plan.tau``; otherwise the clamped-joint PD
+    of :class:`ClampedJointPD` closes the loop on the model's clamped angle
+    ``theta_c = theta + sum phi_i'(0) delta_i`` (all its modes). The motion interval is
+    integrated exactly for a cubic-Hermite input (the torque, the references and their
+    rates are known in closed form, error O(h^4)), piece by piece of the profile with
+    one-sided end values, so the torque's jumps at ``0``, ``T`` and the breakpoints are
+    handled exactly; after ``T`` the input is constant.
+
+    Parameters
+    ----------
+    modes : flexarm.link.LinkModes
+        The simulated link (it may have more modes, or other parameters, than the plan).
+    plan : RestToRestPlan
+    h : float
+        Step [s].
+    t_after : float
+        Time simulated after ``T`` [s].
+    kp, kd : float
+        Clamped-joint PD gains [N m/rad], [N m s/rad].
     """
-    import scipy.linalg as sla
+    import control
 
     from flexarm.inversion.stable_inversion import simulate_exact
-    from flexarm.link import state_space
+    from flexarm.link import output_row, state_space
 
     h = require_positive("h", h)
-    sys = state_space(modes, ("clamped",))
-    A = np.asarray(sys.A)
+    sys = state_space(modes, ("clamped", "tip"))
+    A, B = np.asarray(sys.A), np.asarray(sys.B)
     n = modes.n
-    x0 = np.zeros(2 * n + 2)
+    nq = n + 1
+    cc = output_row(modes, "clamped")
+    ctip = output_row(modes, "tip")
+    Kc = np.concatenate([kp * cc, kd * cc])[None, :]
+    Acl = A - B @ Kc
+    sim = control.ss(Acl, B, np.eye(2 * nq), np.zeros((2 * nq, 1)))
+    kp, kd = float(kp), float(kd)
+
+    def u_eff(te):
+        u = plan.tau(te)
+        du = plan.tau_rate(te)
+        if kp or kd:
+            u = u + kp * plan.clamped(te) + kd * plan.clamped(te, 1)
+            du = du + kp * plan.clamped(te, 1) + kd * plan.clamped(te, 2)
+        return u, du
+
+    x0 = np.zeros(2 * nq)
     x0[0] = float(plan.y(0.0))
-    # integrate piece by piece of the profile with one-sided end values: the torque and
-    # its rate may jump at the breakpoints (and do at 0 and T)
     bps = np.unique(np.clip(np.asarray(plan.profile.x, dtype=float), 0.0, plan.T))
     ts, xs = [np.array([0.0])], [x0[:, None]]
     cur = x0
+    eps = 1e-12 * plan.T
     for a, b in zip(bps[:-1], bps[1:]):
         N = max(2, int(np.ceil((b - a) / h)))
         tk = np.linspace(a, b, N + 1)
-        eps = 1e-12 * plan.T
         te = tk.copy()
         te[0], te[-1] = a + eps, b - eps
-        Xk, _ = simulate_exact(sys, tk, plan.tau(te)[None], cur, plan.tau_rate(te)[None])
+        u, du = u_eff(te)
+        Xk, _ = simulate_exact(sim, tk, u[None], cur, du[None])
         ts.append(tk[1:])
         xs.append(Xk[:, 1:])
         cur = Xk[:, -1]
     t1 = np.concatenate(ts)
     X1 = np.hstack(xs)
-    hh = h
-    n2 = max(1, int(np.ceil(t_after / hh)))
-    Ph = sla.expm(A * hh)
-    X2 = np.zeros((A.shape[0], n2))
-    cur = X1[:, -1]
-    for j in range(n2):
-        cur = Ph @ cur
-        X2[:, j] = cur
-    t2 = plan.T + hh * np.arange(1, n2 + 1)
     xT = X1[:, -1]
-    nq = n + 1
-    res = np.sqrt(xT[1:nq] ** 2 + (xT[nq + 1 :] / modes.omega) ** 2)
+    n2 = max(1, int(np.ceil(t_after / h)))
+    t2 = plan.T + h * np.arange(0, n2 + 1)
+    uf = kp * float(plan.y(plan.T))
+    X2, _ = simulate_exact(sim, t2, np.full((1, t2.size), uf), xT, np.zeros((1, t2.size)))
+    X2 = X2[:, 1:]
+    yf = float(plan.y(plan.T))
+    if kp or kd:
+        res = np.max(np.abs(X2[1:nq]), axis=1)
+    else:
+        res = np.sqrt(xT[1:nq] ** 2 + (xT[nq + 1 :] / modes.omega) ** 2)
     return RestToRestCheck(
-        t=np.concatenate([t1, t2]), x=np.hstack([X1, X2]),
-        theta_error=float(abs(xT[0] - plan.y(plan.T))), theta_rate=float(abs(xT[nq])),
-        residual=res,
+        t=np.concatenate([t1, t2[1:]]), x=np.hstack([X1, X2]),
+        theta_error=float(abs(xT[0] - yf)), theta_rate=float(abs(xT[nq])),
+        residual=res, tip_error=float(np.max(np.abs(ctip @ X2[:nq] - yf))),
     )
 
 
