@@ -160,7 +160,7 @@ _THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 def main(argv: list[str] | None = None) -> dict:
     """Run the identification benchmark, print the table, return the numbers as a dict."""
-    argv = list(sys.argv[1:] if argv is None else argv)
+    argv = [] if argv is None else list(argv)
     if "OPENBLAS_NUM_THREADS" not in os.environ:
         env = dict(os.environ, **{v: "1" for v in _THREAD_VARS})
         root = Path(__file__).resolve().parent.parent
@@ -209,4 +209,4 @@ def _main(argv: list[str]) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from flexarm.errors import FlexarmError
 from flexarm.ident import IdentifiedModel, identify, load_model, make_iodata, select_order
@@ -183,3 +185,12 @@ def test_memory_is_bounded_by_the_chunk():
     tracemalloc.stop()
     # a Q factor would take N * k * 8 = 192 MB (k = 120), the data 9.6 MB; chunks ~ 4 MB
     assert peak < 20e6, peak
+
+
+@settings(max_examples=8, derandomize=True, deadline=None, database=None)
+@given(seed=st.integers(100, 100_000), method=st.sampled_from(["n4sid", "moesp", "cva"]))
+def test_poles_within_one_percent_over_many_systems(seed, method):
+    sys = random_discrete_system(n=10, m=3, p=3, seed=seed)
+    _, u, y = simulate_record(sys, N=10_000, snr_db=40.0, seed=seed)
+    model = identify(make_iodata(u, y, dt=sys.dt), order=10, method=method)
+    assert pole_errors(np.linalg.eigvals(sys.A), model.poles).max() < 0.01

@@ -163,3 +163,20 @@ def test_minimum_phase_model_is_returned_unchanged():
     g = system_with_zeros([1, 1], [-1.0, -2.0], seed=1)
     mp = closest_minimum_phase(g)
     assert np.array_equal(mp.B, g.B) and np.array_equal(mp.C, g.C)
+
+
+def test_invariant_zeros_drop_the_spurious_infinite_eigenvalues():
+    zeros = np.array([-1.0, -2 + 3j, -2 - 3j, -0.5])
+    g = system_with_zeros([1, 2, 3], zeros, seed=1)
+    iz = invariant_zeros(g)  # no count given: cross-checked in other coordinates
+    assert set_distance(iz, zeros) < 1e-6
+
+
+def test_identified_model_is_accepted():
+    from flexarm.ident import IdentifiedModel
+
+    g = system_with_zeros([1, 1], [0.5, -0.3], seed=2, dt=0.01)
+    m = IdentifiedModel(A=g.A, B=g.B, C=g.C, D=g.D, K=np.zeros((4, 2)), dt=0.01,
+                        singular_values=np.ones(4), method="cva", order=4)
+    inv = silverman_inverse(m)
+    assert inv.dt == 0.01 and set_distance(inv.zeros, [0.5, -0.3]) < 1e-8

@@ -105,6 +105,7 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, object]:
         "inputs": list(model.input_names),
         "outputs": list(model.output_names),
         "fit_on": "validation" if args.validate is not None else "estimation",
+        "input_condition": model.input_condition,
         "n_samples": data.n_samples,
     }
     return result, model, cmp, data

@@ -67,7 +67,11 @@ _RTOL = 1e-10
 
 
 def _abcd(sys) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-    """(A, B, C, D, dt) of a ``control.StateSpace``/``TransferFunction`` or a tuple."""
+    """(A, B, C, D, dt) of a ``control.StateSpace``/``TransferFunction``, an object with
+    ``to_statespace()`` (e.g. :class:`flexarm.ident.IdentifiedModel`) or a tuple."""
+    if not isinstance(sys, (control.StateSpace, control.TransferFunction, tuple, list)) \
+            and hasattr(sys, "to_statespace"):
+        sys = sys.to_statespace()
     if isinstance(sys, control.TransferFunction):
         sys = control.ss(sys)
     if isinstance(sys, control.StateSpace):
