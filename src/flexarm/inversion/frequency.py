@@ -387,7 +387,8 @@ def multilink_frequency_inversion(
     model
         Multi-link model with the ``flexarm.dynamics`` interface: ``n_joints``,
         ``n_modes``, ``mass_matrix(q)``, ``bias_forces(q, qd)``, ``gravity_forces(q)``,
-        ``stiffness``, ``damping``; ``q = (theta, delta)``.
+        ``stiffness``, ``damping`` (and ``joint_viscous`` if it has one);
+        ``q = (theta, delta)``.
     C_e : (N, M) array
         Output weights (e.g. ``phi_ij(l_i)/l_i`` for tip angles).
     y, yd, ydd : callables
@@ -420,6 +421,8 @@ def multilink_frequency_inversion(
     Df = np.zeros((nq, nq))
     Kf[Nj:, Nj:] = np.asarray(model.stiffness, dtype=float)
     Df[Nj:, Nj:] = np.asarray(model.damping, dtype=float)
+    if hasattr(model, "joint_viscous"):  # flexarm.dynamics.ArmModel: F_v theta'
+        Df[:Nj, :Nj] = np.diag(np.asarray(model.joint_viscous, dtype=float).ravel())
     t0, tf = (float(v) for v in t_span)
     if period is None:
         period = (tf - t0) + 3.0
@@ -461,7 +464,8 @@ def multilink_frequency_inversion(
         DDw = np.zeros((Mm, w.size), dtype=complex)
         for k, wk in enumerate(w):
             if wk == 0.0:
-                Tw[:, k] = -Fw[:Nj, k]
+                # mean of the joint equations: T(0) = F_v mean(theta') - F_theta(0)
+                Tw[:, k] = Df[:Nj, :Nj] @ Yd.sum(axis=1) - Fw[:Nj, k]
                 continue
             Z = M0 + Df / (1j * wk) - Kf / wk**2
             L = np.hstack([Z @ Ed, -S])
