@@ -83,6 +83,8 @@ def test_truncation_controls(link3):
                             (0.0, 1.0), omega0="error")
     with pytest.raises(FlexarmError, match="shorter"):
         frequency_inversion(M, D, K, B, c, acc, (0.0, 1.0), period=0.5)
+    padded = frequency_inversion(M, D, K, B, c, acc, (0.0, 1.0), padding=0.4, n_samples=4096)
+    assert padded.period == pytest.approx(1.8)
     assert output_transfer(M, D, K, B, c).nstates == 8
     assert torque_support(np.arange(3.0), np.zeros(3)) == (0.0, 0.0)
 

@@ -197,6 +197,7 @@ def frequency_inversion(
     period: float | None = None,
     n_samples: int = 8192,
     omega0: str = "limit",
+    padding: float | None = None,
     cutoff: float | None = None,
     tail: float = 1e-12,
 ) -> FrequencyInversionResult:
@@ -217,8 +218,11 @@ def frequency_inversion(
     t_span : (t0, tf)
         Motion interval [s].
     period : float, optional
-        Embedding period [s]; default the motion plus ``ln(1/tail)/min|Re z|`` on each
-        side, ``z`` the zeros of ``c (s^2 M + s D + K)^-1 B`` (poles of ``r``).
+        Embedding period [s]; default the motion plus ``padding`` on each side.
+    padding : float, optional
+        Zero padding on each side of the motion [s] when ``period`` is not given; default
+        ``ln(1/tail)/min|Re z|``, ``z`` the zeros of ``c (s^2 M + s D + K)^-1 B`` (the poles
+        of ``r``), so the non-causal tails have decayed to ``tail`` at the period's ends.
     n_samples : int
         FFT length (time samples per period; ``n_samples // 2 + 1`` frequency samples).
     omega0 : {"limit", "zero", "error"}
@@ -245,7 +249,10 @@ def frequency_inversion(
         raise FlexarmError(f"omega0 must be 'limit', 'zero' or 'error', got {omega0!r}")
     n = M.shape[0]
     if period is None:
-        period = (tf - t0) + 2.0 * _tail_length(M, D, K, B, c, tail)
+        pad = _tail_length(M, D, K, B, c, tail) if padding is None else float(padding)
+        if not pad >= 0:
+            raise FlexarmError(f"padding must be >= 0 s, got {padding!r}")
+        period = (tf - t0) + 2.0 * pad
     period = require_positive("period", period)
     if period < tf - t0:
         raise FlexarmError(f"period {period} s is shorter than the motion {tf - t0} s")
