@@ -437,7 +437,9 @@ def stable_inversion(
         Strictly proper SISO or square MIMO system, continuous time.
     t : (K,) array
         Uniform time grid of the desired motion [s]. Before ``t[0]`` and after ``t[-1]``
-        the output is taken at rest at its end values (all derivatives zero).
+        the output is taken at rest at its end values (all derivatives zero); the output is
+        reproduced exactly when the given derivatives vanish at both ends (rest-to-rest),
+        or, for relative degree one, whenever ``y_d`` is continuous there.
     yd : (r + 1, K) array, or list of such arrays (one per output)
         Desired output and its derivatives up to the relative degree, row ``k`` being
         ``y_d^(k)`` (see :func:`polynomial_trajectory`, :func:`rest_to_rest_trajectory`,
@@ -497,8 +499,16 @@ def stable_inversion(
     npre = int(np.ceil(pre / h - 1e-9))
     npost = int(np.ceil(post / h - 1e-9))
 
-    # rest values outside the motion
-    g0, gf = g[:, 0], g[:, -1]
+    # rest values outside the motion: xi at rest = (y(t0), 0, ..., 0) per output
+    rho = nf.n_xi
+    xi_rest0 = np.zeros(rho)
+    xi_restf = np.zeros(rho)
+    pos = 0
+    for ri in nf.r:
+        xi_rest0[pos] = xi[pos, 0]
+        xi_restf[pos] = xi[pos, -1]
+        pos += ri
+    g0, gf = nf.A_eta_xi @ xi_rest0, nf.A_eta_xi @ xi_restf
     ns, nu = As.shape[0], Au.shape[0]
     s_eq0 = -np.linalg.solve(As, Ws @ g0) if ns else np.zeros(0)
     s_eqf = -np.linalg.solve(As, Ws @ gf) if ns else np.zeros(0)
@@ -541,14 +551,6 @@ def stable_inversion(
     S_all = np.hstack([S_pre, S_m, S_post])
     A_all = np.hstack([A_pre, A_m, A_post])
     eta = Vs @ S_all + Vu @ A_all if k else np.zeros((0, S_all.shape[1]))
-    rho = nf.n_xi
-    xi_rest0 = np.zeros(rho)
-    xi_restf = np.zeros(rho)
-    pos = 0
-    for ri in nf.r:
-        xi_rest0[pos] = xi[pos, 0]
-        xi_restf[pos] = xi[pos, -1]
-        pos += ri
     xi_all = np.hstack(
         [
             np.repeat(xi_rest0[:, None], npre, axis=1),
