@@ -63,6 +63,7 @@ def test_inverse_times_model_is_identity_continuous(seed, rel, nz):
     # independent check: generalized eigenvalues of the Rosenbrock pencil
     iz = invariant_zeros(g, n_zeros=nz)
     assert set_distance(iz, inv.zeros) < 1e-6
+    assert nz == 0 or inv.zero_mismatch < 1e-6
 
 
 @FAST

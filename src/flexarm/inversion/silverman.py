@@ -147,6 +147,8 @@ class SilvermanInverse:
     zeros : (n - sum r,) complex array, eigenvalues of the zero dynamics = transmission
         zeros of the model = poles of the inverse other than the sum r at the origin.
     unstable_zeros : the zeros with Re > 0 (|z| > 1 discrete): poles of an unstable inverse.
+    pencil_zeros : the same zeros computed independently from the Rosenbrock pencil
+        (:func:`invariant_zeros`); ``zero_mismatch`` is the largest distance between the two.
     """
 
     A: np.ndarray
@@ -160,6 +162,19 @@ class SilvermanInverse:
     dt: float
     zeros: np.ndarray
     unstable_zeros: np.ndarray
+    pencil_zeros: np.ndarray = None  # type: ignore[assignment]
+
+    @property
+    def zero_mismatch(self) -> float:
+        """Largest distance between ``zeros`` and ``pencil_zeros`` (nan if not computed)."""
+        if self.pencil_zeros is None or self.pencil_zeros.size != self.zeros.size:
+            return float("nan")
+        a, b = list(self.zeros), list(self.pencil_zeros)
+        worst = 0.0
+        for z in a:
+            k = int(np.argmin([abs(w - z) for w in b]))
+            worst = max(worst, abs(b.pop(k) - z))
+        return worst
 
     @property
     def minimum_phase(self) -> bool:
@@ -190,6 +205,7 @@ class SilvermanInverse:
             "zeros": [[float(z.real), float(z.imag)] for z in self.zeros],
             "unstable_zeros": [[float(z.real), float(z.imag)] for z in self.unstable_zeros],
             "minimum_phase": self.minimum_phase,
+            "zero_mismatch_vs_pencil": self.zero_mismatch,
         }
 
 
@@ -251,8 +267,10 @@ def silverman_inverse(sys, require_minimum_phase: bool = False,
         zeros = np.zeros(0, dtype=complex)
     zeros = np.sort_complex(zeros.astype(complex))
     unstable = zeros[_is_unstable(zeros, dt)]
+    pencil = invariant_zeros((A, B, C, D, dt), n_zeros=zeros.size) if zeros.size else zeros
     inv = SilvermanInverse(A=Ahat, B=Bhat, C=Chat, D=Dinv, relative_degree=r, decoupling=Delta,
-                           E=E, T_xi=T_xi, dt=dt, zeros=zeros, unstable_zeros=unstable)
+                           E=E, T_xi=T_xi, dt=dt, zeros=zeros, unstable_zeros=unstable,
+                           pencil_zeros=pencil)
     if require_minimum_phase and unstable.size:
         raise FlexarmError(
             "the model is non-minimum-phase: unstable inverse pole(s) "
