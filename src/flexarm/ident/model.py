@@ -72,9 +72,11 @@ class IdentifiedModel:
 
     @property
     def poles(self) -> np.ndarray:
-        """Discrete poles, eigenvalues of A, sorted by angle then modulus."""
+        """Discrete poles, eigenvalues of A, sorted by frequency |angle| (conjugates
+        together, negative imaginary part first), then modulus."""
         ev = np.linalg.eigvals(self.A)
-        return ev[np.lexsort((np.abs(ev), np.abs(np.angle(ev)), np.angle(ev)))]
+        return ev[np.lexsort((np.abs(ev), np.round(np.angle(ev), 12),
+                              np.round(np.abs(np.angle(ev)), 12)))]
 
     def to_statespace(self) -> control.StateSpace:
         """The deterministic part (A, B, C, D) as a discrete ``control.StateSpace`` with dt."""
