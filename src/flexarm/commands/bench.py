@@ -1,0 +1,36 @@
+"""``flexarm bench``: speed of the compiled multi-link dynamics on this machine."""
+
+from __future__ import annotations
+
+import argparse
+
+from flexarm.commands._common import add_json, add_robot, print_json
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "bench",
+        help="realtime factor and cost of one dynamics evaluation",
+        description="Simulated seconds per wall-clock second for 10 s of motion at 1 kHz RK4 "
+        "integration on one core, and the cost of one forward-dynamics evaluation [µs].",
+    )
+    add_robot(p)
+    p.add_argument("--seconds", type=float, default=10.0, help="simulated time (default 10 s)")
+    add_json(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from flexarm.dynamics import load_model
+    from flexarm.dynamics.bench import eval_us, realtime_factor
+    from flexarm.errors import require_positive
+
+    model = load_model(args.robot)
+    rt = realtime_factor(model, seconds=require_positive("--seconds", args.seconds))
+    result = {"realtime_factor": rt["realtime_factor"], "eval_us": eval_us(model)}
+    if args.json:
+        print_json(result)
+    else:
+        print(f"{args.robot} (nq = {model.nq}): {result['realtime_factor']:.0f}x real time "
+              f"(RK4, 1 kHz), {result['eval_us']:.2f} us per dynamics evaluation")
+    return 0

@@ -1,0 +1,98 @@
+"""``flexarm modes``: frequencies and damping of the arm linearised at a pose."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from flexarm.commands._common import add_json, add_robot, print_json
+from flexarm.errors import FlexarmError
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "modes",
+        help="linearised frequencies, damping and static sag of the multi-link arm",
+        description="Linearise the multi-link flexible arm about its static equilibrium under "
+        "gravity at a pose and print its natural frequencies [Hz], damping ratios and the "
+        "static tip deflection (lecture seed, multi-link dynamics; paper seed, section 3: "
+        "resonances near 3 and 7 Hz). Default pose: the paper's circle centre for gifu-3dof, "
+        "the description's home pose otherwise.",
+    )
+    add_robot(p)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--pose", default=None, help="joint angles q1,q2,... [rad]")
+    g.add_argument("--tip", default=None,
+                   help="rigid tip target x,y,z [m] (paper's IK, eq. 3.13; 3-joint arms)")
+    p.add_argument("--deg", action="store_true", help="--pose is in degrees")
+    p.add_argument("--joints", choices=("held", "free"), default="held",
+                   help="joints held by their servos (default) or torque-free")
+    add_json(p)
+    p.set_defaults(func=run)
+
+
+def _floats(text: str, name: str, n: int | None) -> np.ndarray:
+    try:
+        vals = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise FlexarmError(f"{name} must be comma-separated numbers, got {text!r}") from None
+    if n is not None and vals.size != n:
+        raise FlexarmError(f"{name} must have {n} values, got {vals.size}")
+    if not np.all(np.isfinite(vals)):
+        raise FlexarmError(f"{name} must be finite")
+    return vals
+
+
+def pose_of(model, pose: str | None, tip: str | None, deg: bool = False) -> np.ndarray:
+    """Joint angles [rad] from --pose / --tip / the default pose of ``model``."""
+    from flexarm.dynamics import circle_centre_pose, tip_pose
+
+    if pose is not None:
+        th = _floats(pose, "--pose", model.n_joints)
+        return np.deg2rad(th) if deg else th
+    if tip is not None:
+        if model.n_joints != 3:
+            raise FlexarmError("--tip needs a 3-joint arm like gifu-3dof; use --pose")
+        return tip_pose(_floats(tip, "--tip", 3))
+    if model.description.name == "gifu-3dof":
+        return circle_centre_pose()
+    return np.asarray(model.description.home, dtype=float)
+
+
+def compute(args: argparse.Namespace) -> dict:
+    """The result object of the ``--json`` contract."""
+    from flexarm.dynamics import load_model, static_tip_deflection
+
+    model = load_model(args.robot)
+    theta = pose_of(model, args.pose, args.tip, args.deg)
+    res = model.modal_analysis(theta, joints=args.joints)
+    return {
+        "frequencies_hz": [float(f) for f in res.frequencies_hz],
+        "damping": [float(z) for z in res.damping],
+        "static_tip_deflection_m": static_tip_deflection(model, theta),
+        "pose_rad": [float(t) for t in theta],
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    result = compute(args)
+    if args.json:
+        print_json(result)
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"{args.robot}: linearised modes (joints {args.joints})")
+    table.add_column("#", justify="right")
+    table.add_column("frequency [Hz]", justify="right")
+    table.add_column("damping [-]", justify="right")
+    for k, (f, z) in enumerate(zip(result["frequencies_hz"], result["damping"]), 1):
+        table.add_row(str(k), f"{f:.4g}", f"{z:.4g}")
+    con = Console()
+    con.print(table)
+    pose = ", ".join(f"{t:.4f}" for t in result["pose_rad"])
+    con.print(f"pose (rad): {pose}")
+    sag_mm = 1000 * result["static_tip_deflection_m"]
+    con.print(f"static tip deflection under gravity: {sag_mm:.3f} mm")
+    return 0

@@ -1,0 +1,135 @@
+"""Speed measurements of the compiled dynamics (used by ``flexarm bench`` and benchmarks/).
+
+- :func:`realtime_factor` — simulated seconds per wall-clock second of a fixed-step RK4 run
+  at 1 kHz integration (10 sub-steps per 10 ms held sample) on one core.
+- :func:`eval_us` — cost of one forward-dynamics evaluation q̈(q, q̇, u) [µs] (M, c, g,
+  actuator, Cholesky solve), called from compiled code.
+- :func:`throughput` — independent runs spread over worker processes (cores).
+
+Timings are wall-clock minima over repeats (the least disturbed run).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+from numba import njit
+
+from flexarm.dynamics import kernels as kn
+from flexarm.dynamics.model import ArmModel, load_model
+
+
+def _profile(model: ArmModel, K: int, dt: float, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    t = np.arange(K) * dt
+    N = model.n_joints
+    amp = 0.3 * (1 + rng.random(N))
+    fr = 0.2 + 0.5 * rng.random(N)
+    return (amp[None, :] * np.sin(2 * np.pi * fr[None, :] * t[:, None])).copy()
+
+
+def _start(model: ArmModel) -> np.ndarray:
+    q = model.equilibrium(np.asarray(model.description.home, float))
+    return np.concatenate([model.to_kinematic(q), np.zeros(model.nq)])
+
+
+def realtime_factor(model: ArmModel | None = None, seconds: float = 10.0, rate_hz: float = 1000.0,
+                    sample_s: float = 0.01, repeats: int = 3) -> dict:
+    """Simulated s per wall s of ``seconds`` of motion at ``rate_hz`` RK4 integration.
+
+    Returns {"realtime_factor", "wall_s", "steps", "nq"}.
+    """
+    model = model or load_model("gifu-3dof")
+    K = int(round(seconds / sample_s))
+    nsub = max(1, int(round(sample_s * rate_hz)))
+    U = _profile(model, K, sample_s)
+    X = np.zeros((K + 1, 2 * model.nq))
+    tips = np.zeros((K + 1, 3))
+    rw = kn.make_rk4work(model.data)
+    ws = kn.make_workspace(model.data)
+    x0 = _start(model)
+    kn.rk4_run(model.data, x0.copy(), U[:2], sample_s, nsub, 1e6, X, tips, rw, ws)  # compile
+    best = np.inf
+    for _ in range(repeats):
+        x = x0.copy()
+        t0 = time.perf_counter()
+        st, _k = kn.rk4_run(model.data, x, U, sample_s, nsub, 1e6, X, tips, rw, ws)
+        best = min(best, time.perf_counter() - t0)
+        if st:
+            raise RuntimeError("benchmark run diverged")
+    return {"realtime_factor": seconds / best, "wall_s": best, "steps": K * nsub,
+            "nq": model.nq}
+
+
+@njit(cache=True)
+def _eval_loop(d, q, qd, u, rw, ws, n):
+    acc = 0.0
+    for _ in range(n):
+        kn.accel(d, q, qd, u, rw.qdd, rw.M, rw.c, rw.g, rw.tau, ws)
+        acc += rw.qdd[0]
+    return acc
+
+
+def eval_us(model: ArmModel | None = None, n: int = 20000, repeats: int = 5) -> float:
+    """Cost of one q̈ evaluation [µs] (minimum over ``repeats`` batches of ``n``)."""
+    model = model or load_model("gifu-3dof")
+    x = _start(model)
+    nq = model.nq
+    q, qd = x[:nq].copy(), np.full(nq, 0.1)
+    u = np.zeros(model.n_joints)
+    rw = kn.make_rk4work(model.data)
+    ws = kn.make_workspace(model.data)
+    _eval_loop(model.data, q, qd, u, rw, ws, 10)
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _eval_loop(model.data, q, qd, u, rw, ws, n)
+        best = min(best, time.perf_counter() - t0)
+    return best / n * 1e6
+
+
+_MODELS: dict[str, ArmModel] = {}
+
+
+def _one_run(args) -> float:
+    robot, seconds, seed = args
+    if robot not in _MODELS:
+        _MODELS[robot] = load_model(robot)
+    model = _MODELS[robot]
+    K = int(round(seconds / 0.01))
+    U = _profile(model, K, 0.01, seed)
+    X = np.zeros((K + 1, 2 * model.nq))
+    tips = np.zeros((K + 1, 3))
+    rw = kn.make_rk4work(model.data)
+    ws = kn.make_workspace(model.data)
+    st, _ = kn.rk4_run(model.data, _start(model), U, 0.01, 10, 1e6, X, tips, rw, ws)
+    return float(tips[-1, 2]) if not st else float("nan")
+
+
+def throughput(robot: str = "gifu-3dof", runs: int = 8, seconds: float = 10.0,
+               workers: int | None = None) -> dict:
+    """Independent runs over ``workers`` processes (default: all cores, at most 2 here).
+
+    Returns {"workers", "runs", "wall_s", "runs_per_s", "aggregate_realtime_factor",
+    "single_core_runs_per_s"} — the last measured serially in this process, side by side.
+    """
+    import multiprocessing as mp
+
+    workers = workers or min(2, os.cpu_count() or 1)
+    jobs = [(robot, seconds, s) for s in range(runs)]
+    _one_run(jobs[0])  # compile / load cache in this process
+    t0 = time.perf_counter()
+    for j in jobs[: max(1, runs // workers)]:
+        _one_run(j)
+    serial = (time.perf_counter() - t0) / max(1, runs // workers)
+    ctx = mp.get_context("fork")
+    with ctx.Pool(workers) as pool:
+        pool.map(_one_run, jobs[:workers])  # warm the workers
+        t0 = time.perf_counter()
+        pool.map(_one_run, jobs)
+        wall = time.perf_counter() - t0
+    return {"workers": workers, "runs": runs, "wall_s": wall, "runs_per_s": runs / wall,
+            "aggregate_realtime_factor": runs * seconds / wall,
+            "single_core_runs_per_s": 1.0 / serial}
