@@ -233,6 +233,15 @@ class RobotDescription(_Strict):
             object.__setattr__(self, "home", [0.0] * len(self.joints))
         return self
 
+    @field_validator("gravity", mode="before")
+    @classmethod
+    def _gravity(cls, v: Any) -> Any:
+        if isinstance(v, bool):
+            return v
+        if not isinstance(v, (list, tuple)) or len(v) != 3:
+            raise ValueError("must be a vector [gx, gy, gz] in m/s^2, or true / false")
+        return v
+
     @property
     def gravity_vector(self) -> np.ndarray:
         """Gravity acceleration in the base frame [m/s^2]."""
@@ -298,7 +307,7 @@ def _format_loc(loc: tuple[Any, ...]) -> str:
             continue
         else:
             out += ("." if out else "") + str(part)
-    return out or "(top level)"
+    return out
 
 
 def _first_error(exc: ValidationError) -> str:
@@ -312,7 +321,7 @@ def _first_error(exc: ValidationError) -> str:
     if err.get("type") not in ("missing", "model_type") and not isinstance(inp, (dict, list)):
         got = f" (got {inp!r})"
     more = f" [and {len(errs) - 1} more problem(s)]" if len(errs) > 1 else ""
-    return f"{loc}: {msg}{got}{more}"
+    return f"{loc}: {msg}{got}{more}" if loc else f"{msg}{more}"
 
 
 def parse_robot(data: Any, source: str = "robot description") -> RobotDescription:

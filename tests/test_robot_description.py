@@ -1,0 +1,121 @@
+"""Robot description files: presets, schema, one clear message per bad field."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from flexarm.errors import FlexarmError
+from flexarm.robot import PRESETS, load_robot, parse_robot, section_properties
+
+
+@pytest.fixture(scope="module")
+def gifu_dict():
+    return load_robot("gifu-3dof").model_dump()
+
+
+def test_presets_load():
+    for name in PRESETS:
+        d = load_robot(name)
+        assert d.name == name
+        assert len(d.home) == d.n_joints
+
+
+def test_gifu_geometry_is_the_papers():
+    d = load_robot("gifu-3dof")
+    assert d.n_joints == 3
+    assert d.joints[0].link is None and d.joints[0].dh.alpha == pytest.approx(np.pi / 2)
+    assert d.joints[1].link.length == 0.569 and d.joints[2].link.length == 0.57
+    assert d.joints[1].link.material == "SUS304" and d.joints[2].link.material == "A2017"
+    assert d.joints[1].counterweight is not None and d.joints[2].counterweight is not None
+    assert d.joints[2].link.payload.mass > 0
+    assert np.allclose(d.gravity_vector, [0, 0, -9.81])
+
+
+def test_rectangle_section_properties():
+    d = load_robot("gifu-3dof")
+    p = section_properties(d.joints[1].link)
+    h, b = 0.020, 0.0065
+    assert p["rhoA"] == pytest.approx(7930 * h * b)
+    assert p["EI_in"] == pytest.approx(193e9 * b * h**3 / 12)
+    assert p["EI_out"] == pytest.approx(193e9 * h * b**3 / 12)
+    assert p["EI_in"] > p["EI_out"]
+
+
+def test_planar_gravity_switch():
+    d = load_robot("planar-2link").model_dump()
+    d["planar"] = {"gravity": False}
+    assert not np.any(parse_robot(d).gravity_vector)
+
+
+def _mod(base, path, value):
+    d = copy.deepcopy(base)
+    cur = d
+    for p in path[:-1]:
+        cur = cur[p]
+    if value is KeyError:
+        del cur[path[-1]]
+    else:
+        cur[path[-1]] = value
+    return d
+
+
+BAD = [
+    (("joints",), KeyError, "joints: Field required"),
+    (("joints", 1, "link", "length"), -0.5, "joints[1].link.length: Input should be greater than 0"),
+    (("joints", 1, "link", "material"), "unobtainium", "joints[1].link.material: unknown material"),
+    (("joints", 1, "link", "section"), {"shape": "hexagon"}, "joints[1].link.section: Input tag"),
+    (("joints", 1, "link", "section", "height"), 0.0, "joints[1].link.section.height"),
+    (("joints", 1, "link", "modes", "in_plane"), -1, "joints[1].link.modes.in_plane"),
+    (("joints", 1, "link", "modes", "torsion"), 1, "joints[1].link.modes.torsion"),
+    (("joints", 1, "link", "damping"), 1.5, "joints[1].link.damping: modal damping ratios"),
+    (("joints", 0, "frame"), {"xyz": [0, 0, 0]}, "joints[0]: give exactly one of dh or frame"),
+    (("joints", 1, "dh", "a"), 0.3, "joints[1]: dh.a (0.3) must equal link.length"),
+    (("joints", 2, "link", "payload", "mass"), -1.0, "joints[2].link.payload.mass"),
+    (("joints", 1, "counterweight", "distance"), 0.0, "joints[1].counterweight.distance"),
+    (("gravity",), [0, 0], "gravity: must be a vector"),
+    (("home",), [0.0], "home must list one angle per joint"),
+    (("joints", 1, "link", "lenght"), 0.5, "joints[1].link.lenght: Extra inputs"),
+    (("joints", 1, "motor", "gear_ratio"), 0.0, "joints[1].motor.gear_ratio"),
+    (("joints", 1, "link", "section"), {"shape": "raw", "rhoA": 1.0, "EI_out": 2.0},
+     "joints[1].link.section.EI_in: Field required"),
+    (("joints", 1, "link", "section"),
+     {"shape": "tube", "outer_diameter": 0.01, "inner_diameter": 0.02},
+     "joints[1].link.section: inner_diameter must be smaller"),
+    (("actuator",), "hydraulic", "actuator: Input should be 'torque' or 'servo'"),
+    (("joints", 0, "hub", "inertia"), [1, 2], "joints[0].hub.inertia"),
+    (("joints", 1, "link", "length"), float("nan"), "joints[1].link.length: Input should be a finite"),
+    (("joints", 0, "dh", "alpha"), "ninety", "joints[0].dh.alpha: Input should be a valid number"),
+    (("joints", 1, "link", "material"), {"E": -1, "G": 1, "rho": 1}, "joints[1].link.material"),
+]
+
+
+@pytest.mark.parametrize("path,value,message", BAD, ids=[".".join(map(str, b[0])) for b in BAD])
+def test_bad_field_gets_one_clear_message(gifu_dict, path, value, message):
+    with pytest.raises(FlexarmError) as exc:
+        parse_robot(_mod(gifu_dict, path, value), "bad.yaml")
+    text = str(exc.value)
+    assert text.startswith("bad.yaml: ")
+    assert message in text
+    assert "\n" not in text
+
+
+def test_bad_yaml_and_missing_file(tmp_path):
+    p = tmp_path / "r.yaml"
+    p.write_text("joints: [\n  - {dh: \n", encoding="utf-8")
+    with pytest.raises(FlexarmError, match="not valid YAML"):
+        load_robot(str(p))
+    p.write_text("- 1\n- 2\n", encoding="utf-8")
+    with pytest.raises(FlexarmError, match="must be a YAML mapping"):
+        load_robot(str(p))
+    with pytest.raises(FlexarmError, match="neither a preset"):
+        load_robot(str(tmp_path / "missing.yaml"))
+
+
+def test_yaml_is_safe_loaded(tmp_path):
+    p = tmp_path / "r.yaml"
+    p.write_text("joints: !!python/object/apply:os.system ['echo hi']\n", encoding="utf-8")
+    with pytest.raises(FlexarmError, match="not valid YAML"):
+        load_robot(str(p))
