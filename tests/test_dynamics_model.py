@@ -1,0 +1,132 @@
+"""Multi-link model: M SPD, kinetic/potential energy against independent kinematics,
+forward kinematics against the paper's eq. (3.12), strains, input matrix."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flexarm.dynamics import load_model
+from flexarm.robot import load_robot, parse_robot
+
+
+@pytest.fixture(scope="module")
+def gifu():
+    return load_model("gifu-3dof")
+
+
+def _bare_links_model():
+    """gifu-3dof geometry with only the distributed link mass (for independent checks)."""
+    d = load_robot("gifu-3dof").model_dump()
+    for j in d["joints"]:
+        j["hub"] = {"mass": 0.0, "inertia": [0.0, 0.0, 0.0]}
+        j["counterweight"] = None
+        j["motor"]["rotor_inertia"] = 0.0
+        if j["link"]:
+            j["link"]["payload"] = {"mass": 0.0, "inertia": [0.0, 0.0, 0.0]}
+    # give joint 1 a tiny hub so that M stays regular
+    d["joints"][0]["hub"] = {"mass": 0.0, "inertia": [0.01, 0.01, 0.01]}
+    return load_model(parse_robot(d), actuator="torque")
+
+
+def test_mass_matrix_spd_along_random_states(gifu):
+    rng = np.random.default_rng(1)
+    for _ in range(25):
+        q = gifu.join(rng.uniform(-np.pi, np.pi, 3), rng.normal(0, 0.01, gifu.n_modes))
+        M = gifu.mass_matrix(q)
+        assert np.allclose(M, M.T, atol=1e-14 * np.abs(M).max())
+        assert np.linalg.eigvalsh(M).min() > 0
+
+
+def test_kinetic_and_potential_energy_match_independent_kinematics():
+    """T = ½ q̇ᵀMq̇ and U_g from the kernels equal ½∫ρA|ṗ|² and -g·∫ρA p computed by
+    quadrature over the separately written point kinematics (point_pose)."""
+    m = _bare_links_model()
+    rng = np.random.default_rng(2)
+    q = m.join([0.4, 0.3, 0.9], rng.normal(0, 0.02, m.n_modes))
+    qd = np.concatenate([[0.7, -0.4, 1.1], rng.normal(0, 0.3, m.n_modes)])
+    T_ref = 0.0
+    U_ref = 0.0
+    eps = 1e-6
+    g = m.description.gravity_vector
+    for k, ln in enumerate(m.built.links):
+        x, w = np.polynomial.legendre.leggauss(40)
+        x = 0.5 * ln.length * (x + 1)
+        w = 0.5 * ln.length * w
+        rhoA = ln.props["rhoA"]
+        for xi, wi in zip(x, w):
+            p, _ = m.point_pose(q, k, xi)
+            v = (m.point_pose(q + eps * qd, k, xi)[0] - m.point_pose(q - eps * qd, k, xi)[0]) / (
+                2 * eps)
+            T_ref += 0.5 * rhoA * wi * v @ v
+            U_ref -= rhoA * wi * g @ p
+    E = m.energy(q, qd)
+    assert E["kinetic"] == pytest.approx(T_ref + _hub1_energy(m, q, qd), rel=1e-7)
+    assert E["gravity"] == pytest.approx(U_ref, rel=1e-9)
+
+
+def _hub1_energy(m, q, qd):
+    # rotary hub of joint 1 (diag 0.01) spins about the vertical axis at theta1_dot
+    return 0.5 * 0.01 * qd[0] ** 2
+
+
+def test_gravity_forces_are_the_gradient_of_the_potential(gifu):
+    rng = np.random.default_rng(3)
+    q = gifu.join([0.2, -0.5, 0.7], rng.normal(0, 0.01, gifu.n_modes))
+    g = gifu.gravity_forces(q)
+    eps = 1e-6
+    for k in range(gifu.nq):
+        dq = np.zeros(gifu.nq)
+        dq[k] = eps
+        up = gifu.energy(q + dq, np.zeros(gifu.nq))["gravity"]
+        dn = gifu.energy(q - dq, np.zeros(gifu.nq))["gravity"]
+        assert g[k] == pytest.approx((up - dn) / (2 * eps), rel=1e-6, abs=1e-8)
+
+
+def test_rigid_tip_matches_paper_fk(gifu):
+    from flexarm.trajectory.kinematics import forward_kinematics
+
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        th = rng.uniform(-2, 2, 3)
+        assert np.allclose(gifu.tip_position(gifu.join(th)), forward_kinematics(th), atol=1e-12)
+        p, _ = gifu.point_pose(gifu.join(th), 1, 0.57)
+        assert np.allclose(p, forward_kinematics(th), atol=1e-12)
+
+
+def test_deflection_moves_the_tip_and_strain_is_linear(gifu):
+    th = np.array([0.0, 0.3, 0.5])
+    d = np.zeros(gifu.n_modes)
+    d[0] = 1e-3  # link 1, first in-plane mode
+    q = gifu.join(th, d)
+    assert np.linalg.norm(gifu.tip_position(q) - gifu.tip_position(gifu.join(th))) > 1e-5
+    s1 = gifu.root_strains(q)
+    s2 = gifu.root_strains(gifu.join(th, 2 * d))
+    assert s1.shape == (2, 3)
+    assert s1[0, 0] != 0 and s1[0, 1] == 0 and s1[1].tolist() == [0, 0, 0]
+    assert np.allclose(s2, 2 * s1)
+    # eps = (h/2) w''(0): link 1 in-plane h = 20 mm
+    ln = gifu.built.links[0]
+    assert s1[0, 0] == pytest.approx(0.5 * 0.020 * ln.modes_in.phi(0.0, 2)[0, 0] * 1e-3)
+
+
+def test_forward_dynamics_consistent_with_matrices(gifu):
+    rng = np.random.default_rng(5)
+    q = gifu.join([0.1, 0.2, 0.3], rng.normal(0, 0.005, gifu.n_modes))
+    qd = rng.normal(0, 0.2, gifu.nq)
+    tau = np.array([0.5, -1.0, 0.3])
+    qdd = gifu.forward_dynamics(q, qd, tau)
+    N = gifu.n_joints
+    lhs = gifu.mass_matrix(q) @ qdd + gifu.bias_forces(q, qd) + gifu.gravity_forces(q)
+    lhs[N:] += gifu.stiffness @ q[N:] + gifu.damping @ qd[N:]
+    lhs[:N] += gifu.joint_viscous * qd[:N]
+    assert np.allclose(lhs, gifu.input_matrix @ tau, atol=1e-9)
+    assert gifu.input_matrix.shape == (gifu.nq, 3)
+    assert np.allclose(gifu.bias_forces(q, np.zeros(gifu.nq)), 0.0)
+
+
+def test_servo_torque_saturates(gifu):
+    qd = np.zeros(gifu.nq)
+    tau = gifu.actuator_torque(qd, [1e3, 0.01, 0.0])
+    assert tau[0] == pytest.approx(gifu.data.tau_max[0])
+    assert tau[1] == pytest.approx(gifu.data.Kv[1] * 0.01)
