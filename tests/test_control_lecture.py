@@ -11,27 +11,19 @@ from flexarm.control import (
     desired_deflection,
     gravity_gradient_bound,
 )
+from flexarm.dynamics import load_model
 from flexarm.sim.loop import run_loop
 from flexarm.sim.sensors import Encoder, StateSensor, Tachometer
+from flexarm.sim.simulator import ArmSimulator
 from flexarm.trajectory import CycloidalTrajectory
-
-dynamics = pytest.importorskip("flexarm.dynamics")
 
 
 def _model(name):
-    try:
-        return dynamics.load_model(name)
-    except Exception as exc:  # preset not shipped yet
-        pytest.skip(f"preset {name} unavailable: {exc}")
+    return load_model(name)
 
 
 def _plant(model):
-    from flexarm.experiments._circle import make_plant
-
-    try:
-        return make_plant(model)
-    except Exception as exc:
-        pytest.skip(f"simulator unavailable: {exc}")
+    return ArmSimulator(model)
 
 
 def test_pd_gravity_regulation_vertical_planar_2link():
@@ -44,7 +36,9 @@ def test_pd_gravity_regulation_vertical_planar_2link():
     assert np.allclose(m.stiffness @ d_d + g[2:], 0, atol=1e-9)
     reg = PDGravityRegulator(m, th_d, kp, kd)
     x0 = np.r_[th0, m.static_deflection(th0), np.zeros(m.nq)]
-    log = run_loop(_plant(m), reg, 10.0, sensors=[Encoder(), Tachometer()], x0=x0)
+    # the lecture simulates in continuous time; a light hub (J = 0.01 kg m^2) and K_D = 10
+    # need a fast loop (K_D T / J_hub < 1): T = 1 ms
+    log = run_loop(_plant(m), reg, 10.0, sensors=[Encoder(), Tachometer()], x0=x0, period=1e-3)
     enc = Encoder().resolution
     assert np.max(np.abs(log.q[-1] - th_d)) < 3 * enc
     assert np.max(np.abs(log.delta[-1] - d_d)) < 1e-2 * np.max(np.abs(d_d)) + 1e-6
@@ -81,8 +75,11 @@ def test_joint_tracking_by_inversion_horizontal_planar_2link():
     assert np.max(np.abs(e[log.t > 1.0])) < 0.01
     yt2 = np.array([_link2_tip_angle(m, x[: m.nq]) for x in log.x])
     e_tip = np.degrees(yt2 - th_d[:, 1])
-    moving = (log.t > 0.5) & (log.t < 7.5) & (np.abs(e_tip) > 1e-3)
-    assert np.any(moving)
-    # non-minimum phase: the link-2 tip error has the opposite sign of its joint error
-    frac = np.mean(np.sign(e_tip[moving]) != np.sign(e[moving, 1]))
+    # the lecture: less than 0.3 deg tip error on the second link, and a non-minimum-phase
+    # tip: it lags the joint, its error having the sign opposite to the joint's
+    # acceleration (the joint itself tracks within 0.01 deg, so its error is numerical noise)
+    assert 0.02 < np.max(np.abs(e_tip)) < 0.3
+    acc = ref.sample(log.t)[2][:, 1]
+    moving = np.abs(acc) > 0.5 * np.max(np.abs(acc))
+    frac = np.mean(np.sign(e_tip[moving]) == -np.sign(acc[moving]))
     assert frac > 0.9

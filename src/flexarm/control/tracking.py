@@ -54,11 +54,22 @@ class JointTrackingController(ControllerBase):
     sensor : str
         Full state reading ``x = [q, q_dot]`` (default ``"state"``,
         :class:`flexarm.sim.sensors.StateSensor`).
+    hold_compensation : bool
+        Sampled-data correction (default True). A zero-order hold applies the torque
+        computed at ``t_k`` over ``[t_k, t_k + T)``, on average half a period late, which
+        leaves a joint error proportional to T. With the correction the law is evaluated at
+        the mid-interval prediction ``q + T/2 q_dot``, ``q_dot + T/2 q_ddot`` (``q_ddot`` from
+        ``model.forward_dynamics`` with the uncorrected torque) and reference
+        ``theta_d(t_k + T/2)``, leaving an O(T^2) error. ``T`` is taken from ``period`` or
+        from the spacing of successive calls.
+    period : float, optional
+        Sample period [s] for the correction.
 
     Output: joint torques [N m].
     """
 
-    def __init__(self, model, reference, kp, kd, sensor: str = "state") -> None:
+    def __init__(self, model, reference, kp, kd, sensor: str = "state",
+                 hold_compensation: bool = True, period: float | None = None) -> None:
         self.model = model
         self.reference = as_trajectory(reference)
         self.N = int(model.n_joints)
@@ -68,15 +79,33 @@ class JointTrackingController(ControllerBase):
         self.kp = gain_vector("kp", kp, self.N)
         self.kd = gain_vector("kd", kd, self.N)
         self.sensor = sensor
+        self.hold_compensation = bool(hold_compensation)
+        self.period = period
+        self._t_prev = None
+
+    def reset(self) -> None:
+        self._t_prev = None
+
+    def _torque(self, t, q, qd):
+        th_d, thd_d, thdd_d = self.reference.sample(float(t))
+        a = thdd_d + self.kd * (thd_d - qd[: self.N]) + self.kp * (th_d - q[: self.N])
+        return inversion_torque(self.model, q, qd, a)
 
     def step(self, t, measurement):
         x = self.read(measurement, self.sensor).reshape(-1)
         if x.size != 2 * self.nq:
             raise FlexarmError(f"state reading has {x.size} entries, expected {2 * self.nq}")
         q, qd = x[: self.nq], x[self.nq:]
-        th_d, thd_d, thdd_d = self.reference.sample(float(t))
-        a = thdd_d + self.kd * (thd_d - qd[: self.N]) + self.kp * (th_d - q[: self.N])
-        return inversion_torque(self.model, q, qd, a)
+        T = self.period
+        if T is None and self._t_prev is not None:
+            T = float(t) - self._t_prev
+        self._t_prev = float(t)
+        tau = self._torque(t, q, qd)
+        if not self.hold_compensation or not T or not hasattr(self.model, "forward_dynamics"):
+            return tau
+        qdd = np.asarray(self.model.forward_dynamics(q, qd, tau), dtype=float)
+        h = 0.5 * T
+        return self._torque(float(t) + h, q + h * qd + 0.5 * h * h * qdd, qd + h * qdd)
 
 
 class NominalJointFeedforward:
