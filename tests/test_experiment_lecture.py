@@ -27,6 +27,11 @@ KEYS = {
                       "tracking_error_rad", "model"},
     "multilink_iteration": {"T_s", "outputs", "torque_change", "eom_residual", "rate",
                             "converged", "iterations", "peak_torque"},
+    "multilink_iteration_preset": {"available", "robot", "reason", "added_damping",
+                                   "amplitude_deg", "T_s", "anderson", "tip_zeros_undamped",
+                                   "converged", "iterations", "eom_residual",
+                                   "torque_change", "rate", "large_motion_deg",
+                                   "large_motion_converged", "large_motion_eom_residual"},
 }
 
 
@@ -63,6 +68,7 @@ def test_figures_and_findings(result):
     assert len(result.figures) == 7
     for path in result.figures.values():
         assert path.exists() and path.stat().st_size > 1000
-    assert len(result.findings) == 10
+    n_preset = 1 if result.metrics["multilink_iteration_preset"]["available"] else 0
+    assert len(result.findings) == 10 + n_preset
     assert all(f.source.startswith("lecture") for f in result.findings)
     assert result.all_match, [f.claim for f in result.findings if not f.match]

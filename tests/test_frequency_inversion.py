@@ -136,3 +136,24 @@ def test_generic_g11_equals_the_lecture_y_delta_form(link3):
         assert fi.r[k] == pytest.approx(1.0 / g, rel=1e-9)
         assert fm.r[k] == pytest.approx(1.0 / g, rel=1e-7)  # same link, modal coordinates
     np.testing.assert_allclose(fi.tau, fm.tau, atol=1e-7 * np.max(np.abs(fm.tau)))
+
+
+def test_multilink_anderson_acceleration_and_divergence_report():
+    arm = ForearmArm()
+    T = 1.5
+    prof = [bang_bang_profile(0.0, np.pi / 2, T, 2, 0.1) for _ in range(2)]
+    y, yd, ydd = _profile_eval(prof, T)
+    plain = multilink_frequency_inversion(arm, arm.tip_output_matrix, y, yd, ydd, (0.0, T),
+                                          n_samples=512, tol=1e-10)
+    acc = multilink_frequency_inversion(arm, arm.tip_output_matrix, y, yd, ydd, (0.0, T),
+                                        n_samples=512, tol=1e-10, anderson=3)
+    assert plain.converged and acc.converged
+    assert len(acc.eom_residual) <= len(plain.eom_residual)
+    np.testing.assert_allclose(acc.tau, plain.tau, atol=1e-8 * np.max(np.abs(plain.tau)))
+    # a 3 s-period embedding of a motion that cannot be inverted by a soft arm in 0.2 s
+    soft = ForearmArm(EI2=0.5)
+    fast = [bang_bang_profile(0.0, np.pi / 2, 0.2, 2, 0.1) for _ in range(2)]
+    y, yd, ydd = _profile_eval(fast, 0.2)
+    bad = multilink_frequency_inversion(soft, soft.tip_output_matrix, y, yd, ydd, (0.0, 0.2),
+                                        n_samples=512, max_iter=15)
+    assert not bad.converged  # reported, not raised

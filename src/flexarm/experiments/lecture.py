@@ -358,11 +358,110 @@ def run(
         f"{SRC}, 'Inversion in the frequency domain — application to the two-link FLEXARM'",
     ))
 
+    metrics["multilink_iteration_preset"] = _preset_iteration(quick)
+    pre = metrics["multilink_iteration_preset"]
+    if pre["available"]:
+        findings.append(Finding(
+            "iterated FFT inversion on the multi-link assumed-modes model",
+            f"planar-2link-horizontal (zeta = {pre['added_damping']} added), "
+            f"{pre['amplitude_deg']:.0f} deg in {pre['T_s']:.0f} s: "
+            f"{'converged' if pre['converged'] else 'not converged'} in "
+            f"{pre['iterations']} iterations (residual {pre['eom_residual'][-1]:.1e}); "
+            f"90 deg: {'converged' if pre['large_motion_converged'] else 'not converged'} "
+            f"(residual {pre['large_motion_eom_residual'][0]:.1e} -> "
+            f"{pre['large_motion_eom_residual'][-1]:.1e} after "
+            f"{len(pre['large_motion_eom_residual'])} iterations)",
+            bool(pre["converged"]),
+            f"{SRC}, 'Inversion in the frequency domain — remarks'",
+        ))
+
     figures: dict[str, Path] = {}
     if out is not None:
         figures = _figures(Path(out), rows, si, ys, yref, fi, tau_si, reg, plan, chk3, fast5,
                            bb, fb, fplan, two, it)
     return ExperimentResult("lecture", metrics, figures, findings)
+
+
+def tip_angle_matrix(model) -> np.ndarray:
+    """``C_e`` of the in-plane tip angles ``y_i = theta_i + sum_a phi_a(l_i)/l_i delta_a``
+    of a planar :class:`flexarm.dynamics.model.ArmModel` (from its links' mode shapes)."""
+    N, M = model.n_joints, model.n_modes
+    C = np.zeros((N, M))
+    for link in model.built.links:
+        if link.modes_in is None:
+            continue
+        for k, idx in enumerate(link.public_in):
+            C[link.joint, idx - N] = link.modes_in.phiL[k] / link.length
+    return C
+
+
+def _linear_tip_zeros(model, C_e) -> np.ndarray:
+    """Transmission zeros of the model linearised at rest at home, tip-angle outputs."""
+    from flexarm.inversion.stable_inversion import normal_form
+
+    N, n = model.n_joints, model.nq
+    Mq = model.mass_matrix(np.zeros(n))
+    K = np.zeros((n, n))
+    K[N:, N:] = model.stiffness
+    D = np.zeros((n, n))
+    D[N:, N:] = model.damping
+    Mi = np.linalg.inv(Mq)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ D]])
+    B = np.vstack([np.zeros((n, N)), Mi[:, :N]])
+    C = np.hstack([np.eye(N), C_e, np.zeros((N, n))])
+    z = normal_form(control.ss(A, B, C, np.zeros((N, N)))).zeros
+    return z[np.argsort(np.abs(z))]
+
+
+def _preset_iteration(quick: bool) -> dict:
+    """The iterated FFT inversion on flexarm.dynamics' planar-2link-horizontal preset."""
+    keys = {
+        "available": False, "robot": "planar-2link-horizontal", "reason": "",
+        "added_damping": 0.05, "amplitude_deg": 10.0, "T_s": 2.0, "anderson": 5,
+        "tip_zeros_undamped": [], "converged": False, "iterations": 0, "eom_residual": [],
+        "torque_change": [], "rate": None, "large_motion_deg": 90.0,
+        "large_motion_converged": False, "large_motion_eom_residual": [],
+    }
+    try:
+        from flexarm.dynamics.model import ArmModel
+        from flexarm.robot.description import load_robot
+
+        desc = load_robot("planar-2link-horizontal")
+        undamped = ArmModel(desc)
+        joints = [
+            j.model_copy(update={"link": j.link.model_copy(update={"damping": 0.05})})
+            for j in desc.joints
+        ]
+        model = ArmModel(desc.model_copy(update={"joints": joints}))
+        C_e = tip_angle_matrix(model)
+    except Exception as exc:  # the preset or the dynamics may be absent
+        keys["reason"] = f"{type(exc).__name__}: {exc}"
+        return keys
+    keys["available"] = True
+    keys["tip_zeros_undamped"] = _linear_tip_zeros(undamped, tip_angle_matrix(undamped))
+    keys["reason"] = (
+        "the undamped preset's tip outputs have zeros on the imaginary axis (r(omega) has "
+        "poles on the frequency axis): modal damping 0.05 added"
+    )
+    T = keys["T_s"]
+    amp = np.radians(keys["amplitude_deg"])
+    prof = [bang_bang_profile(0.0, amp, T, 2, 0.1) for _ in range(2)]
+    it = multilink_frequency_inversion(
+        model, C_e, *_profile_callables(prof, T), (0.0, T), period=20.0,
+        n_samples=512 if quick else 1024, max_iter=40, tol=1e-9, anderson=keys["anderson"],
+    )
+    keys.update(
+        converged=it.converged, iterations=len(it.eom_residual), eom_residual=it.eom_residual,
+        torque_change=it.torque_change, rate=it.rate,
+    )
+    big = [bang_bang_profile(0.0, np.pi / 2, T, 2, 0.1) for _ in range(2)]
+    itb = multilink_frequency_inversion(
+        model, C_e, *_profile_callables(big, T), (0.0, T), period=20.0, n_samples=512,
+        max_iter=10, tol=1e-9, anderson=keys["anderson"],
+    )
+    keys.update(large_motion_deg=90.0, large_motion_converged=itb.converged,
+                large_motion_eom_residual=itb.eom_residual)
+    return keys
 
 
 def _profile_callables(prof, T):

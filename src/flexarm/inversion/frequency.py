@@ -386,6 +386,8 @@ def multilink_frequency_inversion(
     n_samples: int = 2048,
     max_iter: int = 40,
     tol: float = 1e-10,
+    max_deflection: float = 1e3,
+    anderson: int = 0,
 ) -> MultilinkInversionResult:
     """Non-causal torques reproducing ``y = theta + C_e delta`` on a nonlinear flexible arm.
 
@@ -405,10 +407,18 @@ def multilink_frequency_inversion(
         Embedding period [s] (default motion + 1.5 s on each side) and FFT length.
     max_iter, tol
         Stop when the relative torque change falls below ``tol``.
+    max_deflection : float
+        Stop (not converged) when a modal coordinate exceeds this; the iteration also
+        stops when the residual grows tenfold over two iterations. Divergence is reported
+        through ``converged = False`` and an infinite last entry, not raised.
+    anderson : int
+        Memory of Anderson acceleration of the fixed-point iteration (0: plain
+        iteration, whose convergence is geometric when it converges; a few, e.g. 5, for
+        large motions where the plain iteration's contraction is weak or lost).
 
     Notes
     -----
-    Iteration ``k``: with ``M_0`` the time average of ``M(q^k(t))`` over the motion,
+    Iteration ``k``: with ``M_0`` the time average of ``M(q(t))`` over the rigid motion,
     ``(M_0 + D/(j w) - K/w^2)(E_y Y'' + E_d D'') = S T + F`` with
     ``E_y = [I; 0]``, ``E_d = [-C_e; I]``, is solved for ``(D'', T)`` at every ``w != 0``;
     the mean (``w = 0``) gives ``T(0) = -F_theta(0)``, ``K mean(delta) = F_delta(0)``
@@ -450,15 +460,33 @@ def multilink_frequency_inversion(
         qdd = np.vstack([Ydd - C_e @ dddelta, dddelta])
         return q, qd, qdd
 
-    delta = np.zeros((Mm, Nn))
-    q, qd, qdd = assemble(delta, delta, delta)
-    tau = np.zeros((Nj, Nn))
-    changes: list[float] = []
-    residuals: list[float] = []
-    converged = False
-    for _ in range(max_iter):
+    nf = w.size
+    Kd = Kf[Nj:, Nj:]
+
+    def unpack(z):
+        DDw = (z[: Mm * nf] + 1j * z[Mm * nf : 2 * Mm * nf]).reshape(Mm, nf)
+        D0 = z[2 * Mm * nf :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            Dw = np.where(w > 0, -DDw / w**2, 0.0)
+            Dwd = np.where(w > 0, DDw / (1j * w), 0.0)
+        Dw[:, 0] = D0
+        delta = np.fft.irfft(Dw, n=Nn, axis=1)
+        ddelta = np.fft.irfft(Dwd, n=Nn, axis=1)
+        dddelta = np.fft.irfft(DDw, n=Nn, axis=1)
+        return assemble(delta, ddelta, dddelta)
+
+    def pack(DDw, D0):
+        return np.concatenate([DDw.real.ravel(), DDw.imag.ravel(), np.real(D0)])
+
+    M0_box: list[np.ndarray] = []
+
+    def G(z):
+        """One linear FFT inversion with the nonlinear remainder of iterate ``z``."""
+        q, qd, qdd = unpack(z)
         Ms = np.array([model.mass_matrix(q[:, k]) for k in range(Nn)])  # (K, nq, nq)
-        M0 = Ms[motion].mean(axis=0)
+        if not M0_box:
+            M0_box.append(Ms[motion].mean(axis=0))  # frozen at the rigid motion
+        M0 = M0_box[0]
         bias = np.array(
             [
                 model.bias_forces(q[:, k], qd[:, k]) + model.gravity_forces(q[:, k])
@@ -467,8 +495,8 @@ def multilink_frequency_inversion(
         ).T
         F = np.einsum("ij,jk->ik", M0, qdd) - np.einsum("kij,jk->ik", Ms, qdd) - bias
         Fw = np.fft.rfft(F, axis=1)
-        Tw = np.zeros((Nj, w.size), dtype=complex)
-        DDw = np.zeros((Mm, w.size), dtype=complex)
+        Tw = np.zeros((Nj, nf), dtype=complex)
+        DDw = np.zeros((Mm, nf), dtype=complex)
         for k, wk in enumerate(w):
             if wk == 0.0:
                 # mean of the joint equations: T(0) = F_v mean(theta') - F_theta(0)
@@ -479,16 +507,28 @@ def multilink_frequency_inversion(
             sol = np.linalg.solve(L, Fw[:, k] - Z @ Ey @ Ydd_w[:, k])
             DDw[:, k] = sol[:Mm]
             Tw[:, k] = sol[Mm:]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            Dw = np.where(w > 0, -DDw / w**2, 0.0)
-            Dwd = np.where(w > 0, DDw / (1j * w), 0.0)
-        Kd = Kf[Nj:, Nj:]
-        Dw[:, 0] = np.linalg.solve(Kd, Fw[Nj:, 0]) if Mm else Dw[:, 0]
-        tau_new = np.fft.irfft(Tw, n=Nn, axis=1)
-        delta = np.fft.irfft(Dw, n=Nn, axis=1)
-        ddelta = np.fft.irfft(Dwd, n=Nn, axis=1)
-        dddelta = np.fft.irfft(DDw, n=Nn, axis=1)
-        q, qd, qdd = assemble(delta, ddelta, dddelta)
+        D0 = np.linalg.solve(Kd, Fw[Nj:, 0]) if Mm else np.zeros(0)
+        return pack(DDw, D0), np.fft.irfft(Tw, n=Nn, axis=1)
+
+    z = np.zeros(2 * Mm * nf + Mm)  # rigid motion: delta = 0
+    q, qd, qdd = unpack(z)
+    tau = np.zeros((Nj, Nn))
+    changes: list[float] = []
+    residuals: list[float] = []
+    converged = False
+    dF: list[np.ndarray] = []
+    dG: list[np.ndarray] = []
+    f_prev = g_prev = None
+    for _ in range(max_iter):
+        gz, tau_new = G(z)
+        qn, qdn, qddn = unpack(gz)
+        if not (np.all(np.isfinite(tau_new)) and np.all(np.isfinite(qn))) or (
+            np.max(np.abs(qn[Nj:])) > max_deflection
+        ):
+            changes.append(float("inf"))
+            residuals.append(float("inf"))
+            break  # diverged: keep the last finite iterate
+        q, qd, qdd = qn, qdn, qddn
         change = float(np.max(np.abs(tau_new - tau)) / max(np.max(np.abs(tau_new)), 1e-300))
         tau = tau_new
         changes.append(change)
@@ -496,6 +536,22 @@ def multilink_frequency_inversion(
         if change < tol:
             converged = True
             break
+        if len(residuals) >= 3 and residuals[-1] > 10.0 * residuals[-3]:
+            break  # diverging
+        f = gz - z
+        if anderson and f_prev is not None:
+            dF.append(f - f_prev)
+            dG.append(gz - g_prev)
+            if len(dF) > anderson:
+                dF.pop(0)
+                dG.pop(0)
+            Fm = np.column_stack(dF)
+            gamma = np.linalg.lstsq(Fm, f, rcond=None)[0]
+            z_next = gz - np.column_stack(dG) @ gamma
+        else:
+            z_next = gz
+        f_prev, g_prev = f, gz
+        z = z_next
     return MultilinkInversionResult(
         t=t, tau=tau, q=q, qd=qd, qdd=qdd, torque_change=changes, eom_residual=residuals,
         converged=converged,
