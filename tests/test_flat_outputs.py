@@ -189,3 +189,22 @@ def test_clamped_pd_corrects_a_model_mismatch(m3):
     assert ff.theta_error > 0.05  # feedforward alone misses by about 0.15 rad
     assert pd.theta_error < 0.1 * ff.theta_error
     assert pd.tip_error < 0.2 * ff.tip_error
+
+
+def test_flat_output_has_no_zero_dynamics_and_matches_stable_inversion(m3):
+    import control
+
+    from flexarm.inversion.stable_inversion import stable_inversion
+    from flexarm.link import state_space
+
+    plan = plan_rest_to_rest(m3, 0.0, np.pi / 2, 2.0)
+    sys = state_space(m3, ("tip",))
+    C = np.concatenate([[1.0], plan.c, np.zeros(4)])[None, :]
+    flat = control.ss(sys.A, sys.B, C, 0)
+    t = np.arange(0.0, 2.0 + 5e-4, 1e-3)
+    Y = np.vstack([plan.y(t, k) for k in range(9)])
+    res = stable_inversion(flat, t, Y)
+    assert res.normal_form.r == (8,) and res.normal_form.zeros.size == 0
+    assert res.pre == 0 and res.post == 0  # nothing non-causal about a flat output
+    np.testing.assert_allclose(res.u[0], plan.tau(res.t), atol=1e-9 * np.max(np.abs(res.u)))
+    np.testing.assert_allclose(res.x, plan.state(res.t), atol=1e-9)

@@ -191,7 +191,7 @@ def normal_form(sys, rtol: float = 1e-10) -> NormalForm:
     """Normal form of a strictly proper square system.
 
     The relative degree ``r_i`` is the first ``k`` with ``C_i A^(k-1) B != 0`` (relative to
-    ``|C_i| |A|^(k-1) |B|``). ``N`` spans the left null space of ``B`` orthogonal to the
+    ``|C_i A^(k-1)| |B|``). ``N`` spans the left null space of ``B`` orthogonal to the
     rows ``C_i A^k``, ``k < r_i - 1`` (which lie in it), so that ``[O; N]`` is invertible.
 
     Raises
@@ -201,7 +201,6 @@ def normal_form(sys, rtol: float = 1e-10) -> NormalForm:
     """
     A, B, C = _abc(sys)
     n, m = B.shape
-    nA = max(np.linalg.norm(A, 2), 1.0)
     nB = max(np.linalg.norm(B, 2), 1e-300)
     rows_first: list[np.ndarray] = []
     rows_last: list[np.ndarray] = []
@@ -209,11 +208,10 @@ def normal_form(sys, rtol: float = 1e-10) -> NormalForm:
     r = []
     for i in range(C.shape[0]):
         ci = C[i]
-        nci = max(np.linalg.norm(ci), 1e-300)
         v = ci.copy()
         for k in range(1, n + 1):
             cb = v @ B
-            if np.linalg.norm(cb) > rtol * nci * nA ** (k - 1) * nB:
+            if np.linalg.norm(cb) > rtol * np.linalg.norm(v) * nB:
                 r.append(k)
                 rows_last.append(v.copy())
                 Ar.append(v @ A)
