@@ -64,7 +64,8 @@ def _mod(base, path, value):
 
 BAD = [
     (("joints",), KeyError, "joints: Field required"),
-    (("joints", 1, "link", "length"), -0.5, "joints[1].link.length: Input should be greater than 0"),
+    (("joints", 1, "link", "length"), -0.5,
+     "joints[1].link.length: Input should be greater than 0"),
     (("joints", 1, "link", "material"), "unobtainium", "joints[1].link.material: unknown material"),
     (("joints", 1, "link", "section"), {"shape": "hexagon"}, "joints[1].link.section: Input tag"),
     (("joints", 1, "link", "section", "height"), 0.0, "joints[1].link.section.height"),
@@ -86,7 +87,8 @@ BAD = [
      "joints[1].link.section: inner_diameter must be smaller"),
     (("actuator",), "hydraulic", "actuator: Input should be 'torque' or 'servo'"),
     (("joints", 0, "hub", "inertia"), [1, 2], "joints[0].hub.inertia"),
-    (("joints", 1, "link", "length"), float("nan"), "joints[1].link.length: Input should be a finite"),
+    (("joints", 1, "link", "length"), float("nan"),
+     "joints[1].link.length: Input should be a finite"),
     (("joints", 0, "dh", "alpha"), "ninety", "joints[0].dh.alpha: Input should be a valid number"),
     (("joints", 1, "link", "material"), {"E": -1, "G": 1, "rho": 1}, "joints[1].link.material"),
 ]

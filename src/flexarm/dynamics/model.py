@@ -179,6 +179,12 @@ class ArmModel:
         self._eval(q, None)
         return self._ws.out[:3].copy()
 
+    def _tip_unchecked(self, q: np.ndarray) -> np.ndarray:
+        """Tip position without input validation (NaN passes through; for logs)."""
+        qk = self.to_kinematic(np.asarray(q, dtype=float))
+        kn.evaluate(self.data, qk, np.zeros(self.nq), self._M, self._c, self._g, self._ws)
+        return self._ws.out[:3].copy()
+
     def link_frames(self, q) -> list[tuple[np.ndarray, np.ndarray]]:
         """Base frames (R, r) of every joint's body and, last, the tip frame."""
         from flexarm.dynamics.kinematics import frames

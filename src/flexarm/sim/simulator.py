@@ -173,7 +173,8 @@ class ArmSimulator:
         """The recorded :meth:`advance` history (plus the current state) as a log."""
         rows = list(self._rows)
         last_u = rows[-1][2] if rows else np.zeros(self.n_inputs)
-        rows.append((self.t, self.state, last_u))
+        if not rows or self.t > rows[-1][0]:
+            rows.append((self.t, self.state, last_u))
         return self._make_log(np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
                               np.array([r[2] for r in rows]))
 
@@ -181,7 +182,7 @@ class ArmSimulator:
         m = self.model
         n = self._n
         q = X[:, :n]
-        tips = np.array([m.tip_position(qi) for qi in q]) if len(q) else np.zeros((0, 3))
+        tips = np.array([m._tip_unchecked(qi) for qi in q]) if len(q) else np.zeros((0, 3))
         strain = (q[:, m.n_joints :] @ m.strain_matrix.T).reshape(len(q), m.n_links, 3)
         return SimulationLog(t=t, q=q, qd=X[:, n:], tip=tips, strain=strain, u=U,
                              n_joints=m.n_joints, meta={"robot": m.description.name,
