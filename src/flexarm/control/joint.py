@@ -211,3 +211,80 @@ def dsfb_polarity(model, theta, joint: int, link: int, component: int = 0,
         raise FlexarmError(f"the mode straining link {link} does not move the tip along joint "
                            f"{joint}'s motion; DSFB polarity undefined")
     return float(np.sign(ds[i]) * np.sign(align))
+
+
+AMPLIFIER_RANGES_UE = (100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0, 10000.0, 20000.0)
+"""Full-scale ranges [indicated microstrain] of a strain amplifier with +-5 V output
+(Kyowa DPM-700/900 series style settings)."""
+
+
+def dsfb_closed_loop_modes(model, theta, gain_v_per_strain, ks=PAPER_KS, kp=PAPER_KP,
+                           joints=(1, 2), channels=((0, 0), (1, 0)), polarity=None):
+    """Oscillatory modes (frequency [Hz], damping ratio) of the linearised arm under P
+    control plus DSFB, continuous time (no sampling).
+
+    ``gain_v_per_strain`` is the sensor scale [V per unit surface strain]; the feedback
+    is ``u_j += ks * polarity_j * gain * strain(link, component)``. Needs
+    ``model.linearize(theta, inputs="velocity", outputs=("joints", "strain"))``.
+    """
+    N = int(model.n_joints)
+    lin = model.linearize(np.asarray(theta, float), inputs="velocity",
+                          outputs=("joints", "strain"))
+    A, B, C = (np.asarray(x, dtype=float) for x in (lin.A, lin.B, lin.C))
+    if polarity is None:
+        polarity = [dsfb_polarity(model, theta, j, link, comp, kp=kp)
+                    for j, (link, comp) in zip(joints, channels)]
+    K = np.zeros((N, C.shape[0]))
+    K[:, :N] = -kp * np.eye(N)
+    for j, (link, comp), p in zip(joints, channels, polarity):
+        K[j, N + 3 * link + comp] += ks * p * gain_v_per_strain
+    lam = np.linalg.eigvals(A + B @ K @ C)
+    lam = lam[lam.imag > 1e-6]
+    f = np.abs(lam) / (2 * np.pi)
+    z = -lam.real / np.abs(lam)
+    o = np.argsort(f)
+    return f[o], z[o]
+
+
+def dsfb_damping_gain(model, theta, f_target: float, gain_v_per_strain: float, **kw) -> float:
+    """Factor by which DSFB multiplies the damping ratio of the mode nearest ``f_target``
+    [Hz] (closed-loop, linearised; 0 if that mode becomes overdamped: returns inf)."""
+    f0, z0 = dsfb_closed_loop_modes(model, theta, 0.0, **kw)
+    i = int(np.argmin(np.abs(f0 - f_target)))
+    f1, z1 = dsfb_closed_loop_modes(model, theta, gain_v_per_strain, **kw)
+    near = np.abs(f1 - f0[i]) < 0.35 * f0[i]
+    if not np.any(near):
+        return float("inf")
+    j = np.flatnonzero(near)[np.argmin(np.abs(f1[near] - f0[i]))]
+    return float(z1[j] / z0[i])
+
+
+def strain_amplifier_range(model, theta, f_target: float, damping_factor: float = 3.0,
+                           ks=PAPER_KS, bridge_factor: float = 2.0,
+                           ranges=AMPLIFIER_RANGES_UE, full_scale_v: float = 5.0, **kw):
+    """Amplifier range that gives K_S its paper effect on the mode near ``f_target`` [Hz].
+
+    The paper gives K_S = 0.4 but not the amplifier setting, without which the gain has no
+    meaning. For each standard range R [indicated ue at ``full_scale_v``], the scale is
+    ``full_scale_v / R`` V per indicated ue, i.e. ``full_scale_v / R * bridge_factor * 1e6``
+    V per unit surface strain (2-gauge bending bridge); the range whose damping
+    multiplication (:func:`dsfb_damping_gain`) is closest to ``damping_factor`` in log terms
+    is returned as ``(range_ue, volts_per_microstrain, factor)``. A damping factor of about 3
+    cuts a resonance peak to about a third ("significantly suppressed", paper section 4).
+    """
+    best = None
+    facs = []
+    for R in ranges:
+        vpu = full_scale_v / R
+        fac = dsfb_damping_gain(model, theta, f_target, vpu * bridge_factor * 1e6, ks=ks, **kw)
+        facs.append(fac)
+        score = abs(np.log(fac / damping_factor)) if np.isfinite(fac) and fac > 0 else np.inf
+        if best is None or score < best[0]:
+            best = (score, R, vpu, fac)
+    if all(np.isfinite(f) and abs(np.log(f)) < 0.05 for f in facs):
+        raise FlexarmError(f"DSFB does not change the damping of the mode near {f_target} Hz "
+                           "at any amplifier range (the mode is not seen by the fed-back "
+                           "gauges or not moved by the fed-back joints)")
+    if best is None or not np.isfinite(best[0]):
+        raise FlexarmError(f"no amplifier range gives a finite DSFB damping near {f_target} Hz")
+    return best[1], best[2], best[3]

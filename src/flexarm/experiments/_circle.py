@@ -54,6 +54,7 @@ class CircleSetup:
     period: float
     seed: int
     gauge_polarity: np.ndarray
+    strain_range: dict = field(default_factory=dict)
     plant_factory: object = None
     opts: dict = field(default_factory=dict)
 
@@ -84,10 +85,18 @@ def make_plant(model, factory=None):
 
 def setup(robot="gifu-3dof", seed: int = 0, quick: bool = False, periods: float | None = None,
           settle: float = 1.0, ramp_time: float = 0.0, period: float = DEFAULT_PERIOD,
-          plant_factory=None, elbow: str = ELBOW, **opts) -> CircleSetup:
+          plant_factory=None, elbow: str = ELBOW, strain_range="auto", **opts) -> CircleSetup:
     """Build model, circle and joint reference. ``periods``: circle revolutions (full: 3,
-    quick: 1.5)."""
+    quick: 1.5).
+
+    ``strain_range``: full-scale range of the strain amplifiers [indicated microstrain at
+    5 V]. ``"auto"`` (default): the standard range with which the paper's K_S = 0.4 about
+    triples the damping of the closed-loop mode nearest 3 Hz (paper: the 3 Hz peak
+    "significantly suppressed"; :func:`flexarm.control.joint.strain_amplifier_range`),
+    falling back to 1000 microstrain when DSFB cannot reach that mode. A number: that range.
+    """
     from flexarm.control import dsfb_polarity
+    from flexarm.control.joint import strain_amplifier_range
 
     model = load(robot)
     if int(model.n_joints) != 3:
@@ -104,15 +113,32 @@ def setup(robot="gifu-3dof", seed: int = 0, quick: bool = False, periods: float 
     pol = np.ones(6)
     for link, joint in ((0, 1), (1, 2)):
         pol[3 * link] = dsfb_polarity(model, th_c, joint=joint, link=link, component=0)
-    return CircleSetup(model, circle, ref, settle, duration, period, seed, pol, plant_factory,
-                       opts)
+    info = {"requested": strain_range}
+    if strain_range == "auto":
+        try:
+            R, vpu, fac = strain_amplifier_range(model, th_c, F1)
+            info.update(range_ue=R, volts_per_microstrain=vpu, predicted_damping_factor=fac,
+                        note="chosen so that K_S = 0.4 about triples the damping near 3 Hz")
+        except FlexarmError as exc:
+            info.update(range_ue=1000.0, volts_per_microstrain=0.005,
+                        predicted_damping_factor=1.0, note=f"fallback: {exc}")
+    else:
+        R = float(strain_range)
+        if not R > 0:
+            raise FlexarmError(f"strain_range must be 'auto' or a positive number, got "
+                               f"{strain_range!r}")
+        info.update(range_ue=R, volts_per_microstrain=5.0 / R)
+    return CircleSetup(model, circle, ref, settle, duration, period, seed, pol, info,
+                       plant_factory, opts)
 
 
 def sensors(s: CircleSetup, seed_offset: int = 0):
     """Encoder, strain gauges and motion capture of the paper's rig (seeded)."""
     base = np.random.SeedSequence([s.seed, seed_offset]).spawn(2)
     return [Encoder(),
-            StrainGauge(polarity=s.gauge_polarity, seed=int(base[0].generate_state(1)[0])),
+            StrainGauge(polarity=s.gauge_polarity,
+                        volts_per_microstrain=s.strain_range["volts_per_microstrain"],
+                        seed=int(base[0].generate_state(1)[0])),
             MotionCapture(seed=int(base[1].generate_state(1)[0]))]
 
 

@@ -73,7 +73,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         res[name] = _circle.analyse(s, logs[name], gauge)
     metrics = {"experiment": "dsfb", "kp": kp, "ks": ks,
                "periods": (s.duration - s.settle) / s.circle.period,
-               "gauge_polarity": s.gauge_polarity.tolist(),
+               "gauge_polarity": s.gauge_polarity.tolist(), "strain_amplifier": s.strain_range,
                **_circle.trajectory_keys(res["dsfb"]), "resonance_hz": res["dsfb"]["resonance_hz"],
                "runs": {n: {**_circle.trajectory_keys(res[n]),
                             "resonance_hz": res[n]["resonance_hz"],

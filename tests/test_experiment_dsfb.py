@@ -1,0 +1,95 @@
+"""Experiment 2 (paper, section 4): DSFB with K_S = 0.4 on joints 2 and 3."""
+
+import json
+
+import pytest
+
+from flexarm.experiments import dsfb
+
+
+@pytest.fixture(scope="module")
+def result(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dsfb")
+    return dsfb.run(out=out, seed=0, quick=True), out
+
+
+def test_metrics_keys_and_files(result):
+    res, out = result
+    m = res.metrics
+    for link in ("link1", "link2"):
+        for f in ("3hz", "7hz"):
+            for run in ("p", "dsfb", "dsfb_comp"):
+                assert m[f"strain_{f}_{link}_{run}_v"] > 0
+    for run in ("p", "dsfb", "dsfb_comp"):
+        assert {"radius_error_m", "centre_deviation_m", "rms_error_m", "max_error_m",
+                "peak_joint_velocity_rad_s"} <= set(m["runs"][run])
+    assert json.loads((out / "metrics.json").read_text())["ks"] == 0.4
+    for name in ("fig7_strain_spectra", "fig8_dsfb_tip"):
+        assert res.figures[name].read_bytes()[:4] == b"\x89PNG"
+
+
+CALIBRATION = ("gifu-3dof calibration (07:05): the 2.96 Hz mode is link 1's out-of-plane "
+               "bending, which elevation joints 2 and 3 cannot damp; the in-plane mode DSFB "
+               "acts on is at 7.1 Hz, already damped to zeta = 0.6 by the Kv = 60 servo")
+
+
+@pytest.mark.xfail(reason=CALIBRATION, strict=False)
+def test_finding_3hz_strain_peak_at_least_halved(result):
+    m = result[0].metrics
+    for link in ("link1", "link2"):
+        assert m[f"strain_3hz_{link}_ratio_dsfb"] <= 0.5
+
+
+@pytest.mark.xfail(reason=CALIBRATION, strict=False)
+def test_finding_7hz_reduced_much_less(result):
+    m = result[0].metrics
+    for link in ("link1", "link2"):
+        assert m[f"strain_7hz_{link}_ratio_dsfb"] > m[f"strain_3hz_{link}_ratio_dsfb"]
+
+
+def test_finding_dsfb_path_worse_than_ik(result):
+    runs = result[0].metrics["runs"]
+    assert runs["dsfb"]["rms_error_m"] > runs["p"]["rms_error_m"]
+
+
+@pytest.mark.xfail(reason=CALIBRATION, strict=False)
+def test_finding_compensated_dsfb(result):
+    m = result[0].metrics
+    for link in ("link1", "link2"):
+        red = 1 - m[f"strain_3hz_{link}_ratio_dsfb"]
+        red_c = 1 - m[f"strain_3hz_{link}_ratio_dsfb_comp"]
+        assert red_c >= 0.5 * red
+    runs = m["runs"]
+    for k in ("radius_error_m", "centre_deviation_m", "rms_error_m"):
+        assert abs(runs["dsfb_comp"][k] - runs["p"][k]) <= 2e-3
+
+
+@pytest.mark.xfail(reason=CALIBRATION, strict=False)
+def test_all_findings_match(result):
+    assert result[0].all_match, [f for f in result[0].findings if not f.match]
+
+
+def test_dsfb_polarity_damps_and_wrong_polarity_does_not():
+    """Physics check on the linearised gifu-3dof arm: with the polarity wired by
+    dsfb_polarity, K_S = 0.4 raises the damping of the in-plane mode DSFB acts on; the
+    opposite wiring lowers it."""
+    import numpy as np
+
+    from flexarm.control import dsfb_polarity
+    from flexarm.control.joint import dsfb_closed_loop_modes
+    from flexarm.dynamics import load_model
+    from flexarm.trajectory import inverse_kinematics
+
+    m = load_model("gifu-3dof")
+    th = inverse_kinematics([0.0, 0.8, 0.5], elbow="down")
+    pol = [dsfb_polarity(m, th, 1, 0), dsfb_polarity(m, th, 2, 1)]
+    f0, z0 = dsfb_closed_loop_modes(m, th, 0.0)
+    gain = 0.0005 * 2e6  # 10000 ue range: 0.0005 V per indicated ue
+    f1, z1 = dsfb_closed_loop_modes(m, th, gain, polarity=pol)
+    f2, z2 = dsfb_closed_loop_modes(m, th, gain, polarity=[-p for p in pol])
+    i = int(np.argmin(np.abs(f0 - 7.0)))  # the first in-plane mode of this calibration
+
+    def near(f, z):
+        return z[int(np.argmin(np.abs(f - f0[i])))]
+
+    assert near(f2, z2) < z0[i] < near(f1, z1)

@@ -1,0 +1,70 @@
+"""Experiment 1 (paper, section 3): IK + P control on the simulated gifu-3dof arm."""
+
+import json
+
+import numpy as np
+import pytest
+
+from flexarm.experiments import ik
+
+
+@pytest.fixture(scope="module")
+def result(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ik")
+    return ik.run(out=out, seed=0, quick=True), out
+
+
+def test_metrics_and_files(result):
+    res, out = result
+    m = res.metrics
+    for k in ("radius_error_m", "centre_deviation_m", "rms_error_m", "max_error_m",
+              "sync_rms_error_m", "peak_joint_velocity_rad_s"):
+        assert np.isfinite(m[k]) and m[k] >= 0
+    assert set(m["resonance_hz"]) == {"x", "y", "z"}
+    assert m["max_error_m"] >= m["rms_error_m"]
+    saved = json.loads((out / "metrics.json").read_text())
+    assert saved["radius_error_m"] == pytest.approx(m["radius_error_m"])
+    assert (out / "fig4_ik.png").read_bytes()[:4] == b"\x89PNG"
+    assert res.figures["fig4_ik"] == out / "fig4_ik.png"
+
+
+CALIBRATION = ("gifu-3dof calibration (07:05): the servo velocity loop tau = Kv (u - qd) with "
+               "Kv = 60 N m s/rad lets gravity (15.5 N m at joint 2) pull the arm down by "
+               "g / (Kv Kp) = 0.09 rad; the first held-joint mode (2.96 Hz) is link 1's "
+               "out-of-plane bending, the in-plane one is 7.1 Hz and the servo damps it to "
+               "zeta = 0.6")
+
+
+def test_finding_radius_error_below_1cm(result):
+    assert result[0].metrics["radius_error_m"] < 0.01
+
+
+@pytest.mark.xfail(reason=CALIBRATION, strict=False)
+def test_finding_centre_deviation_below_1cm(result):
+    assert result[0].metrics["centre_deviation_m"] < 0.01
+
+
+@pytest.mark.xfail(reason=CALIBRATION, strict=False)
+def test_finding_resonance_near_3hz_in_x_y_z(result):
+    r = result[0].metrics["resonance_hz"]
+    for ax in "xyz":
+        assert abs(r[ax] - 3.0) <= 0.5, (ax, r[ax])
+
+
+def test_findings_listed(result):
+    res = result[0]
+    assert len(res.findings) == 3
+    m = res.metrics
+    assert res.findings[0].match == (m["radius_error_m"] < 0.01)
+    assert res.findings[1].match == (m["centre_deviation_m"] < 0.01)
+
+
+@pytest.mark.xfail(reason=CALIBRATION, strict=False)
+def test_all_findings_match(result):
+    assert result[0].all_match, [f for f in result[0].findings if not f.match]
+
+
+def test_same_seed_same_numbers():
+    a = ik.run(seed=3, quick=True, periods=0.3)
+    b = ik.run(seed=3, quick=True, periods=0.3)
+    assert a.metrics["rms_error_m"] == b.metrics["rms_error_m"]
