@@ -70,3 +70,9 @@ def test_tacho_and_state_and_missing_output():
     assert np.allclose(StateSensor().measure(0, {"x": np.arange(4.0)}), np.arange(4))
     with pytest.raises(FlexarmError, match="tip"):
         MotionCapture().measure(0, {})
+
+
+def test_strain_noise_scales_with_the_amplifier_range():
+    assert StrainGauge().noise_std == pytest.approx(0.002)
+    assert StrainGauge(volts_per_microstrain=0.0005).noise_std == pytest.approx(0.0002)
+    assert StrainGauge(noise_std=0.01).noise_std == 0.01

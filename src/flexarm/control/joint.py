@@ -288,3 +288,16 @@ def strain_amplifier_range(model, theta, f_target: float, damping_factor: float 
     if best is None or not np.isfinite(best[0]):
         raise FlexarmError(f"no amplifier range gives a finite DSFB damping near {f_target} Hz")
     return best[1], best[2], best[3]
+
+
+def dsfb_controllable_mode(model, theta, probe_gain: float = 1000.0, **kw) -> float:
+    """Frequency [Hz] of the lowest closed-loop mode whose damping DSFB changes (by more than
+    5 % at ``probe_gain`` V per unit strain, i.e. the 10000-microstrain amplifier range).
+
+    Raises :class:`FlexarmError` if DSFB changes no mode."""
+    f0, z0 = dsfb_closed_loop_modes(model, theta, 0.0, **kw)
+    for i in range(f0.size):
+        fac = dsfb_damping_gain(model, theta, f0[i], probe_gain, **kw)
+        if not np.isfinite(fac) or abs(np.log(max(fac, 1e-300))) > 0.05:
+            return float(f0[i])
+    raise FlexarmError("DSFB changes the damping of no mode of the linearised arm")

@@ -92,8 +92,9 @@ def setup(robot="gifu-3dof", seed: int = 0, quick: bool = False, periods: float 
     ``strain_range``: full-scale range of the strain amplifiers [indicated microstrain at
     5 V]. ``"auto"`` (default): the standard range with which the paper's K_S = 0.4 about
     triples the damping of the closed-loop mode nearest 3 Hz (paper: the 3 Hz peak
-    "significantly suppressed"; :func:`flexarm.control.joint.strain_amplifier_range`),
-    falling back to 1000 microstrain when DSFB cannot reach that mode. A number: that range.
+    "significantly suppressed"; :func:`flexarm.control.joint.strain_amplifier_range`);
+    when DSFB cannot reach that mode, the lowest mode it acts on is used instead (recorded
+    in the metrics). A number: that range.
     """
     from flexarm.control import dsfb_polarity
     from flexarm.control.joint import strain_amplifier_range
@@ -115,13 +116,18 @@ def setup(robot="gifu-3dof", seed: int = 0, quick: bool = False, periods: float 
         pol[3 * link] = dsfb_polarity(model, th_c, joint=joint, link=link, component=0)
     info = {"requested": strain_range}
     if strain_range == "auto":
+        from flexarm.control.joint import dsfb_controllable_mode
+
         try:
             R, vpu, fac = strain_amplifier_range(model, th_c, F1)
-            info.update(range_ue=R, volts_per_microstrain=vpu, predicted_damping_factor=fac,
-                        note="chosen so that K_S = 0.4 about triples the damping near 3 Hz")
+            info.update(target_mode_hz=F1, note="K_S = 0.4 about triples the damping of the "
+                        "closed-loop mode nearest 3 Hz")
         except FlexarmError as exc:
-            info.update(range_ue=1000.0, volts_per_microstrain=0.005,
-                        predicted_damping_factor=1.0, note=f"fallback: {exc}")
+            f_t = dsfb_controllable_mode(model, th_c)
+            R, vpu, fac = strain_amplifier_range(model, th_c, f_t)
+            info.update(target_mode_hz=f_t, note=f"{exc}; K_S = 0.4 scaled instead on the "
+                        f"lowest mode DSFB acts on ({f_t:.2f} Hz)")
+        info.update(range_ue=R, volts_per_microstrain=vpu, predicted_damping_factor=fac)
     else:
         R = float(strain_range)
         if not R > 0:

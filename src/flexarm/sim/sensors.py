@@ -148,8 +148,12 @@ class StrainGauge(Sensor):
         the output scaling and is kept for :meth:`bridge_voltage`.
     excitation : float
         Bridge excitation [V] (DPM-700: 2 V).
-    noise_std : float
-        White noise at the amplifier output [V] (default 2 mV, i.e. 0.4 ue indicated).
+    noise_std : float, optional
+        White noise at the amplifier output [V]. Default: ``noise_microstrain`` times the
+        scale (2 mV at the default scale).
+    noise_microstrain : float
+        Input-referred noise [indicated ue] used when ``noise_std`` is not given (default
+        0.4 ue, typical of a DC bridge amplifier with a 2 V excitation).
     polarity : sequence of +-1
         Sign of each channel's wiring. On the rig the polarity of each bridge is chosen so
         that the strain feedback adds damping (Luo's DSFB); see
@@ -172,9 +176,9 @@ class StrainGauge(Sensor):
 
     def __init__(self, channels: Sequence[tuple[int, int]] | None = None,
                  volts_per_microstrain: float = 0.005, gauge_factor: float = 2.0,
-                 excitation: float = 2.0, noise_std: float = 0.002,
+                 excitation: float = 2.0, noise_std: float | None = None,
                  polarity: Sequence[float] | None = None, seed: int | None = 0,
-                 name: str = "strain") -> None:
+                 name: str = "strain", noise_microstrain: float = 0.4) -> None:
         super().__init__(seed)
         if channels is None:
             channels = [(link, c) for link in range(2) for c in range(3)]
@@ -187,6 +191,9 @@ class StrainGauge(Sensor):
                                                       volts_per_microstrain)
         self.gauge_factor = require_positive("gauge_factor", gauge_factor)
         self.excitation = require_positive("excitation", excitation)
+        if noise_std is None:
+            noise_std = require_nonnegative("noise_microstrain", noise_microstrain) * \
+                self.volts_per_microstrain
         self.noise_std = require_nonnegative("noise_std", noise_std)
         pol = np.ones(len(self.channels)) if polarity is None else np.asarray(polarity, float)
         if pol.shape != (len(self.channels),) or not np.all(np.abs(pol) == 1):
