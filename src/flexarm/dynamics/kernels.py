@@ -533,7 +533,7 @@ def evaluate(d, q, qd, M, c, g, ws):
     out[3] = Ug
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False, inline="always")
 def _cholesky_solve(M, b, n):
     """Solve M x = b in place (b ← x) by Cholesky; M is overwritten (its diagonal keeps
     1/L_jj). Returns False if M is not positive definite."""
@@ -563,7 +563,7 @@ def _cholesky_solve(M, b, n):
     return True
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def joint_torque(d, qd, u, tau):
     """Actuator torques τ [N m] at the joints (kinematic order positions of θ).
 
@@ -589,7 +589,7 @@ def joint_torque(d, qd, u, tau):
             tau[i] = u[i]
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False, inline="always")
 def accel(d, q, qd, u, qdd, M, c, g, tau, ws):
     """q̈ of M q̈ + c + g + K q + D q̇ + F_v θ̇ = B τ(u) (kinematic order). False if M not SPD."""
     n = q.shape[0]
@@ -649,27 +649,33 @@ def _deriv(d, x, u, out, rw, ws):
     return ok
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
 def rk4_hold(d, x, u, dt, nsub, bound, rw, ws):
     """Advance state x = (q, q̇) (kinematic order) in place over dt with u held, by nsub
     classical RK4 steps. Returns 0 on success, or 1 + the index of the first state
     coordinate that became NaN/inf or exceeded ``bound`` in magnitude (x left at the last
     good sub-step), with the sub-step number in ``rw.xs[0]`` on failure."""
     m = x.shape[0]
+    n = m // 2
     h = dt / nsub
     k = rw.k
     xs = rw.xs
+    qdd = rw.qdd
     for step in range(nsub):
-        ok = _deriv(d, x, u, k[0], rw, ws)
-        for i in range(m):
-            xs[i] = x[i] + 0.5 * h * k[0, i]
-        ok = ok and _deriv(d, xs, u, k[1], rw, ws)
-        for i in range(m):
-            xs[i] = x[i] + 0.5 * h * k[1, i]
-        ok = ok and _deriv(d, xs, u, k[2], rw, ws)
-        for i in range(m):
-            xs[i] = x[i] + h * k[2, i]
-        ok = ok and _deriv(d, xs, u, k[3], rw, ws)
+        ok = True
+        for st in range(4):
+            # stage argument: x + c_st h k_{st-1}; one call site keeps the code small
+            if st == 0:
+                for i in range(m):
+                    xs[i] = x[i]
+            else:
+                cst = h if st == 3 else 0.5 * h
+                for i in range(m):
+                    xs[i] = x[i] + cst * k[st - 1, i]
+            ok = ok and accel(d, xs[:n], xs[n:], u, qdd, rw.M, rw.c, rw.g, rw.tau, ws)
+            for i in range(n):
+                k[st, i] = xs[n + i]
+                k[st, n + i] = qdd[i]
         bad = -1
         for i in range(m):
             xs[i] = x[i] + h / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
