@@ -130,3 +130,22 @@ def test_servo_torque_saturates(gifu):
     tau = gifu.actuator_torque(qd, [1e3, 0.01, 0.0])
     assert tau[0] == pytest.approx(gifu.data.tau_max[0])
     assert tau[1] == pytest.approx(gifu.data.Kv[1] * 0.01)
+
+
+def test_explicit_frames_equal_dh(gifu):
+    """The same arm written with explicit joint frames instead of the DH table."""
+    d = load_robot("gifu-3dof").model_dump()
+    for j in d["joints"]:
+        j["dh"] = None
+    d["joints"][0]["frame"] = {"axis": [0, 0, 1]}
+    d["joints"][1]["frame"] = {"rpy": [np.pi / 2, 0, 0]}
+    d["joints"][2]["frame"] = {}
+    m = load_model(parse_robot(d))
+    rng = np.random.default_rng(6)
+    q = gifu.join([0.3, 0.2, 0.6], rng.normal(0, 0.01, gifu.n_modes))
+    assert np.allclose(m.tip_position(q), gifu.tip_position(q), atol=1e-12)
+    assert np.allclose(m.mass_matrix(q), gifu.mass_matrix(q), atol=1e-12)
+    assert np.allclose(m.gravity_forces(q), gifu.gravity_forces(q), atol=1e-10)
+    p, R = gifu.tip_frame(q)
+    assert np.allclose(p, gifu.tip_position(q), atol=1e-12)
+    assert np.allclose(R @ R.T, np.eye(3), atol=1e-12)

@@ -191,6 +191,12 @@ class ArmModel:
 
         return frames(self, self._q(q))
 
+    def tip_frame(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """Tip position (3,) [m] and orientation (3, 3) (rotation from the tip frame to the
+        base frame), with deflection and tip slopes."""
+        R, r = self.link_frames(q)[-1]
+        return r, R
+
     def point_pose(self, q, link: int, x: float) -> tuple[np.ndarray, np.ndarray]:
         """Position (3,) [m] and orientation (3, 3) of the section at abscissa ``x`` [m]
         of link ``link`` (0-based among the links), with deflection."""
