@@ -1,0 +1,422 @@
+"""Experiment 3 of the paper: subspace identification and the filtered inverse, end to end.
+
+Pipeline (paper, section 5) on the simulated gifu-3dof arm, same P loop (gain 3, speed
+servos, T = 0.01 s) and sensors (1000 pulse/rev encoders, root strain gauges, 100 Hz motion
+capture) as experiment 1:
+
+1. **IK + P** (experiment 1): the rigid-arm IK references of the paper's circle.
+2. **Data**: joint references u(t) about the circle-centre pose and the motion-capture tip
+   y(t). ``excitation="multisine"`` (default): a periodic multisine with most power below
+   ``f_band`` = 2 Hz plus a full-band floor (persistently exciting for a 30-row horizon),
+   peak ``amplitude`` times the circle's joint half-ranges; ``"prbs"``: the same shape from
+   binary sequences; ``"circle"``: the IK circle as the paper, plus a full-band dither of
+   ``dither`` rad (the bare circle is a 0.2 Hz periodic signal, not persistently exciting:
+   ``identify`` refuses it, which ``dither=0`` lets you see). The last period is held out.
+3. **Identification** (CVA, ``order`` = 10 states, D = 0, horizon 30, data detrended about
+   their means = the operating point u0, y0) of two models:
+
+   * ``paper``: joint angles -> tip, ``y - y0 = G (u - u0)`` (the paper's model, eq. 1);
+   * ``deviation``: the rigid-kinematics target ``p = FK(u)`` -> tip. The exact rigid
+     kinematics is taken out of the model, which keeps only the servo, flexibility and
+     gravity effects about it (nearly linear); a linear joint -> tip model must otherwise
+     also absorb the curvature of FK over the 0.15 m circle (a tangent linearisation at the
+     centre is off by up to 19 mm in y).
+
+   ``input_kind="commanded"`` (default): u is the joint *reference* the P loop receives, the
+   quantity the inverse's output replaces, so the model (and its inverse) include the P
+   loop's lag and the servo's gravity droop (the joint settles g/(Kv Kp) below its
+   reference); ``"measured"``: the encoder angles, as the paper -- the inverse then gives
+   joint angles that the P loop only follows with its lag and droop.
+4. **Inverse**: ZOH equivalent in continuous time, closest minimum-phase model (unstable
+   zeros mirrored), Silverman inverse (eqs. 2-6) and the filtered inverse ``H = G^-1 F``
+   with a ``cutoff_hz`` = 50 Hz Butterworth low-pass (Fig. 11).
+5. **References off line**: H is run in continuous time on a 1 ms grid for the known circle
+   (started in its steady state at the first point), ``u = u0 + H (r - y0)``; the deviation
+   model's output is a corrected Cartesian target turned into joint angles by the exact IK.
+   The loop samples the reference half a period ahead (``hold_advance``): the held sample
+   then equals the continuous reference at mid-interval, as the ZOH model assumes.
+6. **Checks**: identified model + inverse reproduce the circle (Fig. 13); the references run
+   on the nonlinear arm (Fig. 14), tip path and spectra against IK + P.
+
+References
+----------
+Paper (Maeno et al.), section 5: CVA identification, 10 states, D = 0 (eq. 1, Fig. 5);
+Silverman inverse (eqs. 2-6, Fig. 9: poles and zeros interchanged); filtered inverse with a
+50 Hz LPF (Figs. 10-12); "the error from the ideal trajectory is within 5 mm in all the
+directions" (Fig. 13); the inverse "tracks the trajectory with higher accuracy than ...
+inverse kinematics" and "suppressed the resonance frequency component near 3 Hz" (Fig. 14).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from flexarm.control import PAPER_KP, JointPController
+from flexarm.errors import FlexarmError
+from flexarm.experiments import _circle
+from flexarm.experiments._inverse_tools import (
+    SampledTrajectory,
+    model_response,
+    offline_inverse,
+    shaped_multisine,
+)
+from flexarm.experiments.result import ExperimentResult, Finding
+from flexarm.io import write_json
+
+SOURCE = "paper, section 5"
+MODELS = ("paper", "deviation")
+RUNS = ("ik", "paper", "deviation")
+LABELS = {"ik": "IK + P", "paper": "filtered inverse (paper model)",
+          "deviation": "filtered inverse (deviation model)"}
+EXCITATIONS = ("multisine", "prbs", "circle")
+INPUT_KINDS = ("commanded", "measured")
+FIT_MIN = 90.0
+"""Validation fit the finding asks of the identified model [%]."""
+SIM_ERROR_MAX = 5e-3
+"""Paper, Fig. 13: error of identified model + inverse within 5 mm in x, y and z [m]."""
+
+
+def _summary(m: dict) -> dict:
+    try:
+        from flexarm.experiments.summary import controller_summary
+    except ImportError:  # pragma: no cover - while summary.py is not installed
+        return {"radius_error_m": m["radius_error_m"],
+                "centre_deviation_m": m["centre_deviation_m"],
+                "rms_error_m": m["rms_error_m"], "max_error_m": m["max_error_m"],
+                "peak_3hz": max(m["tip_peak_3hz_m"].values()),
+                "peak_7hz": max(m["tip_peak_7hz_m"].values()),
+                "peak_joint_velocity_rad_s": m["peak_joint_velocity_rad_s"]}
+    return controller_summary(m)
+
+
+# ---------------------------------------------------------------------------- data
+def excitation_references(s, excitation: str = "multisine", quick: bool = False,
+                          amplitude: float = 0.5, f_band: float = 2.0, floor: float = 0.2,
+                          dither: float = 0.01, period: float | None = None,
+                          n_periods: int | None = None, seed: int = 0):
+    """Joint references for the identification run: ``(t, q_ref, n_periods)``.
+
+    t (N,) [s] from 0 (the trace starts after the settling phase), q_ref (N, 3) [rad].
+    Multisine / PRBS: about the IK pose of the circle centre, peak ``amplitude`` times the
+    circle's joint half-ranges, ``period`` s (full 40, quick 20) repeated ``n_periods``
+    times (full 4, quick 3). Circle: the IK circle (full 8, quick 4 revolutions) plus a
+    full-band multisine dither of peak ``dither`` rad.
+    """
+    from flexarm.ident.excitation import multisine, prbs
+    from flexarm.trajectory import IKJointTrajectory, inverse_kinematics
+
+    if excitation not in EXCITATIONS:
+        raise FlexarmError(f"excitation must be one of {', '.join(EXCITATIONS)}, "
+                           f"got {excitation!r}")
+    dt = s.period
+    ikt = IKJointTrajectory(s.circle, elbow=_circle.ELBOW)
+    qc = ikt.sample(np.linspace(0, s.circle.period, 721))[0]
+    half = 0.5 * (qc.max(axis=0) - qc.min(axis=0))
+    q0 = inverse_kinematics(s.circle.centre, elbow=_circle.ELBOW)
+    if excitation == "circle":
+        P = s.circle.period
+        n = n_periods or (4 if quick else 8)
+        t = np.arange(int(round(n * P / dt))) * dt
+        q = ikt.sample(t)[0]
+        if dither > 0:
+            _, w = multisine(t[-1] + dt, dt, 3, amplitude=dither, f_min=1.0 / P, seed=seed,
+                             period=P)
+            q = q + w
+        return t, q, n
+    P = period or (20.0 if quick else 40.0)
+    n = n_periods or (3 if quick else 4)
+    amp = float(amplitude) * half
+    if excitation == "multisine":
+        t, q = shaped_multisine(n * P, dt, amp, q0, P, f_band=f_band, floor=floor, seed=seed)
+        return t, q, n
+    hold = max(1, int(round(0.5 / (f_band * dt))))
+    N = int(round(P / dt))
+    _, w1 = prbs(P, dt, 3, amplitude=1.0, hold=hold, seed=seed)
+    _, w2 = prbs(P, dt, 3, amplitude=1.0, hold=1, seed=seed + 1)
+    w = w1[:N] + floor * w2[:N]
+    w = np.tile(w / np.abs(w).max(axis=0), (n, 1))
+    return np.arange(n * N) * dt, q0 + amp * w, n
+
+
+def collect(s, t, q_ref, kp: float = PAPER_KP, seed_offset: int = 10) -> dict:
+    """Run the P loop on the arm with the joint references ``q_ref`` (after ``s.settle``
+    seconds at rest at ``q_ref[0]``); returns the sampled ``t`` [s] (from the trace start),
+    ``commanded`` (references seen by the loop) and ``measured`` (encoder) joint angles
+    [rad] and the motion-capture ``tip`` [m]."""
+    tt = np.r_[0.0, s.settle + t]
+    ref = SampledTrajectory(tt, np.vstack([q_ref[0], q_ref]))
+    sd = replace(s, reference=ref, duration=s.settle + t[-1] + s.period)
+    sens = _circle.sensors(sd, seed_offset=seed_offset)
+    log = _circle.simulate(sd, JointPController(ref, kp=kp), sens)
+    tail = log.after(s.settle)
+    return {"t": tail.t - s.settle, "commanded": ref.sample(tail.t)[0],
+            "measured": tail.measurements["encoder"], "tip": tail.measurements["mocap"]}
+
+
+# ---------------------------------------------------------------------------- models
+def model_input(kind: str, q) -> np.ndarray:
+    """Input of model ``kind`` for joint angles q (N, 3): q itself (``paper``) or the
+    rigid-kinematics tip point FK(q) [m] (``deviation``)."""
+    if kind == "paper":
+        return np.asarray(q, dtype=float)
+    from flexarm.trajectory import forward_kinematics
+
+    return forward_kinematics(q)
+
+
+def identify_model(data: dict, kind: str, input_kind: str = "commanded", order: int = 10,
+                   method: str = "cva", horizon: int = 30, n_periods: int = 4):
+    """Identify model ``kind`` from the record; returns ``(model, estimation, validation)``
+    (:class:`flexarm.ident.IOData`, validation = the last of ``n_periods`` periods)."""
+    from flexarm.ident import identify, make_iodata
+
+    names = ("q1", "q2", "q3") if kind == "paper" else ("px", "py", "pz")
+    rec = make_iodata(model_input(kind, data[input_kind]), data["tip"], dt=float(
+        data["t"][1] - data["t"][0]), input_names=names, output_names=("x", "y", "z"))
+    est, val = rec.detrend().split(1.0 / n_periods)
+    model = identify(est, order=order, method=method, include_d=False, horizon=horizon)
+    return model, est, val
+
+
+def build_inverse(model, cutoff_hz: float = 50.0):
+    """``(Gc, Gmp, silverman, filtered, n_unstable)``: continuous ZOH equivalent, closest
+    minimum-phase model, its Silverman inverse, the filtered inverse and the number of
+    unstable zeros of Gc."""
+    from flexarm.inversion import closest_minimum_phase, filtered_inverse, silverman_inverse
+
+    gc = model.to_continuous()
+    n_bad = int(silverman_inverse(gc).unstable_zeros.size)
+    gmp = closest_minimum_phase(gc)
+    inv = silverman_inverse(gmp)
+    fi = filtered_inverse(inv, cutoff_hz=cutoff_hz)
+    return gc, gmp, inv, fi, n_bad
+
+
+def references(s, kind: str, model, fi, fine_dt: float = 1e-3,
+               hold_advance: bool = True) -> SampledTrajectory:
+    """Joint references [rad] for the circle (after ``s.settle`` s at its first point) from
+    the filtered inverse of model ``kind``, on a ``fine_dt`` grid (see the module notes)."""
+    from flexarm.trajectory import DelayedTrajectory, inverse_kinematics
+
+    tf = np.arange(int(round((s.duration + 2 * s.period) / fine_dt)) + 1) * fine_dt
+    r = DelayedTrajectory(s.circle, s.settle).sample(tf)[0]
+    u = model.u_offset + offline_inverse(fi, tf, r - model.y_offset)
+    q = u if kind == "paper" else inverse_kinematics(u, elbow=_circle.ELBOW)
+    return SampledTrajectory(tf, q, shift=0.5 * s.period if hold_advance else 0.0)
+
+
+def model_tracking(s, kind: str, model, ref: SampledTrajectory) -> dict:
+    """Identified (discrete) model driven by the inverse's references at the loop samples:
+    ``t`` (from the circle start) [s], tip ``y`` and error ``e = y - circle`` (K, 3) [m]."""
+    tk = np.arange(int(round(s.duration / s.period))) * s.period
+    u = model_input(kind, ref.sample(tk)[0]) - model.u_offset
+    y = model_response(model.A, model.B, model.C, model.D, u) + model.y_offset
+    keep = tk >= s.settle - 1e-9
+    ideal = s.circle.sample(tk[keep] - s.settle)[0]
+    return {"t": tk[keep] - s.settle, "y": y[keep], "e": y[keep] - ideal}
+
+
+def _c(z) -> list:
+    return [[float(np.real(v)), float(np.imag(v))] for v in np.atleast_1d(z)]
+
+
+def _set_distance(a, b) -> float:
+    """Largest relative distance from a point of ``a`` to the nearest of ``b``."""
+    a, b = np.atleast_1d(a), np.atleast_1d(b)
+    if a.size == 0:
+        return 0.0
+    return float(max(np.min(np.abs(b - z)) / max(abs(z), 1.0) for z in a))
+
+
+def pole_zero_check(gmp, inv) -> dict:
+    """Fig. 9: the inverse's poles are the model's zeros and its zeros the model's poles.
+
+    Returns the model's poles and zeros, the inverse's poles (the ``sum r`` integrator-chain
+    poles at the origin removed) and zeros, and the largest relative mismatches."""
+    from flexarm.inversion import invariant_zeros
+
+    A = np.asarray(gmp.A)
+    poles = np.linalg.eigvals(A)
+    zeros = invariant_zeros(gmp, n_zeros=inv.zeros.size) if inv.zeros.size else inv.zeros
+    ip = np.linalg.eigvals(inv.A)
+    nr = sum(inv.relative_degree)
+    ip = ip[np.argsort(np.abs(ip))][nr:]  # drop the chain poles at the origin
+    iz = invariant_zeros((inv.A, inv.B, inv.C, inv.D), n_zeros=A.shape[0])
+    return {"model_poles": poles, "model_zeros": zeros, "inverse_poles": ip,
+            "inverse_zeros": iz,
+            "poles_vs_zeros": max(_set_distance(ip, zeros), _set_distance(zeros, ip)),
+            "zeros_vs_poles": max(_set_distance(iz, poles), _set_distance(poles, iz))}
+
+
+# ---------------------------------------------------------------------------- run
+def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: bool = False,
+        order: int = 10, method: str = "cva", horizon: int = 30,
+        input_kind: str = "commanded", excitation: str = "multisine", amplitude: float = 0.5,
+        f_band: float = 2.0, floor: float = 0.2, dither: float = 0.01,
+        cutoff_hz: float = 50.0, kp: float = PAPER_KP, fine_dt: float = 1e-3,
+        hold_advance: bool = True, **opts) -> ExperimentResult:
+    """Run experiment 3 (identification, filtered inverse, three circle runs).
+
+    Parameters
+    ----------
+    robot, out, seed, quick : as :func:`flexarm.experiments.ik.run` (quick: 1.5 circle
+        periods and a shorter excitation, 3 periods of 20 s instead of 4 of 40 s).
+    order, method, horizon : identification (paper: 10 states, CVA; horizon 30 block rows).
+    input_kind : ``"commanded"`` (joint references, default) or ``"measured"`` (encoder).
+    excitation : ``"multisine"`` (default), ``"prbs"`` or ``"circle"`` (see module notes);
+        amplitude (fraction of the circle's joint half-ranges), f_band [Hz], floor (relative
+        full-band part) and dither [rad] shape it.
+    cutoff_hz : low-pass cutoff of the filtered inverse [Hz] (paper: 50).
+    kp : joint P gain [(rad/s)/rad] (paper: 3).
+    fine_dt : grid of the off-line filtered inverse [s]; hold_advance: sample the
+        reference half a period ahead.
+    opts : passed to :func:`flexarm.experiments._circle.setup`.
+
+    Outputs in ``out``: ``fig5_validation.png``, ``fig9_pole_zero.png``,
+    ``fig10_bode.png``, ``fig12_filtered_bode.png``, ``fig13_sim_error.png``,
+    ``fig14_inverse_tip.png`` and ``metrics.json``.
+    """
+    if input_kind not in INPUT_KINDS:
+        raise FlexarmError(f"input_kind must be one of {', '.join(INPUT_KINDS)}, "
+                           f"got {input_kind!r}")
+    t_start = time.perf_counter()
+    s = _circle.setup(robot, seed=seed, quick=quick, **opts)
+
+    # 1. IK + P (experiment 1)
+    logs, res = {}, {}
+    sens = _circle.sensors(s, seed_offset=0)
+    logs["ik"] = _circle.simulate(s, JointPController(s.reference, kp=kp), sens)
+    res["ik"] = _circle.analyse(s, logs["ik"], _circle.gauge_of(sens))
+
+    # 2. identification data
+    t, q, n_per = excitation_references(s, excitation, quick, amplitude, f_band, floor,
+                                        dither, seed=seed)
+    data = collect(s, t, q, kp=kp)
+
+    # 3.-5. models, inverses, references
+    ident, inv_info, refs, track = {}, {}, {}, {}
+    for kind in MODELS:
+        model, est, val = identify_model(data, kind, input_kind, order, method, horizon, n_per)
+        gc, gmp, inv, fi, n_bad = build_inverse(model, cutoff_hz)
+        ident[kind] = {"model": model, "est": est, "val": val}
+        inv_info[kind] = {"gc": gc, "gmp": gmp, "inv": inv, "fi": fi, "n_unstable": n_bad,
+                          "pz": pole_zero_check(gmp, inv)}
+        refs[kind] = references(s, kind, model, fi, fine_dt, hold_advance)
+        track[kind] = model_tracking(s, kind, model, refs[kind])
+
+    # 6. the references on the nonlinear arm
+    for i, kind in enumerate(MODELS, start=1):
+        si = replace(s, reference=refs[kind])
+        sens = _circle.sensors(si, seed_offset=i)
+        logs[kind] = _circle.simulate(si, JointPController(refs[kind], kp=kp), sens)
+        res[kind] = _circle.analyse(si, logs[kind], _circle.gauge_of(sens))
+
+    metrics = _metrics(s, data, ident, inv_info, track, res, dict(
+        order=order, method=method, horizon=horizon, input_kind=input_kind,
+        excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz, kp=kp,
+        n_periods=n_per, hold_advance=hold_advance))
+    figures = {}
+    d = _circle.out_dir(out)
+    if d is not None:
+        from flexarm.experiments import _inverse_plots as plots
+
+        figures = plots.all_figures(d, s, ident, inv_info, track, logs, LABELS)
+    metrics["runtime_s"] = time.perf_counter() - t_start
+    findings = findings_inverse(metrics)
+    if d is not None:
+        write_json(d / "metrics.json", metrics)
+    return ExperimentResult("inverse", metrics, figures, findings)
+
+
+def _metrics(s, data, ident, inv_info, track, res, settings) -> dict:
+    from flexarm.ident.validation import compare
+
+    m = {"experiment": "inverse", **settings,
+         "periods": (s.duration - s.settle) / s.circle.period,
+         "identification_samples": int(data["t"].size),
+         "input_reason": ("commanded joint references: the inverse's output replaces them as "
+                          "the P loop's reference, so the model must include the loop's lag "
+                          "and the servo's gravity droop" if settings["input_kind"] ==
+                          "commanded" else "measured encoder angles, as the paper")}
+    models = {}
+    for kind in MODELS:
+        mod = ident[kind]["model"]
+        cv = compare(mod, ident[kind]["val"])
+        ce = compare(mod, ident[kind]["est"])
+        info = inv_info[kind]
+        e = track[kind]["e"]
+        pz = info["pz"]
+        fi = info["fi"]
+        models[kind] = {
+            "fit_percent": cv.fit_percent.tolist(),
+            "fit_percent_estimation": ce.fit_percent.tolist(),
+            "vaf_percent": cv.vaf_percent.tolist(),
+            "poles_discrete": _c(mod.poles),
+            "poles": _c(np.linalg.eigvals(np.asarray(info["gc"].A))),
+            "pole_frequencies_hz": sorted(float(v) for v in
+                                          np.abs(np.linalg.eigvals(np.asarray(info["gc"].A)))
+                                          / (2 * np.pi)),
+            "zeros": _c(info["inv"].zeros),
+            "unstable_zeros": info["n_unstable"],
+            "relative_degree": list(info["inv"].relative_degree),
+            "inverse_poles": _c(pz["inverse_poles"]),
+            "inverse_poles_vs_model_zeros": pz["poles_vs_zeros"],
+            "inverse_zeros_vs_model_poles": pz["zeros_vs_poles"],
+            "filtered_inverse_poles_max_real": float(np.max(np.real(fi.poles))),
+            "sim_error_max_m": float(np.max(np.abs(e))),
+            "sim_error_axis_max_m": dict(zip("xyz", np.max(np.abs(e), axis=0).tolist())),
+            "sim_error_norm_max_m": float(np.max(np.linalg.norm(e, axis=1))),
+            "sim_error_rms_m": float(np.sqrt(np.mean(np.sum(e**2, axis=1)))),
+            "u_offset": mod.u_offset.tolist(), "y_offset": mod.y_offset.tolist(),
+            "singular_values": mod.singular_values[:20].tolist(),
+        }
+    p = models["paper"]
+    m.update({"fit_percent": p["fit_percent"], "sim_error_max_m": p["sim_error_max_m"],
+              "poles": p["poles"], "zeros": p["zeros"],
+              "unstable_zeros": p["unstable_zeros"], "models": models})
+    runs = {}
+    for kind in RUNS:
+        r = res[kind]
+        runs[kind] = {**_circle.trajectory_keys(r), "tip_peak_3hz_m": r["tip_peak_3hz_m"],
+                      "tip_peak_7hz_m": r["tip_peak_7hz_m"], "resonance_hz": r["resonance_hz"],
+                      "true_tip": r["true_tip"]}
+    m["runs"] = runs
+    m["controllers"] = {LABELS[k]: _summary(res[k]) for k in RUNS}
+    return m
+
+
+# ---------------------------------------------------------------------------- findings
+def findings_inverse(m: dict) -> list[Finding]:
+    """The paper's claims of section 5 beside our numbers."""
+    c = m["controllers"]
+    ik = c[LABELS["ik"]]
+    out = []
+    for kind, name in (("paper", "paper's model"), ("deviation", "deviation model")):
+        fit = m["models"][kind]["fit_percent"]
+        out.append(Finding(f"identified model ({name}) fits the validation data (>= 90 %)",
+                           ", ".join(f"{a}: {v:.1f} %" for a, v in zip("xyz", fit)),
+                           min(fit) >= FIT_MIN, SOURCE + ", Fig. 5"))
+    for kind, name in (("paper", "paper's model"), ("deviation", "deviation model")):
+        ax = m["models"][kind]["sim_error_axis_max_m"]
+        out.append(Finding(f"filtered inverse + identified model ({name}) reproduce the "
+                           "circle within 5 mm in x, y and z",
+                           ", ".join(f"{a}: {v * 1e3:.2f} mm" for a, v in ax.items()),
+                           max(ax.values()) <= SIM_ERROR_MAX, SOURCE + ", Fig. 13"))
+    for kind in ("paper", "deviation"):
+        r = c[LABELS[kind]]
+        out.append(Finding(f"{LABELS[kind]} on the arm: RMS error at most half of IK's",
+                           f"{r['rms_error_m'] * 1e3:.2f} mm vs {ik['rms_error_m'] * 1e3:.2f} mm",
+                           r["rms_error_m"] <= 0.5 * ik["rms_error_m"], SOURCE + ", Fig. 14a"))
+        out.append(Finding(f"{LABELS[kind]} on the arm: 3 Hz tip peak below IK's",
+                           f"{r['peak_3hz'] * 1e3:.3f} mm vs {ik['peak_3hz'] * 1e3:.3f} mm",
+                           r["peak_3hz"] < ik["peak_3hz"], SOURCE + ", Fig. 14b"))
+    mp = m["models"]["paper"]
+    ok = mp["inverse_poles_vs_model_zeros"] < 1e-3 and mp["inverse_zeros_vs_model_poles"] < 1e-3
+    out.append(Finding("the inverse's poles are the model's zeros (and its zeros the poles)",
+                       f"relative mismatch {mp['inverse_poles_vs_model_zeros']:.1e} / "
+                       f"{mp['inverse_zeros_vs_model_poles']:.1e}", ok, SOURCE + ", Fig. 9"))
+    return out
