@@ -61,6 +61,10 @@ def test_amplitude_spectrum_and_peaks():
     r = find_resonances(f, A, fmin=1.0)
     assert r[0] == pytest.approx(3.1, abs=0.06) and np.any(np.abs(r - 7.0) < 0.1)
     assert dominant_resonance(f, A, 5.0) == pytest.approx(7.0, abs=0.06)
+    noise = np.random.default_rng(2).normal(scale=1e-4, size=t.size)
+    fn, An = amplitude_spectrum(noise, fs)
+    assert np.isnan(dominant_resonance(fn, An, 1.0))  # white noise: no resonance
+    assert np.isfinite(dominant_resonance(fn, An, 1.0, min_snr=1.0))
     f2, P2 = psd(np.c_[x, x], fs)
     assert P2.shape == (f2.size, 2) and abs(f2[np.argmax(P2[:, 0] * (f2 > 1))] - 3.1) < 0.15
     with pytest.raises(FlexarmError, match="spectral line"):

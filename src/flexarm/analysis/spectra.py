@@ -83,11 +83,14 @@ def peak_frequency(f, P, f0: float, band: float) -> float:
 
 
 def find_resonances(f, P, fmin: float = 1.0, fmax: float | None = None,
-                    rel_prominence: float = 0.1, max_peaks: int = 5) -> np.ndarray:
+                    rel_prominence: float = 0.1, max_peaks: int = 5,
+                    min_snr: float | None = None) -> np.ndarray:
     """Resonance peaks of a spectrum in ``[fmin, fmax]`` (``scipy.signal.find_peaks``).
 
     A peak must stand out by ``rel_prominence`` times the largest value in the band
-    (prominence). Returns up to ``max_peaks`` frequencies [Hz], strongest first.
+    (prominence) and, if ``min_snr`` is given, be at least ``min_snr`` times the median of
+    the band (the noise floor). Returns up to ``max_peaks`` frequencies [Hz], strongest
+    first (empty if none).
     """
     f = np.asarray(f, dtype=float)
     P = np.asarray(P, dtype=float)
@@ -97,13 +100,17 @@ def find_resonances(f, P, fmin: float = 1.0, fmax: float | None = None,
         return np.array([])
     seg = P[m]
     peaks, props = signal.find_peaks(seg, prominence=rel_prominence * seg.max())
+    if min_snr is not None:
+        peaks = peaks[seg[peaks] >= min_snr * np.median(seg)]
     if peaks.size == 0:
         return np.array([])
     order = np.argsort(seg[peaks])[::-1][:max_peaks]
     return f[m][peaks[order]]
 
 
-def dominant_resonance(f, P, fmin: float = 1.0, fmax: float | None = None) -> float:
-    """The strongest resonance peak in ``[fmin, fmax]`` [Hz] (NaN if none)."""
-    r = find_resonances(f, P, fmin, fmax)
+def dominant_resonance(f, P, fmin: float = 1.0, fmax: float | None = None,
+                       min_snr: float = 4.0) -> float:
+    """The strongest resonance peak in ``[fmin, fmax]`` [Hz]; NaN if no peak reaches
+    ``min_snr`` times the band's median (noise floor)."""
+    r = find_resonances(f, P, fmin, fmax, min_snr=min_snr)
     return float(r[0]) if r.size else float("nan")

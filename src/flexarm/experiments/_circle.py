@@ -174,6 +174,8 @@ def analyse(s: CircleSetup, log: LoopLog, gauge: StrainGauge) -> dict:
                          for k, ax in enumerate("xyz")}
     m["tip_peak_3hz_m"] = {ax: peak_amplitude(f, A[:, k], F1, BAND1) for k, ax in enumerate("xyz")}
     m["tip_peak_7hz_m"] = {ax: peak_amplitude(f, A[:, k], F2, BAND2) for k, ax in enumerate("xyz")}
+    band = (f >= RESONANCE_BAND[0]) & (f <= RESONANCE_BAND[1])
+    m["tip_noise_floor_m"] = {ax: float(np.median(A[band, k])) for k, ax in enumerate("xyz")}
     strain = tail.measurements["strain"]
     fs_, As = amplitude_spectrum(strain, log.fs)
     m["strain_peak_3hz_v"] = {}
@@ -184,6 +186,9 @@ def analyse(s: CircleSetup, log: LoopLog, gauge: StrainGauge) -> dict:
         m["strain_peak_7hz_v"][name] = peak_amplitude(fs_, As[:, ch], F2, BAND2)
         m["strain_resonance_hz"][name] = [peak_frequency(fs_, As[:, ch], F1, BAND1),
                                           peak_frequency(fs_, As[:, ch], F2, BAND2)]
+    bs = (fs_ >= RESONANCE_BAND[0]) & (fs_ <= RESONANCE_BAND[1])
+    m["strain_noise_floor_v"] = {name: float(np.median(As[bs, ch]))
+                                 for name, ch in STRAIN_CHANNELS.items()}
     m["strain_mean_ue"] = {name: float(np.mean(gauge.to_microstrain(strain)[:, ch]))
                            for name, ch in STRAIN_CHANNELS.items()}
     qd = log.qd if log.qd is not None else np.diff(log.q, axis=0) / log.period

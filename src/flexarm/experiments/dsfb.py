@@ -80,6 +80,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
                             "tip_peak_3hz_m": res[n]["tip_peak_3hz_m"],
                             "tip_peak_7hz_m": res[n]["tip_peak_7hz_m"],
                             "strain_resonance_hz": res[n]["strain_resonance_hz"],
+                            "strain_noise_floor_v": res[n]["strain_noise_floor_v"],
+                            "tip_noise_floor_m": res[n]["tip_noise_floor_m"],
                             "strain_mean_ue": res[n]["strain_mean_ue"]} for n in RUNS}}
     for link in _circle.STRAIN_CHANNELS:
         for fk, key in (("3hz", "strain_peak_3hz_v"), ("7hz", "strain_peak_7hz_v")):
