@@ -8,6 +8,10 @@
 * :func:`steady_state` and :func:`offline_inverse` -- the filtered inverse run off line on
   a fine grid, started in its steady state for the first reference value; belong in
   :mod:`flexarm.inversion.filtered` (as ``FilteredInverse.simulate(..., x0="steady")``).
+* :func:`interval_mean` -- the loop-period average of a fine-grid reference (what a held
+  sample should be); with the above, in :mod:`flexarm.inversion.filtered`.
+* :func:`bounded_response` -- non-causal (stable-inversion) run of an LTI system with
+  unstable poles; belongs in :mod:`flexarm.inversion`.
 * :func:`model_response` -- a discrete identified model driven from its steady state;
   belongs in :mod:`flexarm.ident.validation`.
 
@@ -98,6 +102,20 @@ def _mats(sys):
     return tuple(np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
 
 
+def interval_mean(x, n: int) -> np.ndarray:
+    """Centred running mean of x (K, ...) over ``n`` grid steps (trapezoid weights
+    ``[1/2, 1, ..., 1, 1/2] / n``; end values held): on a grid of step h, the mean of the
+    piecewise-linear signal over ``[t - n h / 2, t + n h / 2]`` for even n."""
+    import scipy.ndimage
+
+    n = int(n)
+    if n < 1:
+        raise FlexarmError(f"averaging window must be >= 1 grid step, got {n}")
+    w = np.ones(n + 1)
+    w[[0, -1]] = 0.5
+    return scipy.ndimage.convolve1d(np.asarray(x, dtype=float), w / n, axis=0, mode="nearest")
+
+
 def steady_state(sys, u0) -> np.ndarray:
     """State of a stable LTI system at rest under the constant input ``u0``.
 
@@ -132,6 +150,49 @@ def offline_inverse(fi, t, r) -> np.ndarray:
     _, u, _ = scipy.signal.lsim(_mats(S), r, np.asarray(t, float), X0=x0)
     u = np.asarray(u)
     return u[:, None] if u.ndim == 1 else u
+
+
+def bounded_response(sys, t, r) -> np.ndarray:
+    """Bounded (non-causal) response of a continuous LTI system with unstable poles.
+
+    The state is split by an ordered real Schur form and a Sylvester equation into a stable
+    part, integrated forward from its steady state for ``r[0]``, and an antistable part,
+    integrated backward in time from its steady state for ``r[-1]`` (stable inversion of
+    the non-minimum-phase zeros, which are poles of ``H = G^-1 F``). For a system without
+    unstable poles it equals :func:`offline_inverse`. The antistable part makes the output
+    act ahead of the reference (pre-actuation, here ~1/|Re z| ~ 10 ms per zero).
+
+    Parameters: sys continuous ``control.StateSpace`` (r -> u); t (K,) uniform grid [s];
+    r (K, p). Returns (K, m).
+    """
+    import scipy.linalg
+
+    A, B, C, D = _mats(sys)
+    r = require_finite_array("r", r)
+    t = np.asarray(t, dtype=float)
+    T, Z, k = scipy.linalg.schur(A, output="real", sort="lhp")
+    n = A.shape[0]
+    T11, T12, T22 = T[:k, :k], T[:k, k:], T[k:, k:]
+    X = scipy.linalg.solve_sylvester(T11, -T22, -T12) if 0 < k < n else np.zeros((k, n - k))
+    V = np.eye(n)
+    V[:k, k:] = X
+    Vi = np.eye(n)
+    Vi[:k, k:] = -X
+    Bw = Vi @ Z.T @ B
+    Cw = C @ Z @ V
+    u = r @ D.T
+    if k:
+        As, Bs, Cs = T11, Bw[:k], Cw[:, :k]
+        x0 = -np.linalg.solve(As, Bs @ r[0])
+        _, y, _ = scipy.signal.lsim((As, Bs, Cs, np.zeros_like(D)), r, t, X0=x0)
+        u = u + np.asarray(y).reshape(u.shape)
+    if k < n:
+        Au, Bu, Cu = T22, Bw[k:], Cw[:, k:]
+        x0 = -np.linalg.solve(Au, Bu @ r[-1])
+        tau = t[-1] - t[::-1]
+        _, y, _ = scipy.signal.lsim((-Au, -Bu, Cu, np.zeros_like(D)), r[::-1], tau, X0=x0)
+        u = u + np.asarray(y).reshape(u.shape)[::-1]
+    return u
 
 
 def model_response(A, B, C, D, u) -> np.ndarray:

@@ -33,8 +33,10 @@ capture) as experiment 1:
 5. **References off line**: H is run in continuous time on a 1 ms grid for the known circle
    (started in its steady state at the first point), ``u = u0 + H (r - y0)``; the deviation
    model's output is a corrected Cartesian target turned into joint angles by the exact IK.
-   The loop samples the reference half a period ahead (``hold_advance``): the held sample
-   then equals the continuous reference at mid-interval, as the ZOH model assumes.
+   With ``hold_advance`` the model input is averaged over one loop period and the loop
+   samples it half a period ahead: the sample held over ``[t_k, t_k + T)`` is then the mean
+   of the continuous input over that interval, which is what the ZOH model needs (the
+   plain sample at ``t_k`` would lag by T/2, ~1 mm on the circle).
 6. **Checks**: identified model + inverse reproduce the circle (Fig. 13); the references run
    on the nonlinear arm (Fig. 14), tip path and spectra against IK + P.
 
@@ -60,8 +62,9 @@ from flexarm.errors import FlexarmError
 from flexarm.experiments import _circle
 from flexarm.experiments._inverse_tools import (
     SampledTrajectory,
+    bounded_response,
+    interval_mean,
     model_response,
-    offline_inverse,
     shaped_multisine,
 )
 from flexarm.experiments.result import ExperimentResult, Finding
@@ -74,6 +77,7 @@ LABELS = {"ik": "IK + P", "paper": "filtered inverse (paper model)",
           "deviation": "filtered inverse (deviation model)"}
 EXCITATIONS = ("multisine", "prbs", "circle")
 INPUT_KINDS = ("commanded", "measured")
+NMP = ("stable", "mirror")
 FIT_MIN = 90.0
 """Validation fit the finding asks of the identified model [%]."""
 SIM_ERROR_MAX = 5e-3
@@ -182,29 +186,37 @@ def identify_model(data: dict, kind: str, input_kind: str = "commanded", order: 
     return model, est, val
 
 
-def build_inverse(model, cutoff_hz: float = 50.0):
+def build_inverse(model, cutoff_hz: float = 50.0, nmp: str = "stable"):
     """``(Gc, Gmp, silverman, filtered, n_unstable)``: continuous ZOH equivalent, closest
-    minimum-phase model, its Silverman inverse, the filtered inverse and the number of
+    minimum-phase model, the Silverman inverse and filtered inverse (of Gmp for
+    ``nmp="mirror"``, of Gc itself for ``"stable"``: its unstable poles -- the unstable
+    zeros of Gc -- are then handled by running it non-causally, see
+    :func:`~flexarm.experiments._inverse_tools.bounded_response`), and the number of
     unstable zeros of Gc."""
     from flexarm.inversion import closest_minimum_phase, filtered_inverse, silverman_inverse
 
+    if nmp not in NMP:
+        raise FlexarmError(f"nmp must be one of {', '.join(NMP)}, got {nmp!r}")
     gc = model.to_continuous()
-    n_bad = int(silverman_inverse(gc).unstable_zeros.size)
+    inv_c = silverman_inverse(gc)
+    n_bad = int(inv_c.unstable_zeros.size)
     gmp = closest_minimum_phase(gc)
-    inv = silverman_inverse(gmp)
-    fi = filtered_inverse(inv, cutoff_hz=cutoff_hz)
+    inv = silverman_inverse(gmp) if nmp == "mirror" else inv_c
+    fi = filtered_inverse(inv, cutoff_hz=cutoff_hz, allow_unstable=nmp == "stable")
     return gc, gmp, inv, fi, n_bad
 
 
 def references(s, kind: str, model, fi, fine_dt: float = 1e-3,
-               hold_advance: bool = True) -> SampledTrajectory:
+               hold_advance: bool = True, tail: float = 0.5) -> SampledTrajectory:
     """Joint references [rad] for the circle (after ``s.settle`` s at its first point) from
     the filtered inverse of model ``kind``, on a ``fine_dt`` grid (see the module notes)."""
     from flexarm.trajectory import DelayedTrajectory, inverse_kinematics
 
-    tf = np.arange(int(round((s.duration + 2 * s.period) / fine_dt)) + 1) * fine_dt
+    tf = np.arange(int(round((s.duration + tail) / fine_dt)) + 1) * fine_dt
     r = DelayedTrajectory(s.circle, s.settle).sample(tf)[0]
-    u = model.u_offset + offline_inverse(fi, tf, r - model.y_offset)
+    u = model.u_offset + bounded_response(fi.system, tf, r - model.y_offset)
+    if hold_advance:
+        u = interval_mean(u, int(round(s.period / fine_dt)))
     q = u if kind == "paper" else inverse_kinematics(u, elbow=_circle.ELBOW)
     return SampledTrajectory(tf, q, shift=0.5 * s.period if hold_advance else 0.0)
 
@@ -257,7 +269,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         order: int = 10, method: str = "cva", horizon: int = 30,
         input_kind: str = "commanded", excitation: str = "multisine", amplitude: float = 0.5,
         f_band: float = 2.0, floor: float = 0.2, dither: float = 0.01,
-        cutoff_hz: float = 50.0, kp: float = PAPER_KP, fine_dt: float = 1e-3,
+        cutoff_hz: float = 50.0, nmp: str = "stable", kp: float = PAPER_KP, fine_dt: float = 1e-3,
         hold_advance: bool = True, **opts) -> ExperimentResult:
     """Run experiment 3 (identification, filtered inverse, three circle runs).
 
@@ -271,6 +283,10 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         amplitude (fraction of the circle's joint half-ranges), f_band [Hz], floor (relative
         full-band part) and dither [rad] shape it.
     cutoff_hz : low-pass cutoff of the filtered inverse [Hz] (paper: 50).
+    nmp : how the model's unstable zeros are treated: ``"stable"`` (default) runs the
+        filtered inverse of the identified model non-causally (stable inversion; the
+        circle is known in advance), ``"mirror"`` inverts the closest minimum-phase model
+        as the paper (whose all-pass factors lag the circle by ~0.05 rad here).
     kp : joint P gain [(rad/s)/rad] (paper: 3).
     fine_dt : grid of the off-line filtered inverse [s]; hold_advance: sample the
         reference half a period ahead.
@@ -301,10 +317,10 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     ident, inv_info, refs, track = {}, {}, {}, {}
     for kind in MODELS:
         model, est, val = identify_model(data, kind, input_kind, order, method, horizon, n_per)
-        gc, gmp, inv, fi, n_bad = build_inverse(model, cutoff_hz)
+        gc, gmp, inv, fi, n_bad = build_inverse(model, cutoff_hz, nmp)
         ident[kind] = {"model": model, "est": est, "val": val}
         inv_info[kind] = {"gc": gc, "gmp": gmp, "inv": inv, "fi": fi, "n_unstable": n_bad,
-                          "pz": pole_zero_check(gmp, inv)}
+                          "pz": pole_zero_check(gc if nmp == "stable" else gmp, inv)}
         refs[kind] = references(s, kind, model, fi, fine_dt, hold_advance)
         track[kind] = model_tracking(s, kind, model, refs[kind])
 
@@ -317,7 +333,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
 
     metrics = _metrics(s, data, ident, inv_info, track, res, dict(
         order=order, method=method, horizon=horizon, input_kind=input_kind,
-        excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz, kp=kp,
+        excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz, nmp=nmp, kp=kp,
         n_periods=n_per, hold_advance=hold_advance))
     figures = {}
     d = _circle.out_dir(out)

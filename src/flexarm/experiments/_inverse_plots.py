@@ -1,0 +1,159 @@
+"""Figures of the inverse-system experiment in the style of the paper's Figs. 5, 9, 10, 12-14.
+
+Every function writes one PNG with :func:`flexarm.io.save_figure` and returns its path.
+
+References
+----------
+Paper (Maeno et al.), section 5: Fig. 5 (validation), Fig. 9 (pole-zero maps), Fig. 10
+(Bode of the identified and inverse models), Fig. 12 (Bode of the filtered inverse system
+G G^-1 F), Fig. 13 (x, y, z errors of inverse + model), Fig. 14 (tip path and spectra).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from flexarm.io import save_figure  # noqa: E402
+
+NAMES = {"paper": "paper's model", "deviation": "deviation model"}
+
+
+def freqresp(sys, w) -> np.ndarray:
+    """Frequency response (K, p, m) of a continuous state-space system at ``w`` [rad/s]."""
+    A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
+    n = A.shape[0]
+    return np.stack([C @ np.linalg.solve(1j * wk * np.eye(n) - A, B) + D for wk in w])
+
+
+def fig5_validation(ident: dict, path: Path) -> Path:
+    from flexarm.ident.validation import compare
+
+    kinds = list(ident)
+    fig, axs = plt.subplots(3, len(kinds), figsize=(6 * len(kinds), 6.5), sharex=True,
+                            squeeze=False)
+    for j, kind in enumerate(kinds):
+        c = compare(ident[kind]["model"], ident[kind]["val"])
+        t = c.time - c.time[0]
+        for i, ax_name in enumerate("xyz"):
+            ax = axs[i, j]
+            ax.plot(t, c.y[:, i] * 1e3, color="0.3", lw=1.0, label="measured (motion capture)")
+            ax.plot(t, c.y_model[:, i] * 1e3, lw=0.9, label=f"model (fit {c.fit_percent[i]:.1f} %)")
+            ax.set_ylabel(f"{ax_name} - {ax_name}0 [mm]")
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="upper right", fontsize=7)
+        axs[0, j].set_title(f"validation data, {NAMES.get(kind, kind)}")
+        axs[-1, j].set_xlabel("time [s]")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def fig9_pole_zero(pz: dict, path: Path) -> Path:
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4.2))
+    for ax, (p, z, title) in zip(axs, (
+            (pz["model_poles"], pz["model_zeros"], "(a) identified model"),
+            (pz["inverse_poles"], pz["inverse_zeros"], "(b) inverse system"))):
+        ax.plot(np.real(p), np.imag(p), "x", ms=8, label="poles")
+        ax.plot(np.real(z), np.imag(z), "o", mfc="none", ms=8, label="zeros")
+        ax.axvline(0, color="k", lw=0.6)
+        ax.axhline(0, color="k", lw=0.6)
+        ax.set_xscale("symlog", linthresh=1.0)
+        ax.set_xlabel("real axis [1/s]")
+        ax.set_ylabel("imaginary axis [rad/s]")
+        ax.set_title(title)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def _bode(axm, axp, w, H, label, style="-"):
+    f = w / (2 * np.pi)
+    for i, ax_name in enumerate("xyz"):
+        h = H[:, i, i]
+        axm.loglog(f, np.abs(h), style, lw=1.0, label=f"{label} {i + 1}{i + 1} ({ax_name})")
+        axp.semilogx(f, np.degrees(np.unwrap(np.angle(h))), style, lw=1.0)
+
+
+def fig10_bode(gc, inv_model, path: Path) -> Path:
+    """Diagonal channels of the identified model G(jw) and of its inverse G(jw)^-1."""
+    w = 2 * np.pi * np.geomspace(0.01, 50, 400)
+    G = freqresp(gc, w)
+    Gi = np.linalg.inv(G)
+    fig, axs = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    _bode(axs[0], axs[1], w, G, "model G")
+    _bode(axs[0], axs[1], w, Gi, "inverse G^-1", "--")
+    axs[0].set_ylabel("magnitude")
+    axs[1].set_ylabel("phase [deg]")
+    axs[1].set_xlabel("frequency [Hz]")
+    axs[0].set_title("(a) magnitude, (b) phase of the identified and inverse models")
+    axs[0].legend(fontsize=7, ncol=2)
+    for ax in axs:
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def fig12_filtered_bode(gc, fi, path: Path) -> Path:
+    """G(jw) H(jw) with H = G^-1 F the filtered inverse: diagonal and largest off-diagonal."""
+    w = 2 * np.pi * np.geomspace(0.01, 200, 500)
+    GH = freqresp(gc, w) @ freqresp(fi.system, w)
+    f = w / (2 * np.pi)
+    fig, axs = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    for i, a in enumerate("xyz"):
+        axs[0].loglog(f, np.abs(GH[:, i, i]), lw=1.0, label=f"{a} -> {a}")
+        axs[1].semilogx(f, np.degrees(np.unwrap(np.angle(GH[:, i, i]))), lw=1.0)
+    off = np.abs(GH.copy())
+    for i in range(3):
+        off[:, i, i] = 0
+    axs[0].loglog(f, off.max(axis=(1, 2)), "k:", lw=1.0, label="largest off-diagonal")
+    axs[0].axvline(fi.cutoff_hz, color="0.5", lw=0.8, ls="--")
+    axs[0].set_ylabel("magnitude")
+    axs[1].set_ylabel("phase [deg]")
+    axs[1].set_xlabel("frequency [Hz]")
+    axs[0].set_title(f"filtered inverse system G G^-1 F ({fi.cutoff_hz:g} Hz low-pass)")
+    axs[0].legend(fontsize=8)
+    for ax in axs:
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def fig13_sim_error(track: dict, path: Path) -> Path:
+    fig, axs = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    for kind, tr in track.items():
+        for i in range(3):
+            axs[i].plot(tr["t"], tr["e"][:, i] * 1e3, lw=0.9, label=NAMES.get(kind, kind))
+    for i, a in enumerate("xyz"):
+        axs[i].axhline(5, color="r", lw=0.6, ls="--")
+        axs[i].axhline(-5, color="r", lw=0.6, ls="--")
+        axs[i].set_ylabel(f"error {a} [mm]")
+        axs[i].grid(True, alpha=0.3)
+    axs[0].legend(fontsize=8)
+    axs[0].set_title("identified model driven by its filtered inverse: error to the circle")
+    axs[-1].set_xlabel("time from the start of the circle [s]")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def all_figures(d: Path, s, ident, inv_info, track, logs, labels) -> dict:
+    """Write every figure into ``d``; returns name -> path."""
+    from flexarm.analysis.plots import figure_dsfb_tip
+
+    figs = {"fig5_validation": fig5_validation(ident, d / "fig5_validation.png"),
+            "fig9_pole_zero": fig9_pole_zero(inv_info["paper"]["pz"], d / "fig9_pole_zero.png"),
+            "fig10_bode": fig10_bode(inv_info["paper"]["gc"], None, d / "fig10_bode.png"),
+            "fig12_filtered_bode": fig12_filtered_bode(inv_info["paper"]["gc"],
+                                                       inv_info["paper"]["fi"],
+                                                       d / "fig12_filtered_bode.png"),
+            "fig13_sim_error": fig13_sim_error(track, d / "fig13_sim_error.png")}
+    tips = {labels[k]: logs[k].after(s.settle).measurements["mocap"] for k in logs}
+    fig = figure_dsfb_tip(tips, s.circle, logs["ik"].fs, path=d / "fig14_inverse_tip.png")
+    plt.close(fig)
+    figs["fig14_inverse_tip"] = d / "fig14_inverse_tip.png"
+    return {k: Path(v) for k, v in figs.items()}
