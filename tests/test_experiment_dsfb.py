@@ -53,15 +53,20 @@ def test_finding_dsfb_path_worse_than_ik(result):
 
 
 @pytest.mark.xfail(reason=CALIBRATION, strict=False)
-def test_finding_compensated_dsfb(result):
+def test_finding_compensated_dsfb_keeps_half_the_3hz_reduction(result):
     m = result[0].metrics
     for link in ("link1", "link2"):
         red = 1 - m[f"strain_3hz_{link}_ratio_dsfb"]
         red_c = 1 - m[f"strain_3hz_{link}_ratio_dsfb_comp"]
-        assert red_c >= 0.5 * red
-    runs = m["runs"]
+        assert red > 0 and red_c >= 0.5 * red
+
+
+def test_finding_compensated_dsfb_tracks_within_2mm_of_ik(result):
+    runs = result[0].metrics["runs"]
     for k in ("radius_error_m", "centre_deviation_m", "rms_error_m"):
         assert abs(runs["dsfb_comp"][k] - runs["p"][k]) <= 2e-3
+    # and the steady strain removed, DSFB no longer spoils the path
+    assert runs["dsfb"]["rms_error_m"] - runs["p"]["rms_error_m"] > 5e-3
 
 
 @pytest.mark.xfail(reason=CALIBRATION, strict=False)

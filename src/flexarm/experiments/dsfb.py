@@ -117,7 +117,7 @@ def findings_dsfb(m: dict) -> list[Finding]:
     worse = runs["dsfb"]["rms_error_m"] > runs["p"]["rms_error_m"]
     comp_track = all(abs(runs["dsfb_comp"][k] - runs["p"][k]) <= 2e-3
                      for k in ("radius_error_m", "centre_deviation_m", "rms_error_m"))
-    keeps = all((1 - c) >= 0.5 * (1 - d) for c, d in zip(r3c, r3))
+    keeps = all(d < 1 and (1 - c) >= 0.5 * (1 - d) for c, d in zip(r3c, r3))  # a reduction to keep
     fmt = lambda v: ", ".join(f"link {i + 1}: {x:.2f}" for i, x in enumerate(v))
     return [
         Finding("DSFB at least halves the ~3 Hz root-strain peaks (ratio <= 0.5)",
