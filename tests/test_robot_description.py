@@ -70,7 +70,7 @@ BAD = [
     (("joints", 1, "link", "section"), {"shape": "hexagon"}, "joints[1].link.section: Input tag"),
     (("joints", 1, "link", "section", "height"), 0.0, "joints[1].link.section.height"),
     (("joints", 1, "link", "modes", "in_plane"), -1, "joints[1].link.modes.in_plane"),
-    (("joints", 1, "link", "modes", "torsion"), 1, "joints[1].link.modes.torsion"),
+    (("joints", 1, "link", "modes", "torsion"), 13, "joints[1].link.modes.torsion"),
     (("joints", 1, "link", "damping"), 1.5, "joints[1].link.damping: modal damping ratios"),
     (("joints", 0, "frame"), {"xyz": [0, 0, 0]}, "joints[0]: give exactly one of dh or frame"),
     (("joints", 1, "dh", "a"), 0.3, "joints[1]: dh.a (0.3) must equal link.length"),

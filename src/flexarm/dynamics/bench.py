@@ -15,7 +15,6 @@ import os
 import time
 
 import numpy as np
-from numba import njit
 
 from flexarm.dynamics import kernels as kn
 from flexarm.dynamics.model import ArmModel, load_model
@@ -63,15 +62,6 @@ def realtime_factor(model: ArmModel | None = None, seconds: float = 10.0, rate_h
             "nq": model.nq}
 
 
-@njit(cache=True)
-def _eval_loop(d, q, qd, u, rw, ws, n):
-    acc = 0.0
-    for _ in range(n):
-        kn.accel(d, q, qd, u, rw.qdd, rw.M, rw.c, rw.g, rw.tau, ws)
-        acc += rw.qdd[0]
-    return acc
-
-
 def eval_us(model: ArmModel | None = None, n: int = 20000, repeats: int = 5) -> float:
     """Cost of one q̈ evaluation [µs] (minimum over ``repeats`` batches of ``n``)."""
     model = model or load_model("gifu-3dof")
@@ -81,11 +71,11 @@ def eval_us(model: ArmModel | None = None, n: int = 20000, repeats: int = 5) -> 
     u = np.zeros(model.n_joints)
     rw = kn.make_rk4work(model.data)
     ws = kn.make_workspace(model.data)
-    _eval_loop(model.data, q, qd, u, rw, ws, 10)
+    kn.eval_loop(model.data, q, qd, u, rw, ws, 10)
     best = np.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
-        _eval_loop(model.data, q, qd, u, rw, ws, n)
+        kn.eval_loop(model.data, q, qd, u, rw, ws, n)
         best = min(best, time.perf_counter() - t0)
     return best / n * 1e6
 

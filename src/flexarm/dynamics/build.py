@@ -54,6 +54,8 @@ class LinkInfo:
     modes_out: object | None
     public_in: tuple[int, ...]
     public_out: tuple[int, ...]
+    public_tors: tuple[int, ...] = ()
+    modes_tors: object | None = None
 
 
 @dataclass(frozen=True)
@@ -107,6 +109,80 @@ def _downstream(desc: RobotDescription, i: int) -> tuple[float, float, float]:
     return m_tot, J_in, J_out
 
 
+@dataclass(frozen=True)
+class TorsionModes:
+    """Clamped torsion modes of a uniform shaft with a tip rotary inertia J_t about its axis.
+
+    φ_k(x) = A_k sin(β_k x) with cot(β_k ℓ) = (J_t / ρI_p) β_k, ω_k = β_k sqrt(GJ / ρI_p),
+    normalised to ρI_p ∫φ² dx + J_t φ(ℓ)² = 1.
+    """
+
+    length: float
+    rhoIp: float
+    GJ: float
+    Jt: float
+    beta: np.ndarray
+    amp: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return int(self.beta.size)
+
+    @property
+    def omega(self) -> np.ndarray:
+        """Torsional eigenfrequencies [rad/s]."""
+        return self.beta * math.sqrt(self.GJ / self.rhoIp)
+
+    @property
+    def freq_hz(self) -> np.ndarray:
+        return self.omega / (2 * math.pi)
+
+    def phi(self, x, deriv: int = 0) -> np.ndarray:
+        """(n, len(x)) mode values (deriv 0, 1 or 2) at abscissae x [m]."""
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        bx = self.beta[:, None] * x[None, :]
+        b = self.beta[:, None] ** deriv
+        f = (np.sin, np.cos, lambda t: -np.sin(t))[deriv](bx)
+        return self.amp[:, None] * b * f
+
+    @property
+    def phiL(self) -> np.ndarray:
+        return self.phi(self.length)[:, 0]
+
+
+def torsion_modes(length: float, rhoIp: float, GJ: float, Jt: float, n: int) -> TorsionModes:
+    """The first ``n`` clamped torsion modes (see :class:`TorsionModes`)."""
+    from scipy.optimize import brentq
+
+    r = Jt / (rhoIp * length)  # cot(z) = r z with z = beta l
+    zs = []
+    for k in range(n):
+        lo, hi = k * math.pi + 1e-12, k * math.pi + 0.5 * math.pi
+        if r == 0.0:
+            zs.append(hi)
+            continue
+        zs.append(brentq(lambda z: math.cos(z) - r * z * math.sin(z), lo, hi, xtol=1e-15))
+    beta = np.array(zs) / length
+    z = np.array(zs)
+    integral = rhoIp * (length / 2 - np.sin(2 * z) / (4 * beta))
+    amp = 1.0 / np.sqrt(integral + Jt * np.sin(z) ** 2)
+    return TorsionModes(length, rhoIp, GJ, Jt, beta, amp)
+
+
+def _downstream_axial(desc: RobotDescription, i: int) -> float:
+    """Rotary inertia beyond link i's tip about its axis [kg m²] (arm straight)."""
+    J = 0.0
+    for j in range(i + 1, len(desc.joints)):
+        jt = desc.joints[j]
+        J += jt.hub.inertia[0]
+        if jt.counterweight is not None:
+            J += jt.counterweight.inertia[0]
+        if jt.link is not None:
+            J += section_properties(jt.link)["rhoIp"] * jt.link.length
+            J += jt.link.payload.inertia[0]
+    return J
+
+
 def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96) -> BuiltArm:
     """Precompute the kernel data of ``desc`` (see the module docstring).
 
@@ -117,14 +193,22 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
         raise FlexarmError(f"actuator must be 'torque' or 'servo', got {act!r}")
     N = len(desc.joints)
     counts = []
+    tcounts = []
     for jt in desc.joints:
         if jt.link is None:
             counts.append((0, 0))
+            tcounts.append(0)
         else:
             counts.append((jt.link.modes.in_plane, jt.link.modes.out_of_plane))
+            tcounts.append(jt.link.modes.torsion)
     A = max(1, max(a + b for a, b in counts))
+    T = max(1, max(tcounts))
+    tidx = np.zeros((N, T), dtype=np.int64)
+    nt = np.array(tcounts, dtype=np.int64)
+    Pt = np.zeros((N, T + 1, T + 1))
+    tL = np.zeros((N, T))
     Kb = A + 2
-    n_modes = sum(a + b for a, b in counts)
+    n_modes = sum(a + b for a, b in counts) + sum(tcounts)
     nq = N + n_modes
     # kinematic order: theta_i then its modes; public: thetas then modes link by link
     perm = np.zeros(nq, dtype=np.int64)
@@ -149,12 +233,19 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
             labels.append(f"link{len(links) + 1}.{plane}")
             kin += 1
             pub += 1
+        for b in range(tcounts[i]):
+            tidx[i, b] = kin
+            perm[pub] = kin
+            labels.append(f"link{len(links) + 1}.tors{b + 1}")
+            kin += 1
+            pub += 1
         nm[i] = a_in + a_out
         ncol[i] = kin
         if desc.joints[i].link is not None:
-            start = pub - (a_in + a_out)
+            start = pub - (a_in + a_out + tcounts[i])
             links.append(LinkInfo(i, 0.0, {}, None, None, tuple(range(start, start + a_in)),
-                                  tuple(range(start + a_in, pub))))
+                                  tuple(range(start + a_in, start + a_in + a_out)),
+                                  tuple(range(start + a_in + a_out, pub))))
     pre_R = np.tile(np.eye(3), (N, 1, 1))
     post_R = pre_R.copy()
     tip_R = pre_R.copy()
@@ -263,7 +354,26 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
             za = zeta[min(a if a < a_in else a - a_in, zeta.size - 1)]
             k = midx[i, a]
             Dk[k, k] = 2.0 * za * omegas[a]
-        links[li] = LinkInfo(i, L, props, mi, mo, links[li].public_in, links[li].public_out)
+        mt = None
+        if tcounts[i]:
+            if props["GJ"] <= 0 or props["rhoIp"] <= 0:
+                raise FlexarmError(f"joints[{i}].link: torsion modes need GJ and rhoIp > 0 "
+                                   "(give them in a raw section)")
+            J_t = _downstream_axial(desc, i) + ln.payload.inertia[0]
+            mt = torsion_modes(L, props["rhoIp"], props["GJ"], J_t, tcounts[i])
+            ph = mt.phi(x)
+            Bt = np.vstack([np.ones_like(x), ph])
+            Pt[i, : tcounts[i] + 1, : tcounts[i] + 1] = props["rhoIp"] * (Bt * wq) @ Bt.T
+            tL[i, : tcounts[i]] = mt.phiL
+            d1 = mt.phi(x, 1)
+            Kt = props["GJ"] * (d1 * wq) @ d1.T
+            idx = tidx[i, : tcounts[i]]
+            Kk[np.ix_(idx, idx)] = Kt
+            zt = zeta[-1] if zeta.size else 0.0
+            for b in range(tcounts[i]):
+                Dk[idx[b], idx[b]] = 2.0 * zt * mt.omega[b]
+        links[li] = LinkInfo(i, L, props, mi, mo, links[li].public_in, links[li].public_out,
+                             links[li].public_tors, mt)
         li += 1
     eye = np.eye(3)
     flags = np.zeros((N, 5), dtype=np.int64)
@@ -278,6 +388,7 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
         ncol, psiL, dpsiL, G, hubI, tipI, Kk, Dk, Jm, visc,
         np.asarray(desc.gravity_vector, dtype=float),
         np.array([1 if act == "servo" else 0], dtype=np.int64), Kv, tau_max, flags,
+        nt, tidx, Pt, tL,
     )
     K_pub = Kk[np.ix_(perm, perm)][N:, N:].copy()
     D_pub = Dk[np.ix_(perm, perm)][N:, N:].copy()

@@ -70,6 +70,10 @@ class KernelData(NamedTuple):
     Kv: np.ndarray  # (N,) servo velocity gains [N m s/rad]
     tau_max: np.ndarray  # (N,) torque limits [N m]
     flags: np.ndarray  # (N,5) int: pre, post, tip transforms non-identity; hubI, tipI non-zero
+    nt: np.ndarray  # (N,) int torsion modes per body
+    tidx: np.ndarray  # (N,T) int, kinematic-order index of each torsion mode
+    P: np.ndarray  # (N,T+1,T+1) torsional inertia moments ∫ρI_p χ_k χ_l, χ = (1, φ_1..φ_T)
+    tL: np.ndarray  # (N,T) torsion mode values at the tip φ_b(ℓ)
 
 
 @njit(cache=True, inline="always")
@@ -194,6 +198,44 @@ def _rotary(R, Jw, w, alb, Iloc, n, M, c, tmp, tmp2):
             M[i, j] += Jw[i, 0] * a0 + Jw[i, 1] * a1 + Jw[i, 2] * a2
 
 
+@njit(cache=True, inline="always")
+def _torsion(tidx, P, nt, R, Jw, w, alb, nc, qd, M, c):
+    """Distributed torsional inertia of one link (upper triangle of M, and c).
+
+    With a_j = n1·Jω_j (n1 = R e1) and the moments P of χ = (1, φ_1..φ_T):
+    M += P00 a aᵀ + Σ_b P0b (a e_bᵀ + e_b aᵀ) + Σ_bc Pbc e_b e_cᵀ,
+    c += (P00 a + Σ_b P0b e_b)(n1·α) - Ω Jωᵀ (n1 × ω),  Ω = P00 n1·ω + Σ_b P0b η̇_b
+    (Euler's equations of the thin sections, whose inertia is only about the axis)."""
+    n0, n1_, n2 = R[0, 0], R[1, 0], R[2, 0]
+    beta = n0 * alb[0] + n1_ * alb[1] + n2 * alb[2]
+    Om = P[0, 0] * (n0 * w[0] + n1_ * w[1] + n2 * w[2])
+    for b in range(nt):
+        Om += P[0, 1 + b] * qd[tidx[b]]
+    x0, x1, x2 = _cross(n0, n1_, n2, w[0], w[1], w[2])
+    for j in range(nc):
+        aj = Jw[j, 0] * n0 + Jw[j, 1] * n1_ + Jw[j, 2] * n2
+        c[j] += P[0, 0] * aj * beta - Om * (Jw[j, 0] * x0 + Jw[j, 1] * x1 + Jw[j, 2] * x2)
+        for ii in range(j + 1):
+            ai = Jw[ii, 0] * n0 + Jw[ii, 1] * n1_ + Jw[ii, 2] * n2
+            M[ii, j] += P[0, 0] * ai * aj
+        for b in range(nt):
+            cb = tidx[b]
+            v = P[0, 1 + b] * aj
+            if j < cb:
+                M[j, cb] += v
+            elif j > cb:
+                M[cb, j] += v
+            else:
+                M[cb, cb] += 2.0 * v
+    for b in range(nt):
+        cb = tidx[b]
+        c[cb] += P[0, 1 + b] * beta
+        for e in range(nt):
+            ce = tidx[e]
+            if cb <= ce:
+                M[cb, ce] += P[1 + b, 1 + e]
+
+
 class Workspace(NamedTuple):
     """Preallocated buffers of one evaluation."""
 
@@ -221,8 +263,8 @@ class Workspace(NamedTuple):
 def make_workspace(data: KernelData) -> Workspace:
     """Allocate the buffers for ``data``."""
     n = data.K.shape[0]
-    A = data.mdir.shape[1]
-    Kb = A + 2
+    A = max(data.mdir.shape[1], data.tidx.shape[1])
+    Kb = data.mdir.shape[1] + 2
     return Workspace(
         np.eye(3), np.zeros(3), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(3), np.zeros(3),
         np.zeros(3), np.zeros((n, 6)), np.zeros((3, 3)), np.zeros((4, 3)),
@@ -458,6 +500,10 @@ def evaluate(d, q, qd, M, c, g, ws):
             g[ca] -= _G[i, 0, 2 + a] * (R[0, e] * gv[0] + R[1, e] * gv[1] + R[2, e] * gv[2])
         # gravity potential U = -g . (m r + S)
         Ug -= gv[0] * (mass * r[0] + S0) + gv[1] * (mass * r[1] + S1) + gv[2] * (mass * r[2] + S2)
+        # ---- torsion: T = 1/2 ∫ρI_p (n1·ω + Σφ_b η̇_b)² dx (sections rotate about the axis)
+        ntb = d.nt[i]
+        if ntb > 0:
+            _torsion(d.tidx[i], d.P[i], ntb, R, Jw, w, alb, nc, qd, M, c)
         # ---- tip of the link: position, then slope rotations
         L = _length[i]
         u0 = L
@@ -520,6 +566,18 @@ def evaluate(d, q, qd, M, c, g, ws):
                 ev[2] = 0.0
                 ev[2 - dd] = 1.0  # in-plane slope about local z, out-of-plane about local y
                 _rotate(R, Jw, w, alb, ev, sang, sdot, cols, wts, ncols, tmp, tmp2)
+        if ntb > 0:  # tip twist about the local link axis
+            sang = 0.0
+            sdot = 0.0
+            for b in range(ntb):
+                cols[b] = d.tidx[i, b]
+                wts[b] = d.tL[i, b]
+                sang += wts[b] * q[cols[b]]
+                sdot += wts[b] * qd[cols[b]]
+            ev[0] = 1.0
+            ev[1] = 0.0
+            ev[2] = 0.0
+            _rotate(R, Jw, w, alb, ev, sang, sdot, cols, wts, ntb, tmp, tmp2)
         if _flags[i, 4]:
             _rotary(R, Jw, w, alb, _tipI[i], nc, M, c, tmp, tmp2)
         if _flags[i, 2]:
@@ -603,7 +661,7 @@ def accel(d, q, qd, u, qdd, M, c, g, tau, ws):
     for i in range(n):
         qdd[i] = -c[i] - g[i] - visc[i] * qd[i]
         M[i, i] += Jm[i]
-    # K and D are block-diagonal per link (its modes only)
+    # K and D are block-diagonal per link and plane (bending, then torsion modes)
     nm = d.nm
     midx = d.midx
     for b in range(nm.shape[0]):
@@ -612,6 +670,15 @@ def accel(d, q, qd, u, qdd, M, c, g, tau, ws):
             acc = 0.0
             for a2 in range(nm[b]):
                 j = midx[b, a2]
+                acc += Kk[i, j] * q[j] + Dk[i, j] * qd[j]
+            qdd[i] -= acc
+        nt = d.nt
+        tidx = d.tidx
+        for a1 in range(nt[b]):
+            i = tidx[b, a1]
+            acc = 0.0
+            for a2 in range(nt[b]):
+                j = tidx[b, a2]
                 acc += Kk[i, j] * q[j] + Dk[i, j] * qd[j]
             qdd[i] -= acc
     for i in range(jidx.shape[0]):
@@ -719,3 +786,69 @@ def rk4_run(d, x, U, dt, nsub, bound, X, tips, rw, ws):
     tips[K, 1] = ws.out[1]
     tips[K, 2] = ws.out[2]
     return 0, K
+
+
+@njit(cache=True, error_model="numpy")
+def dopri5_advance(d, x, u, T, rtol, atol, h0, bound, A, E, rw, ws, K):
+    """Adaptive Dormand-Prince 5(4) over T with u held (tableau A, error weights E from
+    :mod:`flexarm.sim.integrators`); returns (status, h_last, n_steps). Kept in this file
+    so that numba's cache is invalidated together with the dynamics it inlines."""
+    m = x.shape[0]
+    t = 0.0
+    h = min(h0, T)
+    xs = np.empty(m)
+    xn = np.empty(m)
+    ok = _deriv(d, x, u, K[0], rw, ws)
+    if not ok:
+        return 1, h, 0
+    nsteps = 0
+    while t < T * (1.0 - 1e-14):
+        if t + h > T:
+            h = T - t
+        for st in range(1, 7):
+            for i in range(m):
+                acc = x[i]
+                for j in range(st):
+                    acc += h * A[st, j] * K[j, i]
+                xs[i] = acc
+            ok = _deriv(d, xs, u, K[st], rw, ws)
+            if not ok:
+                return 1, h, nsteps
+        # 5th-order solution is the last stage's argument (FSAL)
+        err = 0.0
+        for i in range(m):
+            xn[i] = xs[i]
+            e = 0.0
+            for j in range(7):
+                e += E[j] * K[j, i]
+            e *= h
+            sc = atol + rtol * max(abs(x[i]), abs(xn[i]))
+            err += (e / sc) ** 2
+        err = math.sqrt(err / m)
+        if err <= 1.0 or h < 1e-14:
+            t += h
+            nsteps += 1
+            bad = -1
+            for i in range(m):
+                x[i] = xn[i]
+                if bad < 0 and not (abs(x[i]) <= bound):
+                    bad = i
+            if bad >= 0:
+                return 2 + bad, h, nsteps
+            for i in range(m):
+                K[0, i] = K[6, i]
+            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** (-0.2)))
+        else:
+            fac = max(0.2, 0.9 * err ** (-0.2))
+        h = h * fac
+    return 0, h, nsteps
+
+
+@njit(cache=True)
+def eval_loop(d, q, qd, u, rw, ws, n):
+    """Call :func:`accel` n times (for timing one evaluation from compiled code)."""
+    acc = 0.0
+    for _ in range(n):
+        accel(d, q, qd, u, rw.qdd, rw.M, rw.c, rw.g, rw.tau, ws)
+        acc += rw.qdd[0]
+    return acc

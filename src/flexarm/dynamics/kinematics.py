@@ -4,7 +4,8 @@ Same kinematic map as the kernels (lecture seed, "Kinematics: planar robots with
 flexible links", here in space): for body i the base frame is
 ``F_i = F_{i-1}^{out} · T_pre · Rot(axis, θ_i + offset) · T_post``, a point of the link at
 abscissa x is ``r_i + R_i (x e1 + w_y(x) e2 + w_z(x) e3)`` and the next frame is the tip
-frame rotated by ``Rz(w_y'(ℓ)) Ry(-w_z'(ℓ))`` then ``T_tip`` (DH: Rx(α)).
+frame rotated by ``Rz(w_y'(ℓ)) Ry(-w_z'(ℓ)) Rx(τ(ℓ))`` (τ: torsion) then ``T_tip``
+(DH: Rx(α)).
 """
 
 from __future__ import annotations
@@ -40,6 +41,15 @@ def _deflection(model, qk: np.ndarray, i: int, x: float, deriv: int) -> tuple[fl
     return out[0], out[1]
 
 
+def _twist(model, qk: np.ndarray, i: int, x: float, deriv: int = 0) -> float:
+    """Torsion angle (or its derivative) at x on body i [rad]."""
+    info = next((ln for ln in model.built.links if ln.joint == i), None)
+    if info is None or info.modes_tors is None:
+        return 0.0
+    vals = info.modes_tors.phi(np.array([x]), deriv)[:, 0]
+    return float(sum(vals[b] * qk[model.data.tidx[i, b]] for b in range(vals.size)))
+
+
 def frames(model, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     """Base frames (R, r) of every body and, last, the final tip frame (public q)."""
     return _walk(model, model.to_kinematic(q), stop=None)[0]
@@ -64,6 +74,7 @@ def _walk(model, qk, stop=None):
         sy, sz = _deflection(model, qk, i, L, 1)
         r = r + R @ np.array([L, wy, wz])
         R = R @ _rot(np.array([0, 0, 1.0]), sy) @ _rot(np.array([0, 1.0, 0]), -sz)
+        R = R @ _rot(np.array([1.0, 0, 0]), _twist(model, qk, i, L))
         r = r + R @ d.tip_p[i]
         R = R @ d.tip_R[i]
     out.append((R, r))
@@ -84,4 +95,5 @@ def point_pose(model, q: np.ndarray, link: int, x: float) -> tuple[np.ndarray, n
     sy, sz = _deflection(model, qk, info.joint, x, 1)
     p = r + R @ np.array([x, wy, wz])
     Rx = R @ _rot(np.array([0, 0, 1.0]), sy) @ _rot(np.array([0, 1.0, 0]), -sz)
+    Rx = Rx @ _rot(np.array([1.0, 0, 0]), _twist(model, qk, info.joint, x))
     return p, Rx

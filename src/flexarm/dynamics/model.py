@@ -228,11 +228,14 @@ class ArmModel:
                 if modes is None:
                     continue
                 S[3 * j + row, np.asarray(idx) - N] = 0.5 * h * modes.phi(0.0, 2)[:, 0]
+            if ln.modes_tors is not None:  # surface shear strain gamma = r tau'(0)
+                r_t = ln.props.get("r_tors", 0.0)
+                S[3 * j + 2, np.asarray(ln.public_tors) - N] = r_t * ln.modes_tors.phi(0.0, 1)[:, 0]
         return S
 
     def root_strains(self, q) -> np.ndarray:
         """Root surface strains (n_links, 3) [-]: in-plane bending, out-of-plane bending,
-        torsional shear (0: torsion is not modelled yet)."""
+        torsional shear γ = r τ'(0) (0 without torsion modes)."""
         q = self._q(q)
         return (self.strain_matrix @ q[self.n_joints :]).reshape(self.n_links, 3)
 

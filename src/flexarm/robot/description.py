@@ -87,11 +87,12 @@ Section = Annotated[Rectangle | Tube | RawSection, Field(discriminator="shape")]
 
 
 class Modes(_Strict):
-    """Number of assumed modes per bending plane (0 = rigid in that plane) and torsion."""
+    """Number of assumed modes per bending plane (0 = rigid in that plane) and of torsion
+    modes about the link axis (0 = torsionally rigid)."""
 
     in_plane: Annotated[int, Field(ge=0, le=12)] = 2
     out_of_plane: Annotated[int, Field(ge=0, le=12)] = 2
-    torsion: Annotated[int, Field(ge=0, le=0)] = 0
+    torsion: Annotated[int, Field(ge=0, le=12)] = 0
 
 
 class Inertia(_Strict):

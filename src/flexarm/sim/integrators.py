@@ -12,10 +12,7 @@ States are in the kernels' kinematic order (see :mod:`flexarm.dynamics.kernels`)
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from numba import njit
 
 from flexarm.dynamics import kernels as kn
 
@@ -31,60 +28,6 @@ _A[6, :6] = [35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]
 _B5 = _A[6].copy()
 _B4 = np.array([5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40])
 _E = _B5 - _B4
-
-
-@njit(cache=True, error_model="numpy")
-def _dopri5(d, x, u, T, rtol, atol, h0, bound, A, E, rw, ws, K):
-    """Integrate x over T with u held; returns (status, h_last, n_steps)."""
-    m = x.shape[0]
-    t = 0.0
-    h = min(h0, T)
-    xs = np.empty(m)
-    xn = np.empty(m)
-    ok = kn._deriv(d, x, u, K[0], rw, ws)
-    if not ok:
-        return 1, h, 0
-    nsteps = 0
-    while t < T * (1.0 - 1e-14):
-        if t + h > T:
-            h = T - t
-        for st in range(1, 7):
-            for i in range(m):
-                acc = x[i]
-                for j in range(st):
-                    acc += h * A[st, j] * K[j, i]
-                xs[i] = acc
-            ok = kn._deriv(d, xs, u, K[st], rw, ws)
-            if not ok:
-                return 1, h, nsteps
-        # 5th-order solution is the last stage's argument (FSAL)
-        err = 0.0
-        for i in range(m):
-            xn[i] = xs[i]
-            e = 0.0
-            for j in range(7):
-                e += E[j] * K[j, i]
-            e *= h
-            sc = atol + rtol * max(abs(x[i]), abs(xn[i]))
-            err += (e / sc) ** 2
-        err = math.sqrt(err / m)
-        if err <= 1.0 or h < 1e-14:
-            t += h
-            nsteps += 1
-            bad = -1
-            for i in range(m):
-                x[i] = xn[i]
-                if bad < 0 and not (abs(x[i]) <= bound):
-                    bad = i
-            if bad >= 0:
-                return 2 + bad, h, nsteps
-            for i in range(m):
-                K[0, i] = K[6, i]
-            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** (-0.2)))
-        else:
-            fac = max(0.2, 0.9 * err ** (-0.2))
-        h = h * fac
-    return 0, h, nsteps
 
 
 class Dopri5State:
@@ -105,8 +48,8 @@ def dopri5_hold(data, x, u, dt, state: Dopri5State, rtol=1e-9, atol=1e-12,
     Returns 0, 1 (mass matrix lost positive definiteness / NaN inside a stage) or
     2 + the index of the first coordinate beyond ``bound`` or NaN.
     """
-    st, h, n = _dopri5(data, x, np.asarray(u, float), float(dt), rtol, atol, state.h, bound,
-                       _A, _E, state.rw, state.ws, state.K)
+    st, h, n = kn.dopri5_advance(data, x, np.asarray(u, float), float(dt), rtol, atol, state.h,
+                                 bound, _A, _E, state.rw, state.ws, state.K)
     state.h = h
     state.n_steps += n
     return int(st)
