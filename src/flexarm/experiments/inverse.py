@@ -186,7 +186,8 @@ def identify_model(data: dict, kind: str, input_kind: str = "commanded", order: 
     return model, est, val
 
 
-def build_inverse(model, cutoff_hz: float = 50.0, nmp: str = "stable"):
+def build_inverse(model, cutoff_hz: float = 50.0, nmp: str = "stable",
+                  filter_order: int | None = None):
     """``(Gc, Gmp, silverman, filtered, n_unstable)``: continuous ZOH equivalent, closest
     minimum-phase model, the Silverman inverse and filtered inverse (of Gmp for
     ``nmp="mirror"``, of Gc itself for ``"stable"``: its unstable poles -- the unstable
@@ -202,7 +203,8 @@ def build_inverse(model, cutoff_hz: float = 50.0, nmp: str = "stable"):
     n_bad = int(inv_c.unstable_zeros.size)
     gmp = closest_minimum_phase(gc)
     inv = silverman_inverse(gmp) if nmp == "mirror" else inv_c
-    fi = filtered_inverse(inv, cutoff_hz=cutoff_hz, allow_unstable=nmp == "stable")
+    fi = filtered_inverse(inv, cutoff_hz=cutoff_hz, order=filter_order,
+                          allow_unstable=nmp == "stable")
     return gc, gmp, inv, fi, n_bad
 
 
@@ -269,7 +271,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         order: int = 10, method: str = "cva", horizon: int = 30,
         input_kind: str = "commanded", excitation: str = "multisine", amplitude: float = 0.5,
         f_band: float = 2.0, floor: float = 0.2, dither: float = 0.01,
-        cutoff_hz: float = 50.0, nmp: str = "stable", kp: float = PAPER_KP, fine_dt: float = 1e-3,
+        cutoff_hz: float = 50.0, filter_order: int | None = None, nmp: str = "stable",
+        kp: float = PAPER_KP, fine_dt: float = 1e-3,
         hold_advance: bool = True, **opts) -> ExperimentResult:
     """Run experiment 3 (identification, filtered inverse, three circle runs).
 
@@ -283,6 +286,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         amplitude (fraction of the circle's joint half-ranges), f_band [Hz], floor (relative
         full-band part) and dither [rad] shape it.
     cutoff_hz : low-pass cutoff of the filtered inverse [Hz] (paper: 50).
+    filter_order : order of the Butterworth low-pass (default: the relative degree, 1).
     nmp : how the model's unstable zeros are treated: ``"stable"`` (default) runs the
         filtered inverse of the identified model non-causally (stable inversion; the
         circle is known in advance), ``"mirror"`` inverts the closest minimum-phase model
@@ -317,7 +321,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     ident, inv_info, refs, track = {}, {}, {}, {}
     for kind in MODELS:
         model, est, val = identify_model(data, kind, input_kind, order, method, horizon, n_per)
-        gc, gmp, inv, fi, n_bad = build_inverse(model, cutoff_hz, nmp)
+        gc, gmp, inv, fi, n_bad = build_inverse(model, cutoff_hz, nmp, filter_order)
         ident[kind] = {"model": model, "est": est, "val": val}
         inv_info[kind] = {"gc": gc, "gmp": gmp, "inv": inv, "fi": fi, "n_unstable": n_bad,
                           "pz": pole_zero_check(gc if nmp == "stable" else gmp, inv)}
@@ -333,7 +337,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
 
     metrics = _metrics(s, data, ident, inv_info, track, res, dict(
         order=order, method=method, horizon=horizon, input_kind=input_kind,
-        excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz, nmp=nmp, kp=kp,
+        excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz,
+        filter_order=filter_order, nmp=nmp, kp=kp,
         n_periods=n_per, hold_advance=hold_advance))
     figures = {}
     d = _circle.out_dir(out)
@@ -400,6 +405,8 @@ def _metrics(s, data, ident, inv_info, track, res, settings) -> dict:
         runs[kind] = {**_circle.trajectory_keys(r), "tip_peak_3hz_m": r["tip_peak_3hz_m"],
                       "tip_peak_7hz_m": r["tip_peak_7hz_m"], "resonance_hz": r["resonance_hz"],
                       "true_tip": r["true_tip"]}
+        if "tip_noise_floor_m" in r:
+            runs[kind]["tip_noise_floor_max_m"] = max(r["tip_noise_floor_m"].values())
     m["runs"] = runs
     m["controllers"] = {LABELS[k]: _summary(res[k]) for k in RUNS}
     return m
@@ -427,8 +434,10 @@ def findings_inverse(m: dict) -> list[Finding]:
         out.append(Finding(f"{LABELS[kind]} on the arm: RMS error at most half of IK's",
                            f"{r['rms_error_m'] * 1e3:.2f} mm vs {ik['rms_error_m'] * 1e3:.2f} mm",
                            r["rms_error_m"] <= 0.5 * ik["rms_error_m"], SOURCE + ", Fig. 14a"))
+        floor = m["runs"][kind].get("tip_noise_floor_max_m", float("nan"))
         out.append(Finding(f"{LABELS[kind]} on the arm: 3 Hz tip peak below IK's",
-                           f"{r['peak_3hz'] * 1e3:.3f} mm vs {ik['peak_3hz'] * 1e3:.3f} mm",
+                           f"{r['peak_3hz'] * 1e3:.3f} mm vs {ik['peak_3hz'] * 1e3:.3f} mm "
+                           f"(spectrum noise floor {floor * 1e3:.3f} mm)",
                            r["peak_3hz"] < ik["peak_3hz"], SOURCE + ", Fig. 14b"))
     mp = m["models"]["paper"]
     ok = mp["inverse_poles_vs_model_zeros"] < 1e-3 and mp["inverse_zeros_vs_model_poles"] < 1e-3

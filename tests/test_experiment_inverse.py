@@ -1,0 +1,198 @@
+"""Experiment 3 (paper, section 5): identification + filtered inverse on the simulated arm.
+
+One quick run per module (fixture), its findings and its metrics/JSON contract, the
+command line, and unit tests of the private helpers (sampled references, interval means,
+non-causal inversion, the off-line references reproducing a circle on a linear model).
+"""
+
+import json
+from types import SimpleNamespace
+
+import control
+import numpy as np
+import pytest
+
+from flexarm.errors import FlexarmError
+from flexarm.experiments import inverse
+from flexarm.experiments._inverse_tools import (
+    SampledTrajectory,
+    bounded_response,
+    interval_mean,
+    offline_inverse,
+    shaped_multisine,
+)
+from flexarm.ident import IdentifiedModel
+from flexarm.trajectory import CircleTrajectory
+
+CONTROLLER_KEYS = {"radius_error_m", "centre_deviation_m", "rms_error_m", "max_error_m",
+                   "peak_3hz", "peak_7hz", "peak_joint_velocity_rad_s"}
+
+
+@pytest.fixture(scope="module")
+def result(tmp_path_factory):
+    out = tmp_path_factory.mktemp("inverse")
+    return inverse.run(out=out, seed=0, quick=True), out
+
+
+def _finding(res, start):
+    return [f for f in res.findings if f.claim.startswith(start)]
+
+
+# ---------------------------------------------------------------- the experiment
+def test_metric_keys_and_files(result):
+    res, out = result
+    m = res.metrics
+    assert res.name == "inverse"
+    assert m["order"] == 10 and m["method"] == "cva" and m["input_kind"] == "commanded"
+    assert len(m["fit_percent"]) == 3 and len(m["poles"]) == 10
+    assert isinstance(m["unstable_zeros"], int) and m["unstable_zeros"] >= 0
+    assert m["sim_error_max_m"] >= 0
+    assert set(m["controllers"]) == set(inverse.LABELS.values())
+    for c in m["controllers"].values():
+        assert set(c) == CONTROLLER_KEYS
+        assert all(np.isfinite(v) and v >= 0 for v in c.values())
+    saved = json.loads((out / "metrics.json").read_text())
+    for label, c in m["controllers"].items():
+        assert saved["controllers"][label] == pytest.approx(c)
+    assert saved["fit_percent"] == pytest.approx(m["fit_percent"])
+    for name in ("fig5_validation", "fig9_pole_zero", "fig10_bode", "fig12_filtered_bode",
+                 "fig13_sim_error", "fig14_inverse_tip"):
+        assert res.figures[name] == out / f"{name}.png"
+        assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_identified_models_fit_validation_data(result):
+    m = result[0].metrics
+    for kind in inverse.MODELS:
+        assert min(m["models"][kind]["fit_percent"]) >= 90.0
+    assert all(f.match for f in _finding(result[0], "identified model"))
+
+
+def test_inverse_and_model_reproduce_the_circle_within_5mm(result):
+    m = result[0].metrics
+    for kind in inverse.MODELS:
+        assert m["models"][kind]["sim_error_max_m"] <= 5e-3
+    assert m["sim_error_max_m"] == m["models"]["paper"]["sim_error_max_m"]
+    assert all(f.match for f in _finding(result[0], "filtered inverse + identified"))
+
+
+def test_inverse_halves_the_rms_error_of_ik_on_the_arm(result):
+    c = result[0].metrics["controllers"]
+    ik = c[inverse.LABELS["ik"]]["rms_error_m"]
+    for kind in inverse.MODELS:
+        assert c[inverse.LABELS[kind]]["rms_error_m"] <= 0.5 * ik
+    # the deviation model does not have to absorb the curvature of the kinematics
+    assert (c[inverse.LABELS["deviation"]]["rms_error_m"]
+            < c[inverse.LABELS["paper"]]["rms_error_m"])
+
+
+def test_three_hz_finding_is_the_metric_comparison(result):
+    res = result[0]
+    c = res.metrics["controllers"]
+    ik = c[inverse.LABELS["ik"]]["peak_3hz"]
+    for kind in inverse.MODELS:
+        (f,) = _finding(res, f"{inverse.LABELS[kind]} on the arm: 3 Hz")
+        assert f.match == (c[inverse.LABELS[kind]]["peak_3hz"] < ik)
+
+
+def test_inverse_poles_are_model_zeros(result):
+    m = result[0].metrics
+    for kind in inverse.MODELS:
+        assert m["models"][kind]["inverse_poles_vs_model_zeros"] < 1e-3
+        assert m["models"][kind]["inverse_zeros_vs_model_poles"] < 1e-3
+    assert _finding(result[0], "the inverse's poles")[0].match
+
+
+def test_command_line_json(tmp_path, capsys):
+    from flexarm.cli import main
+
+    assert main(["experiment", "inverse", "--quick", "--json", "--out", str(tmp_path)]) == 0
+    m = json.loads(capsys.readouterr().out)
+    assert m["experiment"] == "inverse" and m["order"] == 10
+    assert set(m["controllers"]) == set(inverse.LABELS.values())
+    assert (tmp_path / "inverse" / "metrics.json").exists()
+
+
+def test_bad_options_are_user_errors():
+    with pytest.raises(FlexarmError, match="input_kind"):
+        inverse.run(quick=True, input_kind="tacho")
+    s = SimpleNamespace(period=0.01, circle=CircleTrajectory())
+    with pytest.raises(FlexarmError, match="excitation"):
+        inverse.excitation_references(s, "noise")
+
+
+# ---------------------------------------------------------------- helpers
+def test_sampled_trajectory_interpolates_and_shifts():
+    t = np.linspace(0, 1, 101)
+    p = np.c_[2 * t, t**2]
+    tr = SampledTrajectory(t, p, shift=0.05)
+    q, v, a = tr.sample(np.array([0.25, 0.5]))
+    assert q[:, 0] == pytest.approx([0.6, 1.1])
+    assert v[:, 0] == pytest.approx([2.0, 2.0])
+    assert v[:, 1] == pytest.approx([0.6, 1.1], abs=1e-9)
+    assert a[1, 1] == pytest.approx(2.0, abs=1e-6)
+    with pytest.raises(FlexarmError):
+        SampledTrajectory(t[::-1], p)
+
+
+def test_interval_mean_keeps_lines_and_averages_steps():
+    x = np.linspace(0, 1, 201)
+    assert interval_mean(3 * x + 1, 10)[20:-20] == pytest.approx((3 * x + 1)[20:-20])
+    step = (np.arange(200) >= 100).astype(float)
+    m = interval_mean(step, 10)
+    assert m[100] == pytest.approx(0.55) and m[95] == pytest.approx(0.05)
+
+
+def test_shaped_multisine_is_periodic_with_the_peak_amplitude():
+    t, u = shaped_multisine(40.0, 0.01, [0.1, 0.2, 0.3], [1.0, 0.0, -1.0], 20.0, seed=3)
+    assert u.shape == (4000, 3)
+    assert np.abs(u - [1.0, 0.0, -1.0]).max(axis=0) == pytest.approx([0.1, 0.2, 0.3])
+    assert u[:2000] == pytest.approx(u[2000:])
+
+
+def test_bounded_response_of_an_unstable_system_is_the_periodic_solution():
+    # H(s) = 1 / (s - a), a > 0: the bounded response to sin(w t) is the steady sinusoid
+    a, w = 5.0, 2.0
+    sys = control.ss([[a]], [[1.0]], [[1.0]], [[0.0]])
+    t = np.linspace(0, 20, 20001)
+    r = np.sin(w * t)[:, None]
+    u = bounded_response(sys, t, r)[:, 0]
+    h = 1.0 / (1j * w - a)
+    exact = np.abs(h) * np.sin(w * t + np.angle(h))
+    mid = (t > 3) & (t < 17)
+    assert np.abs(u - exact)[mid].max() < 1e-4
+    stable = control.ss([[-a]], [[1.0]], [[1.0]], [[0.0]])
+    assert bounded_response(stable, t, r) == pytest.approx(offline_inverse(
+        SimpleNamespace(system=stable), t, r), abs=1e-9)
+
+
+def _linear_model(dt=0.01):
+    """3x3 ZOH model M g(s), g = (1 - s/20) / ((s/5 + 1)(s/30 + 1)): an unstable zero."""
+    g = control.tf([-1 / 20, 1], np.polymul([1 / 5, 1], [1 / 30, 1]))
+    gs = control.ss(g)
+    M = np.array([[1.0, 0.2, 0.0], [0.1, 0.8, 0.3], [0.0, -0.2, 1.2]])
+    A = np.kron(np.eye(3), np.asarray(gs.A))
+    B = np.kron(np.eye(3), np.asarray(gs.B))
+    C = np.kron(M, np.asarray(gs.C))
+    sd = control.c2d(control.ss(A, B, C, np.zeros((3, 3))), dt)
+    n = A.shape[0]
+    return IdentifiedModel(A=np.asarray(sd.A), B=np.asarray(sd.B), C=np.asarray(sd.C),
+                           D=np.zeros((3, 3)), K=np.zeros((n, 3)), dt=dt,
+                           singular_values=np.ones(n), method="cva", order=n,
+                           u_offset=np.array([0.1, 0.2, 0.3]),
+                           y_offset=np.array([0.0, 0.8, 0.5]))
+
+
+@pytest.mark.parametrize("nmp, tol", [("stable", 1.5e-3), ("mirror", 0.05)])
+def test_offline_references_reproduce_the_circle_on_a_linear_model(nmp, tol):
+    model = _linear_model()
+    s = SimpleNamespace(circle=CircleTrajectory(), settle=1.0, period=0.01,
+                        duration=1.0 + CircleTrajectory().period)
+    gc, gmp, inv, fi, n_bad = inverse.build_inverse(model, 50.0, nmp)
+    assert n_bad == 3
+    ref = inverse.references(s, "paper", model, fi)
+    e = inverse.model_tracking(s, "paper", model, ref)["e"]
+    err = np.abs(e).max()
+    assert err < tol
+    if nmp == "mirror":  # the all-pass factors of the mirrored zeros lag the circle
+        assert err > 5e-3
