@@ -97,9 +97,11 @@ class DSFBController(JointPController):
     Notes
     -----
     Units and scaling. The strain reading is the amplifier output [V]
-    (:class:`flexarm.sim.sensors.StrainGauge`: 0.005 V per indicated microstrain, i.e.
-    0.01 V per microstrain of surface bending strain with the 2-gauge bridge). With
-    ``K_S = 0.4 (rad/s)/V`` a 10 microstrain vibration gives 0.04 rad/s of joint rate.
+    (:class:`flexarm.sim.sensors.StrainGauge`; e.g. at the 10000 ue range 0.0005 V per
+    indicated microstrain, i.e. 0.001 V per microstrain of surface bending strain with the
+    2-gauge bridge). With ``K_S = 0.4 (rad/s)/V`` a 10 microstrain vibration then gives
+    0.004 rad/s of joint rate; :func:`strain_amplifier_range` picks the range that gives
+    K_S the paper's effect on a model.
     The sign must add damping: with a velocity-driven joint, ``theta_dot = u``, a modal
     coordinate obeys ``delta_ddot + omega^2 delta = -gamma theta_ddot`` (the base
     acceleration drives the link backwards); feeding back ``u = +k delta`` gives

@@ -5,11 +5,16 @@ plus DSFB with K_S = 0.4 on joints 2 and 3 (root in-plane bending strain of link
 2, of link 2 to joint 3), and DSFB with the static gravity strain predicted at the measured
 pose subtracted (the compensation the paper proposes at the end of section 4).
 
-Scaling: the strain signal is the amplifier output in volts (0.005 V per indicated
-microstrain, 2-gauge bending bridge: 0.01 V per microstrain of surface strain; see
-:class:`flexarm.sim.sensors.StrainGauge`), the command a joint rate [rad/s], so K_S = 0.4
-(rad/s)/V. The gauge polarity is wired so that the feedback adds damping
-(:func:`flexarm.control.dsfb_polarity`).
+Scaling: the strain signal is the amplifier output in volts, the command a joint rate
+[rad/s], so K_S = 0.4 (rad/s)/V. The paper does not give the amplifier setting, without
+which K_S has no meaning; the range is chosen among standard settings (+-5 V at 100 ...
+20000 indicated microstrain) so that K_S = 0.4 about triples the damping of the closed-loop
+mode near 3 Hz, or, if DSFB cannot reach that mode, of the lowest mode it acts on
+(``strain_range="auto"``, recorded under ``metrics["strain_amplifier"]``; a number fixes
+the range). E.g. the 10000 ue range: 0.0005 V per indicated ue, 0.001 V per ue of surface
+bending strain with the 2-gauge bridge (:class:`flexarm.sim.sensors.StrainGauge`). The gauge
+polarity is wired so that the feedback adds damping (:func:`flexarm.control.dsfb_polarity`,
+from the linearised closed loop).
 
 References
 ----------
@@ -55,7 +60,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     robot, out, seed, quick : as :func:`flexarm.experiments.ik.run`.
     kp : joint P gain [(rad/s)/rad] (paper: 3).
     ks : strain feedback gain [(rad/s)/V] on joints 2 and 3 (paper: 0.4).
-    opts : passed to :func:`flexarm.experiments._circle.setup`.
+    opts : passed to :func:`flexarm.experiments._circle.setup` (``periods``, ``settle``,
+        ``ramp_time``, ``period``, ``plant_factory``, ``elbow``, ``strain_range``).
     """
     s = _circle.setup(robot, seed=seed, quick=quick, **opts)
     logs, res = {}, {}
