@@ -98,3 +98,24 @@ def test_dsfb_polarity_damps_and_wrong_polarity_does_not():
         return z[int(np.argmin(np.abs(f - f0[i])))]
 
     assert near(f2, z2) < z0[i] < near(f1, z1)
+
+
+def test_amplifier_range_gives_ks_a_real_damping_effect():
+    import numpy as np
+
+    from flexarm.control.joint import (
+        AMPLIFIER_RANGES_UE,
+        dsfb_controllable_mode,
+        dsfb_damping_gain,
+        strain_amplifier_range,
+    )
+    from flexarm.dynamics import load_model
+    from flexarm.trajectory import inverse_kinematics
+
+    m = load_model("gifu-3dof")
+    th = inverse_kinematics([0.0, 0.8, 0.5], elbow="down")
+    f = dsfb_controllable_mode(m, th)
+    R, vpu, fac = strain_amplifier_range(m, th, f)
+    assert R in AMPLIFIER_RANGES_UE and vpu == pytest.approx(5.0 / R)
+    assert fac == pytest.approx(dsfb_damping_gain(m, th, f, vpu * 2e6))
+    assert 1.2 < fac < 10 or not np.isfinite(fac)
