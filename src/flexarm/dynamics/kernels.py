@@ -844,7 +844,7 @@ def dopri5_advance(d, x, u, T, rtol, atol, h0, bound, A, E, rw, ws, K):
     return 0, h, nsteps
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
 def eval_loop(d, q, qd, u, rw, ws, n):
     """Call :func:`accel` n times (for timing one evaluation from compiled code)."""
     acc = 0.0
