@@ -121,3 +121,16 @@ def test_yaml_is_safe_loaded(tmp_path):
     p.write_text("joints: !!python/object/apply:os.system ['echo hi']\n", encoding="utf-8")
     with pytest.raises(FlexarmError, match="not valid YAML"):
         load_robot(str(p))
+
+
+@pytest.mark.parametrize("name,target", [
+    ("planar-2link", [1.4, 5.1, 5.3, 32.4]),
+    ("planar-2link-horizontal", [0.48, 1.8, 2.18, 15.9]),
+])
+def test_planar_presets_match_the_lectures_link_frequencies(name, target):
+    from flexarm.dynamics import load_model
+
+    m = load_model(name)
+    f = np.concatenate([ln.modes_in.freq_hz for ln in m.built.links])
+    assert np.allclose(f, target, rtol=2e-3)
+    assert m.n_modes == 4 and m.n_joints == 2
