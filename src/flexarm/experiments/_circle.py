@@ -172,6 +172,9 @@ def analyse(s: CircleSetup, log: LoopLog, gauge: StrainGauge) -> dict:
     f, A = amplitude_spectrum(tip, log.fs)
     m["resonance_hz"] = {ax: dominant_resonance(f, A[:, k], *RESONANCE_BAND)
                          for k, ax in enumerate("xyz")}
+    ft, At = amplitude_spectrum(tail.tip, log.fs)
+    m["resonance_true_tip_hz"] = {ax: dominant_resonance(ft, At[:, k], *RESONANCE_BAND)
+                                  for k, ax in enumerate("xyz")}
     m["tip_peak_3hz_m"] = {ax: peak_amplitude(f, A[:, k], F1, BAND1) for k, ax in enumerate("xyz")}
     m["tip_peak_7hz_m"] = {ax: peak_amplitude(f, A[:, k], F2, BAND2) for k, ax in enumerate("xyz")}
     band = (f >= RESONANCE_BAND[0]) & (f <= RESONANCE_BAND[1])
