@@ -110,3 +110,11 @@ def test_servo_actuator_law():
     tau = a.torque(np.zeros(3), np.array([1e3, 0.01, -1e3]))
     assert tau[0] == a.tau_max[0] and tau[2] == -a.tau_max[2]
     assert tau[1] == pytest.approx(a.Kv[1] * 0.01)
+
+
+def test_scipy_integrator_agrees_with_rk4():
+    U = np.full((10, 2), 0.05)
+    a = ArmSimulator("planar-2link", integrator="DOP853", rtol=1e-9, atol=1e-12).run(U, 0.01)
+    b = ArmSimulator("planar-2link", integrator="rk4", max_step=2.5e-4).run(U, 0.01)
+    assert np.max(np.abs(a.q - b.q)) < 1e-7
+    assert np.ptp(a.theta[:, 0]) > 1e-4
