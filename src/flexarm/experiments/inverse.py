@@ -57,6 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flexarm.analysis import amplitude_spectrum, peak_amplitude
 from flexarm.control import PAPER_KP, JointPController
 from flexarm.errors import FlexarmError
 from flexarm.experiments import _circle
@@ -214,12 +215,28 @@ def references(s, kind: str, model, fi, fine_dt: float = 1e-3,
     the filtered inverse of model ``kind``, on a ``fine_dt`` grid (see the module notes)."""
     from flexarm.trajectory import DelayedTrajectory, inverse_kinematics
 
+    # the antistable part is integrated backward from a rest state at the grid's end, which
+    # the moving circle is not in: extend the grid by ``tail`` (>= 10 time constants of the
+    # slowest unstable pole of H) and cut it off before use
+    ev = np.linalg.eigvals(np.asarray(fi.system.A))
+    slow = np.min(np.real(ev[np.real(ev) > 0]), initial=np.inf)
+    tail = max(float(tail), 10.0 / slow if np.isfinite(slow) else 0.0)
     tf = np.arange(int(round((s.duration + tail) / fine_dt)) + 1) * fine_dt
     r = DelayedTrajectory(s.circle, s.settle).sample(tf)[0]
     u = model.u_offset + bounded_response(fi.system, tf, r - model.y_offset)
     if hold_advance:
         u = interval_mean(u, int(round(s.period / fine_dt)))
-    q = u if kind == "paper" else inverse_kinematics(u, elbow=_circle.ELBOW)
+    keep = tf <= s.duration + 2 * s.period + 1e-9
+    tf, u = tf[keep], u[keep]
+    if kind == "paper":
+        q = u
+    else:
+        try:
+            q = inverse_kinematics(u, elbow=_circle.ELBOW)
+        except FlexarmError as exc:
+            raise FlexarmError(f"the inverse of the {kind} model asks for a tip target the "
+                               f"arm cannot reach ({exc}); the identified model is not "
+                               "usable for inversion (see its validation fit)") from None
     return SampledTrajectory(tf, q, shift=0.5 * s.period if hold_advance else 0.0)
 
 
@@ -329,12 +346,19 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         track[kind] = model_tracking(s, kind, model, refs[kind])
 
     # 6. the references on the nonlinear arm
-    for i, kind in enumerate(MODELS, start=1):
+    for kind in MODELS:
         si = replace(s, reference=refs[kind])
-        sens = _circle.sensors(si, seed_offset=i)
+        sens = _circle.sensors(si, seed_offset=0)  # common random numbers, see _metrics
         logs[kind] = _circle.simulate(si, JointPController(refs[kind], kp=kp), sens)
         res[kind] = _circle.analyse(si, logs[kind], _circle.gauge_of(sens))
 
+    for kind in RUNS:
+        tail = logs[kind].after(s.settle)
+        f, A = amplitude_spectrum(tail.tip, logs[kind].fs)
+        res[kind]["true_tip_peak_3hz_m"] = max(peak_amplitude(f, A[:, k], _circle.F1,
+                                                              _circle.BAND1) for k in range(3))
+        res[kind]["true_tip_peak_7hz_m"] = max(peak_amplitude(f, A[:, k], _circle.F2,
+                                                              _circle.BAND2) for k in range(3))
     metrics = _metrics(s, data, ident, inv_info, track, res, dict(
         order=order, method=method, horizon=horizon, input_kind=input_kind,
         excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz,
@@ -404,10 +428,14 @@ def _metrics(s, data, ident, inv_info, track, res, settings) -> dict:
         r = res[kind]
         runs[kind] = {**_circle.trajectory_keys(r), "tip_peak_3hz_m": r["tip_peak_3hz_m"],
                       "tip_peak_7hz_m": r["tip_peak_7hz_m"], "resonance_hz": r["resonance_hz"],
-                      "true_tip": r["true_tip"]}
+                      "true_tip": r["true_tip"],
+                      "true_tip_peak_3hz_m": r["true_tip_peak_3hz_m"],
+                      "true_tip_peak_7hz_m": r["true_tip_peak_7hz_m"]}
         if "tip_noise_floor_m" in r:
             runs[kind]["tip_noise_floor_max_m"] = max(r["tip_noise_floor_m"].values())
     m["runs"] = runs
+    m["sensor_noise"] = ("the three circle runs see the same sensor noise sequence (common "
+                         "random numbers): their spectra differ by the motion only")
     m["controllers"] = {LABELS[k]: _summary(res[k]) for k in RUNS}
     return m
 
@@ -437,7 +465,9 @@ def findings_inverse(m: dict) -> list[Finding]:
         floor = m["runs"][kind].get("tip_noise_floor_max_m", float("nan"))
         out.append(Finding(f"{LABELS[kind]} on the arm: 3 Hz tip peak below IK's",
                            f"{r['peak_3hz'] * 1e3:.3f} mm vs {ik['peak_3hz'] * 1e3:.3f} mm "
-                           f"(spectrum noise floor {floor * 1e3:.3f} mm)",
+                           f"(spectrum noise floor {floor * 1e3:.3f} mm; noise-free tip "
+                           f"{m['runs'][kind]['true_tip_peak_3hz_m'] * 1e3:.3f} vs "
+                           f"{m['runs']['ik']['true_tip_peak_3hz_m'] * 1e3:.3f} mm)",
                            r["peak_3hz"] < ik["peak_3hz"], SOURCE + ", Fig. 14b"))
     mp = m["models"]["paper"]
     ok = mp["inverse_poles_vs_model_zeros"] < 1e-3 and mp["inverse_zeros_vs_model_poles"] < 1e-3
