@@ -27,9 +27,14 @@ capture) as experiment 1:
    loop's lag and the servo's gravity droop (the joint settles g/(Kv Kp) below its
    reference); ``"measured"``: the encoder angles, as the paper -- the inverse then gives
    joint angles that the P loop only follows with its lag and droop.
-4. **Inverse**: ZOH equivalent in continuous time, closest minimum-phase model (unstable
-   zeros mirrored), Silverman inverse (eqs. 2-6) and the filtered inverse ``H = G^-1 F``
-   with a ``cutoff_hz`` = 50 Hz Butterworth low-pass (Fig. 11).
+4. **Inverse**: ZOH equivalent in continuous time, Silverman inverse (eqs. 2-6) and the
+   filtered inverse ``H = G^-1 F`` with a ``cutoff_hz`` = 50 Hz Butterworth low-pass
+   (Fig. 11). The identified models have unstable zeros (4 here, at 15-30 Hz: the
+   continuous images of the sampling zeros of a plant of relative degree > 1). The paper
+   inverts the closest minimum-phase model instead (``nmp="mirror"``); its all-pass factors
+   lag the 0.2 Hz circle by ~0.05 rad, 7 mm on the 0.15 m radius. Since the circle is known
+   in advance we run the exact inverse non-causally instead (``nmp="stable"``, default:
+   stable part forward, antistable part backward in time, a few ms of pre-actuation).
 5. **References off line**: H is run in continuous time on a 1 ms grid for the known circle
    (started in its steady state at the first point), ``u = u0 + H (r - y0)``; the deviation
    model's output is a corrected Cartesian target turned into joint angles by the exact IK.
@@ -38,7 +43,25 @@ capture) as experiment 1:
    of the continuous input over that interval, which is what the ZOH model needs (the
    plain sample at ``t_k`` would lag by T/2, ~1 mm on the circle).
 6. **Checks**: identified model + inverse reproduce the circle (Fig. 13); the references run
-   on the nonlinear arm (Fig. 14), tip path and spectra against IK + P.
+   on the nonlinear arm (Fig. 14), tip path and spectra against IK + P. The three circle
+   runs see the same sensor noise sequence (common random numbers), so their spectra
+   differ by the motion only.
+
+Results on gifu-3dof, seed 0, full run (simulator of 12 Dec 2026): validation fit 96/94/95 %
+(paper model) and 97/95/96 % (deviation model); model + inverse within 0.64 mm of the
+circle (7.2 mm with the mirrored zeros); on the arm RMS distance to the circle 78 mm (IK
++ P: the servo's gravity droop puts the circle 81 mm off centre), 24 mm (paper model: the
+tangent linearisation of the kinematics, radius 10 mm short and 20 mm off in y) and
+5.6 mm (deviation model). The 3 Hz tip peaks of all three runs (~0.03 mm) sit at 2-3x the
+motion-capture noise floor; the noise-free tip has ~0.02 mm there: the simulated arm's
+servos damp the modes so much that the circle hardly excites them, and the comparison of
+Fig. 14b is at noise level (it goes either way with the seed).
+
+Data from the IK circle itself (``excitation="circle"``) are not persistently exciting;
+with a 0.01 rad dither the models fit the held-out revolution badly (y is hardly excited
+by a circle in the xz-plane) and their inverses miss the circle by centimetres. Encoder
+angles as input (``input_kind="measured"``) fail likewise: the P loop filters the
+full-band part of the excitation out of them.
 
 References
 ----------
@@ -344,6 +367,12 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
                           "pz": pole_zero_check(gc if nmp == "stable" else gmp, inv)}
         refs[kind] = references(s, kind, model, fi, fine_dt, hold_advance)
         track[kind] = model_tracking(s, kind, model, refs[kind])
+        other = "mirror" if nmp == "stable" else "stable"  # the other treatment, for metrics
+        fi_o = build_inverse(model, cutoff_hz, other, filter_order)[3]
+        e_o = model_tracking(s, kind, model, references(s, kind, model, fi_o, fine_dt,
+                                                        hold_advance))["e"]
+        inv_info[kind]["sim_error_other"] = {"nmp": other,
+                                             "sim_error_max_m": float(np.max(np.abs(e_o)))}
 
     # 6. the references on the nonlinear arm
     for kind in MODELS:
@@ -416,6 +445,7 @@ def _metrics(s, data, ident, inv_info, track, res, settings) -> dict:
             "sim_error_axis_max_m": dict(zip("xyz", np.max(np.abs(e), axis=0).tolist())),
             "sim_error_norm_max_m": float(np.max(np.linalg.norm(e, axis=1))),
             "sim_error_rms_m": float(np.sqrt(np.mean(np.sum(e**2, axis=1)))),
+            "sim_error_other_nmp": info["sim_error_other"],
             "u_offset": mod.u_offset.tolist(), "y_offset": mod.y_offset.tolist(),
             "singular_values": mod.singular_values[:20].tolist(),
         }
