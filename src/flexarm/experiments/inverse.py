@@ -57,11 +57,16 @@ motion-capture noise floor; the noise-free tip has ~0.02 mm there: the simulated
 servos damp the modes so much that the circle hardly excites them, and the comparison of
 Fig. 14b is at noise level (it goes either way with the seed).
 
-Data from the IK circle itself (``excitation="circle"``) are not persistently exciting;
-with a 0.01 rad dither the models fit the held-out revolution badly (y is hardly excited
-by a circle in the xz-plane) and their inverses miss the circle by centimetres. Encoder
-angles as input (``input_kind="measured"``) fail likewise: the P loop filters the
-full-band part of the excitation out of them.
+Data from the IK circle itself (``excitation="circle"``) are not persistently exciting
+(``dither=0``: ``identify`` refuses, condition 4e16); with a 0.01-0.05 rad dither the
+models fit the held-out revolution badly (y, normal to the circle's plane, is hardly
+excited) and their inverses miss the circle by 7-10 cm RMS. Encoder angles as input
+(``input_kind="measured"``) give negative validation fits with CVA, N4SID and MOESP,
+horizon 10 or 30, with or without D, although ``FK(q_measured)`` alone explains 84-97 % of
+the tip: the measured angle is not an exogenous input but another output of the servo
+loop (the links' reaction torques move it), so the open-loop assumption of subspace
+identification fails; the deviation model's inverse then asks for unreachable targets
+(a :class:`~flexarm.errors.FlexarmError` says so).
 
 References
 ----------
