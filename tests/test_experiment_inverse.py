@@ -73,6 +73,9 @@ def test_inverse_and_model_reproduce_the_circle_within_5mm(result):
     for kind in inverse.MODELS:
         assert m["models"][kind]["sim_error_max_m"] <= 5e-3
     assert m["sim_error_max_m"] == m["models"]["paper"]["sim_error_max_m"]
+    # the paper's closest minimum-phase model lags the circle; the non-causal inverse does not
+    other = m["models"]["paper"]["sim_error_other_nmp"]
+    assert other["nmp"] == "mirror" and other["sim_error_max_m"] > 2 * m["sim_error_max_m"]
     assert all(f.match for f in _finding(result[0], "filtered inverse + identified"))
 
 
