@@ -72,15 +72,18 @@ def test_linearize_state_space(gifu):
     th = circle_centre_pose()
     sys_v = gifu.linearize(th)  # servo model: velocity-command inputs
     assert isinstance(sys_v, control.StateSpace)
-    assert sys_v.nstates == 2 * gifu.nq and sys_v.ninputs == 3 and sys_v.noutputs == 3 + 3 + 6
+    # (Δq, Δq̇) and the three amplifier integrators Δψ of the PI velocity loops
+    assert sys_v.nstates == 2 * gifu.nq + 3 and sys_v.ninputs == 3 and sys_v.noutputs == 3 + 3 + 6
     assert list(sys_v.input_labels) == ["u1", "u2", "u3"]
-    # the velocity loop damps the joints but gives no position stiffness: gravity leaves
-    # one slow real pole (inverted-pendulum drift, |s| < 1 rad/s); every oscillatory pole
-    # (the flexible modes) is stable
+    assert list(sys_v.state_labels[-3:]) == ["psi1", "psi2", "psi3"]
+    # with zero command the integrators are constant (three poles at 0: the servos' own
+    # position references); the PI loops hold the joints, so every other pole is stable
     poles = sys_v.poles()
+    at_zero = np.abs(poles) < 1e-6
+    assert at_zero.sum() == 3
+    assert np.all(poles.real[~at_zero] < 0)
     osc = poles[np.abs(poles.imag) > 1e-6]
-    assert osc.size >= 2 * gifu.n_modes - 2 and np.all(osc.real < 0)
-    assert np.all(poles.real[poles.real > 0] < 1.0)
+    assert osc.size >= 2 * gifu.n_modes - 2
     sys_t = gifu.linearize(th, inputs="torque", outputs=("joints",))
     assert sys_t.noutputs == 3
     # tip output rows equal the numerical Jacobian of the tip

@@ -33,7 +33,7 @@ def test_plant_protocol_and_outputs(sim):
 def test_rest_state_is_held_by_the_rest_input(sim):
     sim.reset()
     m = sim.model
-    u_rest = m.gravity_forces(sim.state[: m.nq])[:3] / m.data.Kv
+    u_rest = m.rest_input(sim.state[: m.nq])
     for _ in range(50):
         sim.advance(u_rest, 0.01)
     assert sim.t == pytest.approx(0.5)

@@ -104,9 +104,7 @@ def run(args: argparse.Namespace) -> int:
     U = input_profile(args, model.n_joints, K, dt)
     if not args.absolute:
         q0 = sim.rest_state()[: model.nq]
-        g_theta = model.gravity_forces(q0)[: model.n_joints]
-        u_rest = g_theta / model.data.Kv if model.actuator == "servo" else g_theta
-        U = U + u_rest[None, :]
+        U = U + model.rest_input(q0)[None, :]
     out = Path(args.out) / f"simulation.{args.format}"
     try:
         log = sim.run(U, dt)

@@ -34,6 +34,11 @@ def _start(model: ArmModel) -> np.ndarray:
     return np.concatenate([model.to_kinematic(q), np.zeros(model.nq)])
 
 
+def _psi(model: ArmModel) -> np.ndarray:
+    """Servo integrators holding the arm at rest at its home equilibrium."""
+    return model.servo_rest(model.equilibrium(np.asarray(model.description.home, float)))
+
+
 def realtime_factor(model: ArmModel | None = None, seconds: float = 10.0, rate_hz: float = 1000.0,
                     sample_s: float = 0.01, repeats: int = 3) -> dict:
     """Simulated s per wall s of ``seconds`` of motion at ``rate_hz`` RK4 integration.
@@ -49,12 +54,14 @@ def realtime_factor(model: ArmModel | None = None, seconds: float = 10.0, rate_h
     rw = kn.make_rk4work(model.data)
     ws = kn.make_workspace(model.data)
     x0 = _start(model)
-    kn.rk4_run(model.data, x0.copy(), U[:2], sample_s, nsub, 1e6, X, tips, rw, ws)  # compile
+    kn.rk4_run(model.data, x0.copy(), U[:2], _psi(model), sample_s, nsub, 1e6, X, tips, rw,
+               ws)  # compile
     best = np.inf
     for _ in range(repeats):
         x = x0.copy()
+        psi = _psi(model)
         t0 = time.perf_counter()
-        st, _k = kn.rk4_run(model.data, x, U, sample_s, nsub, 1e6, X, tips, rw, ws)
+        st, _k = kn.rk4_run(model.data, x, U, psi, sample_s, nsub, 1e6, X, tips, rw, ws)
         best = min(best, time.perf_counter() - t0)
         if st:
             raise RuntimeError("benchmark run diverged")
@@ -68,7 +75,7 @@ def eval_us(model: ArmModel | None = None, n: int = 20000, repeats: int = 5) -> 
     x = _start(model)
     nq = model.nq
     q, qd = x[:nq].copy(), np.full(nq, 0.1)
-    u = np.zeros(model.n_joints)
+    u = np.concatenate([np.zeros(model.n_joints), _psi(model)])
     rw = kn.make_rk4work(model.data)
     ws = kn.make_workspace(model.data)
     kn.eval_loop(model.data, q, qd, u, rw, ws, 10)
@@ -94,7 +101,8 @@ def _one_run(args) -> float:
     tips = np.zeros((K + 1, 3))
     rw = kn.make_rk4work(model.data)
     ws = kn.make_workspace(model.data)
-    st, _ = kn.rk4_run(model.data, _start(model), U, 0.01, 10, 1e6, X, tips, rw, ws)
+    st, _ = kn.rk4_run(model.data, _start(model), U, _psi(model), 0.01, 10, 1e6, X, tips, rw,
+                       ws)
     return float(tips[-1, 2]) if not st else float("nan")
 
 

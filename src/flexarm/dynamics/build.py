@@ -265,6 +265,7 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
     Jm = np.zeros(nq)
     visc = np.zeros(nq)
     Kv = np.zeros(N)
+    Ki = np.zeros(N)
     tau_max = np.zeros(N)
     li = 0
     for i, jt in enumerate(desc.joints):
@@ -283,6 +284,7 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
         Jm[jidx[i]] = jt.motor.rotor_inertia * jt.motor.gear_ratio**2
         visc[jidx[i]] = jt.motor.viscous
         Kv[i] = jt.motor.velocity_gain
+        Ki[i] = jt.motor.velocity_integral_gain
         tau_max[i] = jt.motor.torque_limit
         # rigid point masses / inertias fixed to the base frame
         Gi = G[i]
@@ -388,7 +390,7 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
         ncol, psiL, dpsiL, G, hubI, tipI, Kk, Dk, Jm, visc,
         np.asarray(desc.gravity_vector, dtype=float),
         np.array([1 if act == "servo" else 0], dtype=np.int64), Kv, tau_max, flags,
-        nt, tidx, Pt, tL,
+        nt, tidx, Pt, tL, Ki,
     )
     K_pub = Kk[np.ix_(perm, perm)][N:, N:].copy()
     D_pub = Dk[np.ix_(perm, perm)][N:, N:].copy()

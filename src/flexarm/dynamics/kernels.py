@@ -74,6 +74,7 @@ class KernelData(NamedTuple):
     tidx: np.ndarray  # (N,T) int, kinematic-order index of each torsion mode
     P: np.ndarray  # (N,T+1,T+1) torsional inertia moments ∫ρI_p χ_k χ_l, χ = (1, φ_1..φ_T)
     tL: np.ndarray  # (N,T) torsion mode values at the tip φ_b(ℓ)
+    Ki: np.ndarray  # (N,) servo velocity-loop integral gains [N m/rad] (0: P loop)
 
 
 @njit(cache=True, inline="always")
@@ -622,15 +623,20 @@ def _cholesky_solve(M, b, n):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def joint_torque(d, qd, u, tau):
+def joint_torque(d, q, qd, u, s, tau):
     """Actuator torques τ [N m] at the joints (kinematic order positions of θ).
 
+    ``u`` (2N,): the input (N,) held over the sample, then the servo integrators ψ (N,)
+    at the start of the sample; ``s`` [s] is the time since that start.
     Torque input: τ = u. Velocity servo (paper, section 2: speed-control servo
-    amplifiers): τ = sat(Kv (u - θ̇), ±τ_max), u in rad/s. Viscous friction is added in
-    :func:`accel`.
+    amplifiers) with a PI velocity loop: τ = sat(Kv (u − θ̇) + Ki (ψ + u s − θ), ±τ_max),
+    u in rad/s; ψ = ∫u dt is the amplifier's integral of the velocity command, so that
+    Ki (ψ − θ) = Ki ∫(u − θ̇) dt is the loop's integral action (Ki = 0: a P loop).
+    Viscous friction is added in :func:`accel`.
     """
     jidx = d.jidx
     Kv = d.Kv
+    Ki = d.Ki
     tmax = d.tau_max
     servo = d.servo[0] == 1
     N = jidx.shape[0]
@@ -638,6 +644,8 @@ def joint_torque(d, qd, u, tau):
         ji = jidx[i]
         if servo:
             t = Kv[i] * (u[i] - qd[ji])
+            if Ki[i] > 0.0:
+                t += Ki[i] * (u[N + i] + u[i] * s - q[ji])
             if t > tmax[i]:
                 t = tmax[i]
             elif t < -tmax[i]:
@@ -647,12 +655,37 @@ def joint_torque(d, qd, u, tau):
             tau[i] = u[i]
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def servo_integrate(d, x, u, psi, dt):
+    """Advance the servo integrators ψ (N,) in place over a held sample: ψ += u dt, then
+    clamp ψ so that the PI torque at the end state x = (q, q̇) stays within ±τ_max
+    (back-calculation anti-windup). ``u`` as in :func:`joint_torque`."""
+    if d.servo[0] != 1:
+        return
+    n = x.shape[0] // 2
+    jidx = d.jidx
+    for i in range(jidx.shape[0]):
+        psi[i] += u[i] * dt
+        ki = d.Ki[i]
+        if ki > 0.0:
+            ji = jidx[i]
+            tp = d.Kv[i] * (u[i] - x[n + ji])
+            lo = x[ji] + (-d.tau_max[i] - tp) / ki
+            hi = x[ji] + (d.tau_max[i] - tp) / ki
+            if psi[i] < lo:
+                psi[i] = lo
+            elif psi[i] > hi:
+                psi[i] = hi
+
+
 @njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False, inline="always")
-def accel(d, q, qd, u, qdd, M, c, g, tau, ws):
-    """q̈ of M q̈ + c + g + K q + D q̇ + F_v θ̇ = B τ(u) (kinematic order). False if M not SPD."""
+def accel(d, q, qd, u, s, qdd, M, c, g, tau, ws):
+    """q̈ of M q̈ + c + g + K q + D q̇ + F_v θ̇ = B τ(u) (kinematic order). False if M not SPD.
+
+    ``u`` and ``s`` as in :func:`joint_torque`."""
     n = q.shape[0]
     evaluate(d, q, qd, M, c, g, ws)
-    joint_torque(d, qd, u, tau)
+    joint_torque(d, q, qd, u, s, tau)
     visc = d.visc
     Kk = d.K
     Dk = d.D
@@ -696,6 +729,7 @@ class RK4Work(NamedTuple):
     k: np.ndarray  # (4, 2n)
     xs: np.ndarray  # (2n,)
     qdd: np.ndarray
+    ue: np.ndarray  # (2N,) input then servo integrators, for batch runs
 
 
 def make_rk4work(data: KernelData) -> RK4Work:
@@ -703,13 +737,13 @@ def make_rk4work(data: KernelData) -> RK4Work:
     n = data.K.shape[0]
     N = data.jidx.shape[0]
     return RK4Work(np.zeros((n, n)), np.zeros(n), np.zeros(n), np.zeros(N), np.zeros((4, 2 * n)),
-                   np.zeros(2 * n), np.zeros(n))
+                   np.zeros(2 * n), np.zeros(n), np.zeros(2 * N))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _deriv(d, x, u, out, rw, ws):
+def _deriv(d, x, u, s, out, rw, ws):
     n = x.shape[0] // 2
-    ok = accel(d, x[:n], x[n:], u, rw.qdd, rw.M, rw.c, rw.g, rw.tau, ws)
+    ok = accel(d, x[:n], x[n:], u, s, rw.qdd, rw.M, rw.c, rw.g, rw.tau, ws)
     for i in range(n):
         out[i] = x[n + i]
         out[n + i] = rw.qdd[i]
@@ -719,7 +753,8 @@ def _deriv(d, x, u, out, rw, ws):
 @njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
 def rk4_hold(d, x, u, dt, nsub, bound, rw, ws):
     """Advance state x = (q, q̇) (kinematic order) in place over dt with u held, by nsub
-    classical RK4 steps. Returns 0 on success, or 1 + the index of the first state
+    classical RK4 steps (``u`` (2N,): input and servo integrators, see
+    :func:`joint_torque`; the integrators themselves advance in :func:`servo_integrate`). Returns 0 on success, or 1 + the index of the first state
     coordinate that became NaN/inf or exceeded ``bound`` in magnitude (x left at the last
     good sub-step), with the sub-step number in ``rw.xs[0]`` on failure."""
     m = x.shape[0]
@@ -732,6 +767,7 @@ def rk4_hold(d, x, u, dt, nsub, bound, rw, ws):
         ok = True
         for st in range(4):
             # stage argument: x + c_st h k_{st-1}; one call site keeps the code small
+            cst = 0.0
             if st == 0:
                 for i in range(m):
                     xs[i] = x[i]
@@ -739,7 +775,8 @@ def rk4_hold(d, x, u, dt, nsub, bound, rw, ws):
                 cst = h if st == 3 else 0.5 * h
                 for i in range(m):
                     xs[i] = x[i] + cst * k[st - 1, i]
-            ok = ok and accel(d, xs[:n], xs[n:], u, qdd, rw.M, rw.c, rw.g, rw.tau, ws)
+            ok = ok and accel(d, xs[:n], xs[n:], u, step * h + cst, qdd, rw.M, rw.c, rw.g,
+                              rw.tau, ws)
             for i in range(n):
                 k[st, i] = xs[n + i]
                 k[st, n + i] = qdd[i]
@@ -759,7 +796,7 @@ def rk4_hold(d, x, u, dt, nsub, bound, rw, ws):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def rk4_run(d, x, U, dt, nsub, bound, X, tips, rw, ws):
+def rk4_run(d, x, U, psi, dt, nsub, bound, X, tips, rw, ws):
     """Integrate over len(U) samples of length dt with U[k] held in sample k.
 
     X[k] receives the state at the start of sample k and X[len(U)] the final one; tips
@@ -776,9 +813,14 @@ def rk4_run(d, x, U, dt, nsub, bound, X, tips, rw, ws):
         tips[kk, 0] = ws.out[0]
         tips[kk, 1] = ws.out[1]
         tips[kk, 2] = ws.out[2]
-        st = rk4_hold(d, x, U[kk], dt, nsub, bound, rw, ws)
+        N = psi.shape[0]
+        for i in range(N):
+            rw.ue[i] = U[kk, i]
+            rw.ue[N + i] = psi[i]
+        st = rk4_hold(d, x, rw.ue, dt, nsub, bound, rw, ws)
         if st != 0:
             return st, kk
+        servo_integrate(d, x, rw.ue, psi, dt)
     for i in range(m):
         X[K, i] = x[i]
     evaluate(d, x[:n], x[n:], rw.M, rw.c, rw.g, ws)
@@ -798,7 +840,7 @@ def dopri5_advance(d, x, u, T, rtol, atol, h0, bound, A, E, rw, ws, K):
     h = min(h0, T)
     xs = np.empty(m)
     xn = np.empty(m)
-    ok = _deriv(d, x, u, K[0], rw, ws)
+    ok = _deriv(d, x, u, 0.0, K[0], rw, ws)
     if not ok:
         return 1, h, 0
     nsteps = 0
@@ -806,12 +848,15 @@ def dopri5_advance(d, x, u, T, rtol, atol, h0, bound, A, E, rw, ws, K):
         if t + h > T:
             h = T - t
         for st in range(1, 7):
+            c_st = 0.0
+            for j in range(st):
+                c_st += A[st, j]
             for i in range(m):
                 acc = x[i]
                 for j in range(st):
                     acc += h * A[st, j] * K[j, i]
                 xs[i] = acc
-            ok = _deriv(d, xs, u, K[st], rw, ws)
+            ok = _deriv(d, xs, u, t + c_st * h, K[st], rw, ws)
             if not ok:
                 return 1, h, nsteps
         # 5th-order solution is the last stage's argument (FSAL)
@@ -849,6 +894,6 @@ def eval_loop(d, q, qd, u, rw, ws, n):
     """Call :func:`accel` n times (for timing one evaluation from compiled code)."""
     acc = 0.0
     for _ in range(n):
-        accel(d, q, qd, u, rw.qdd, rw.M, rw.c, rw.g, rw.tau, ws)
+        accel(d, q, qd, u, 0.0, rw.qdd, rw.M, rw.c, rw.g, rw.tau, ws)
         acc += rw.qdd[0]
     return acc

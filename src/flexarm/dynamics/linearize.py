@@ -5,7 +5,8 @@ deviations x = (Δq, Δq̇) obey (c is quadratic in q̇, so it drops out)
 
     M_e Δq̈ + (D̄ + B Kv Bᵀ) Δq̇ + (K̄ + ∂g/∂q) Δq = B Δτ  (or B Kv Δu with the servo),
 
-K̄ = blockdiag(0, K), D̄ = blockdiag(F_v, D). Lecture seed, "Dynamic model: planar robots
+K̄ = blockdiag(0, K), D̄ = blockdiag(F_v, D); a PI velocity loop adds Ki (Δψ − Δθ) with
+the amplifier integrators Δψ̇ = Δu as states. Lecture seed, "Dynamic model: planar robots
 with multiple flexible links" and "Regulation with joint PD + feedforward" (equilibrium
 δ_d). Outputs: joint angles [rad], tip position [m] (∂tip/∂q), root strains [-].
 """
@@ -49,7 +50,9 @@ def linearize(model, theta, inputs: str | None = None, outputs=("joints", "tip",
     delta : array_like or None
         Modal coordinates of the operating point; None: the gravity equilibrium δ_e.
 
-    State x = (Δq, Δq̇) in public order; ``y`` are deviations from the operating point.
+    State x = (Δq, Δq̇) in public order, followed with velocity inputs to PI servos by the
+    amplifiers' integrators Δψ (N): Δτ = Kv (Δu − Δθ̇) + Ki (Δψ − Δθ), Δψ̇ = Δu;
+    ``y`` are deviations from the operating point.
     """
     if inputs is None:
         inputs = "velocity" if model.actuator == "servo" else "torque"
@@ -65,13 +68,23 @@ def linearize(model, theta, inputs: str | None = None, outputs=("joints", "tip",
     n, N = model.nq, model.n_joints
     M, Kt, Dt = _matrices(model, q)
     B = model.input_matrix
+    Minv = np.linalg.inv(M)
+    integral = inputs == "velocity" and bool(np.any(model.data.Ki > 0))
     if inputs == "velocity":
         Kv = np.diag(model.data.Kv)
         Dt = Dt + B @ Kv @ B.T
-        B = B @ Kv
-    Minv = np.linalg.inv(M)
+        Bu = B @ Kv
+    else:
+        Bu = B
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ Kt, -Minv @ Dt]])
-    Bs = np.vstack([np.zeros((n, N)), Minv @ B])
+    Bs = np.vstack([np.zeros((n, N)), Minv @ Bu])
+    if integral:
+        # PI velocity loop: Δτ = Kv (Δu − Δθ̇) + Ki (Δψ − Δθ), Δψ̇ = Δu
+        Ki = np.diag(model.data.Ki)
+        A[n:, :n] -= Minv @ B @ Ki @ B.T
+        A = np.block([[A, np.vstack([np.zeros((n, N)), Minv @ B @ Ki])],
+                      [np.zeros((N, 2 * n + N))]])
+        Bs = np.vstack([Bs, np.eye(N)])
     rows = []
     names = []
     for o in outputs:
@@ -92,8 +105,11 @@ def linearize(model, theta, inputs: str | None = None, outputs=("joints", "tip",
             C[:, N:] = np.eye(model.n_modes)
             names += [f"delta{i + 1}" for i in range(model.n_modes)]
         rows.append(np.hstack([C, np.zeros_like(C)]))
+    n_x = A.shape[0]
     C = np.vstack(rows) if rows else np.zeros((0, 2 * n))
+    C = np.hstack([C, np.zeros((C.shape[0], n_x - 2 * n))])
     states = [f"q{i + 1}" for i in range(n)] + [f"qd{i + 1}" for i in range(n)]
+    states += [f"psi{i + 1}" for i in range(n_x - 2 * n)]
     in_names = [("tau" if inputs == "torque" else "u") + str(i + 1) for i in range(N)]
     return control.ss(A, Bs, C, np.zeros((C.shape[0], N)), states=states, inputs=in_names,
                       outputs=names)

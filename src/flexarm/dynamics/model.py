@@ -152,14 +152,53 @@ class ArmModel:
         h = self.generalized_forces(q, qd)
         return np.linalg.solve(self.mass_matrix(q), self.input_matrix @ tau - h)
 
-    def actuator_torque(self, qd, u) -> np.ndarray:
+    def actuator_torque(self, qd, u, q=None, psi=None) -> np.ndarray:
         """Joint torques [N m] the actuators produce for input ``u`` at rates ``qd``.
 
-        Torque actuator: τ = u. Servo (paper, section 2): τ = sat(Kv (u - θ̇), τ_max)."""
+        Torque actuator: τ = u. Servo (paper, section 2): τ = sat(Kv (u − θ̇) + Ki (ψ − θ),
+        ±τ_max) with the amplifier's integrators ψ [rad] (its PI velocity loop; the integral
+        term is left out unless ``q`` and ``psi`` are given)."""
         qdk = self.to_kinematic(self._q(qd, "qd"))
-        tau = np.zeros(self.n_joints)
-        kn.joint_torque(self.data, qdk, np.asarray(u, dtype=float), tau)
+        N = self.n_joints
+        if q is None or psi is None:
+            qk = np.zeros(self.nq)
+            psi = np.zeros(N)
+        else:
+            qk = self.to_kinematic(self._q(q))
+            psi = require_finite_array("psi", psi)
+        ue = np.concatenate([np.asarray(u, dtype=float).reshape(N), np.asarray(psi, float)])
+        if q is None or psi is None:
+            ue[N:] = 0.0
+        tau = np.zeros(N)
+        kn.joint_torque(self.data, qk, qdk, ue, 0.0, tau)
         return tau
+
+    def rest_input(self, q) -> np.ndarray:
+        """The input (N,) that holds the arm at rest at ``q``: the gravity torque g_θ(q)
+        [N m] for torque actuators; for servos the velocity command [rad/s] g_θ/Kv of a P
+        velocity loop, 0 on joints whose PI loop holds the load through its integrator
+        (with the integrators at :meth:`servo_rest`)."""
+        q = self._q(q)
+        N = self.n_joints
+        g = self.gravity_forces(q)[:N]
+        if self.actuator != "servo":
+            return g
+        return np.where(self.data.Ki > 0, 0.0, g / self.data.Kv)
+
+    def servo_rest(self, q) -> np.ndarray:
+        """Servo integrators ψ (N,) [rad] that hold the arm at rest at ``q`` with u = 0.
+
+        With a PI velocity loop the holding torque g_θ(q) comes from the integral term:
+        ψ = θ + g_θ(q)/Ki (clipped to the torque limit); joints without integral action
+        (and torque actuators) get ψ = θ."""
+        q = self._q(q)
+        N = self.n_joints
+        theta = q[:N].copy()
+        Ki = self.data.Ki
+        if self.actuator != "servo" or not np.any(Ki > 0):
+            return theta
+        tau = np.clip(self.gravity_forces(q)[:N], -self.data.tau_max, self.data.tau_max)
+        return theta + np.divide(tau, Ki, out=np.zeros(N), where=Ki > 0)
 
     def energy(self, q, qd) -> dict[str, float]:
         """Kinetic, gravitational, elastic and total energy [J] at (q, q̇)."""

@@ -174,12 +174,14 @@ class Frame(_Strict):
 class Motor(_Strict):
     """Joint actuator: rotor inertia [kg m^2] and gear ratio (reflected inertia
     J_rotor n^2 is added at the joint), viscous friction [N m s/rad], and the speed-control
-    servo amplifier: velocity-loop gain Kv [N m s/rad] and torque limit [N m]."""
+    servo amplifier: velocity-loop proportional gain Kv [N m s/rad], integral gain Ki
+    [N m/rad] (0: a P velocity loop) and torque limit [N m]."""
 
     rotor_inertia: NonNegFloat = 0.0
     gear_ratio: PosFloat = 1.0
     viscous: NonNegFloat = 0.0
     velocity_gain: PosFloat = 10.0
+    velocity_integral_gain: NonNegFloat = 0.0
     torque_limit: PosFloat = 1e6
 
 

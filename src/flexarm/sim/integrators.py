@@ -45,6 +45,9 @@ def dopri5_hold(data, x, u, dt, state: Dopri5State, rtol=1e-9, atol=1e-12,
                 bound=1e6) -> int:
     """Advance x (kinematic order) in place over ``dt`` [s] with ``u`` held, adaptively.
 
+    ``u`` (2N,): the input, then the servo integrators ψ at the start of the sample
+    (:func:`flexarm.dynamics.kernels.joint_torque`); the same for the other integrators.
+
     Returns 0, 1 (mass matrix lost positive definiteness / NaN inside a stage) or
     2 + the index of the first coordinate beyond ``bound`` or NaN.
     """
@@ -75,9 +78,9 @@ def scipy_hold(data, x, u, dt, method="DOP853", rtol=1e-9, atol=1e-12, bound=1e6
     ws = kn.make_workspace(data)
     u = np.asarray(u, float)
 
-    def f(_t, y):
+    def f(t, y):
         out = np.empty_like(y)
-        kn._deriv(data, y, u, out, rw, ws)
+        kn._deriv(data, y, u, float(t), out, rw, ws)
         return out
 
     sol = solve_ivp(f, (0.0, float(dt)), x, method=method, rtol=rtol, atol=atol)

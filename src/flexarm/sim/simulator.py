@@ -70,6 +70,8 @@ class ArmSimulator:
         self._dp = Dopri5State(m.data)
         self._n = m.nq
         self._x = np.zeros(2 * m.nq)
+        self._psi = np.zeros(m.n_joints)
+        self._ue = np.zeros(2 * m.n_joints)
         self.t = 0.0
         self._rows: list[tuple[float, np.ndarray, np.ndarray]] = []
         self._rest: np.ndarray | None = None
@@ -83,17 +85,29 @@ class ArmSimulator:
             self._rest = np.concatenate([q, np.zeros(self._n)])
         return self._rest.copy()
 
-    def reset(self, x0=None, t0: float = 0.0) -> None:
-        """Set the state ``x0 = (q, q̇)`` (public order, 2 nq) or the rest state at ``t0``."""
+    def reset(self, x0=None, t0: float = 0.0, psi0=None) -> None:
+        """Set the state ``x0 = (q, q̇)`` (public order, 2 nq) or the rest state at ``t0``.
+
+        ``psi0`` (N,): the servo amplifiers' integrators [rad]; None: the values that hold
+        the arm at rest at ``x0``'s joint angles with zero command (:meth:`ArmModel.servo_rest`),
+        as when the amplifiers have been holding the pose."""
         x = self.rest_state() if x0 is None else require_finite_array("x0", x0)
         if x.shape != (2 * self._n,):
             raise FlexarmError(f"x0 must have 2*nq = {2 * self._n} entries (q then qd), "
                                f"got {x.shape}")
         n = self._n
         self._x = np.concatenate([self.model.to_kinematic(x[:n]), self.model.to_kinematic(x[n:])])
+        N = self.model.n_joints
+        self._psi = (self.model.servo_rest(x[:n]) if psi0 is None
+                     else require_finite_array("psi0", psi0).reshape(N).copy())
         self.t = float(t0)
         self._dp.h = min(1e-4, self.max_step)
         self._rows = []
+
+    @property
+    def servo_integrators(self) -> np.ndarray:
+        """The servo amplifiers' integrators ψ (N,) [rad] (PI velocity loops)."""
+        return self._psi.copy()
 
     @property
     def state(self) -> np.ndarray:
@@ -129,25 +143,30 @@ class ArmSimulator:
         if self.record:
             self._rows.append((self.t, self.state, u.copy()))
         x = self._x
+        N = self.n_inputs
+        ue = self._ue
+        ue[:N] = u
+        ue[N:] = self._psi
         if self.integrator == "rk4":
             nsub = max(1, math.ceil(dt / self.max_step - 1e-9))
-            st = int(kn.rk4_hold(self._data, x, u, dt, nsub, self.bound, self._rw, self._ws))
+            st = int(kn.rk4_hold(self._data, x, ue, dt, nsub, self.bound, self._rw, self._ws))
             if st:
                 t_bad = self.t + (self._rw.xs[0] + 1) * dt / nsub
                 self._diverged(st - 1, t_bad)
         else:
             x_old = x.copy()
             if self.integrator == "dopri5":
-                st = dopri5_hold(self._data, x, u, dt, self._dp, self.rtol, self.atol,
+                st = dopri5_hold(self._data, x, ue, dt, self._dp, self.rtol, self.atol,
                                  self.bound)
                 bad = st - 2 if st >= 2 else 0
             else:
-                st = scipy_hold(self._data, x, u, dt, self.integrator, self.rtol, self.atol,
+                st = scipy_hold(self._data, x, ue, dt, self.integrator, self.rtol, self.atol,
                                 self.bound)
                 bad = st - 1 if st else 0
             if st:
                 self._x = x_old
                 self._diverged(bad, self.t + dt)
+        kn.servo_integrate(self._data, self._x, ue, self._psi, dt)
         self.t += dt
 
     def _diverged(self, k: int, t_bad: float) -> None:
@@ -219,8 +238,8 @@ class ArmSimulator:
         Xk = np.zeros((K + 1, 2 * self._n))
         tips = np.zeros((K + 1, 3))
         U = np.ascontiguousarray(U)
-        st, kk = kn.rk4_run(self._data, self._x, U, dt, nsub, self.bound, Xk, tips, self._rw,
-                            self._ws)
+        st, kk = kn.rk4_run(self._data, self._x, U, self._psi, dt, nsub, self.bound, Xk, tips,
+                            self._rw, self._ws)
         n = self._n
         P = self.model.perm
         Xp = np.hstack([Xk[:, :n][:, P], Xk[:, n:][:, P]])
