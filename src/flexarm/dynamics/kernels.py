@@ -754,9 +754,10 @@ def _deriv(d, x, u, s, out, rw, ws):
 def rk4_hold(d, x, u, dt, nsub, bound, rw, ws):
     """Advance state x = (q, q̇) (kinematic order) in place over dt with u held, by nsub
     classical RK4 steps (``u`` (2N,): input and servo integrators, see
-    :func:`joint_torque`; the integrators themselves advance in :func:`servo_integrate`). Returns 0 on success, or 1 + the index of the first state
-    coordinate that became NaN/inf or exceeded ``bound`` in magnitude (x left at the last
-    good sub-step), with the sub-step number in ``rw.xs[0]`` on failure."""
+    :func:`joint_torque`; the integrators themselves advance in :func:`servo_integrate`).
+    Returns 0 on success, or 1 + the index of the first state coordinate that became
+    NaN/inf or exceeded ``bound`` in magnitude (x left at the last good sub-step), with the
+    sub-step number in ``rw.xs[0]`` on failure."""
     m = x.shape[0]
     n = m // 2
     h = dt / nsub
