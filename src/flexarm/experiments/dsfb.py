@@ -34,11 +34,12 @@ import numpy as np
 from flexarm.control import PAPER_KP, PAPER_KS, DSFBController, JointPController
 from flexarm.experiments import _circle
 from flexarm.experiments.result import ExperimentResult, Finding
+from flexarm.experiments.summary import controller_summary
 from flexarm.io import write_json
 
 SOURCE = "paper, section 4"
 RUNS = ("p", "dsfb", "dsfb_comp")
-LABELS = {"p": "IK + P", "dsfb": "IK + P + DSFB", "dsfb_comp": "DSFB, steady strain removed"}
+LABELS = {"p": "IK + P", "dsfb": "IK + P + DSFB", "dsfb_comp": "IK + P + DSFB, steady strain removed"}
 
 
 def steady_strain_model(model, gauge):
@@ -78,6 +79,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         logs[name] = _circle.simulate(s, ctrl, sens)
         res[name] = _circle.analyse(s, logs[name], gauge)
     metrics = {"experiment": "dsfb", "kp": kp, "ks": ks,
+               "controllers": {LABELS[n]: controller_summary(res[n]) for n in RUNS if n != "p"},
                "periods": (s.duration - s.settle) / s.circle.period,
                "gauge_polarity": s.gauge_polarity.tolist(), "strain_amplifier": s.strain_range,
                **_circle.trajectory_keys(res["dsfb"]), "resonance_hz": res["dsfb"]["resonance_hz"],

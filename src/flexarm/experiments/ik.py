@@ -19,6 +19,7 @@ from pathlib import Path
 from flexarm.control import PAPER_KP, JointPController
 from flexarm.experiments import _circle
 from flexarm.experiments.result import ExperimentResult, Finding
+from flexarm.experiments.summary import controller_summary
 from flexarm.io import write_json
 
 SOURCE = "paper, section 3, Fig. 4"
@@ -45,7 +46,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     log = _circle.simulate(s, ctrl, sens)
     m = _circle.analyse(s, log, _circle.gauge_of(sens))
     metrics = {"experiment": "ik", "kp": kp, "feedforward": feedforward,
-               "periods": (s.duration - s.settle) / s.circle.period, **m}
+               "periods": (s.duration - s.settle) / s.circle.period, **m,
+               "controllers": {"IK + P": controller_summary(m)}}
     findings = findings_ik(metrics)
     figures = {}
     d = _circle.out_dir(out)

@@ -74,12 +74,13 @@ def _findings_table(result: ExperimentResult) -> str:
 
 def controller_rows(results: Sequence[ExperimentResult]) -> list[tuple[str, dict]]:
     """(label, metrics) for every controller run that an experiment reports under
-    ``metrics["controllers"]``, in report order."""
-    rows: list[tuple[str, dict]] = []
+    ``metrics["controllers"]``, in report order; a label met again (the IK + P baseline
+    that several experiments rerun) keeps its first row."""
+    rows: dict[str, dict] = {}
     for r in results:
         for label, m in (r.metrics.get("controllers") or {}).items():
-            rows.append((label, m))
-    return rows
+            rows.setdefault(label, m)
+    return list(rows.items())
 
 
 def _controller_table(results: Sequence[ExperimentResult]) -> str:
