@@ -39,7 +39,8 @@ from flexarm.io import write_json
 
 SOURCE = "paper, section 4"
 RUNS = ("p", "dsfb", "dsfb_comp")
-LABELS = {"p": "IK + P", "dsfb": "IK + P + DSFB", "dsfb_comp": "IK + P + DSFB, steady strain removed"}
+LABELS = {"p": "IK + P", "dsfb": "IK + P + DSFB",
+          "dsfb_comp": "IK + P + DSFB, steady strain removed"}
 
 
 def steady_strain_model(model, gauge):
