@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -66,7 +67,9 @@ def run(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise FlexarmError(f"--jobs must be >= 1, got {args.jobs}")
     out = Path(args.out)
-    console = Console(stderr=args.json)
+    stream = sys.stderr if args.json else sys.stdout
+    # a pipe or CI log has no width: give the side-by-side table room instead of 80 columns
+    console = Console(stderr=args.json, width=None if stream.isatty() else 150)
     results, errors, user_errors = {}, {}, {}
     with Progress(
         TextColumn("{task.description}"),
