@@ -19,50 +19,17 @@ def test_json_contract(capsys):
     assert out["x_star"] is None
 
 
+EXAMPLE = ["link", "--length", "1", "--rho", "0.5", "--EI", "1"]
+
+
 def test_one_mode_reports_x_star(capsys):
-    assert (
-        main(
-            [
-                "link",
-                "--length",
-                "1",
-                "--rho",
-                "0.5",
-                "--EI",
-                "1",
-                "--J0",
-                "0.002",
-                "--modes",
-                "1",
-                "--json",
-            ]
-        )
-        == 0
-    )
+    assert main([*EXAMPLE, "--J0", "0.002", "--modes", "1", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert 0.0 < out["x_star"] < 1.0
 
 
 def test_table_and_plots(tmp_path, capsys):
-    assert (
-        main(
-            [
-                "link",
-                "--length",
-                "1",
-                "--rho",
-                "0.5",
-                "--EI",
-                "1",
-                "--clamped",
-                "--modes",
-                "3",
-                "--plot",
-                str(tmp_path),
-            ]
-        )
-        == 0
-    )
+    assert main([*EXAMPLE, "--clamped", "--modes", "3", "--plot", str(tmp_path)]) == 0
     text = capsys.readouterr().out
     assert "1.8751" in text or "1.875104" in text
     for name in ("link_mode_shapes.png", "link_pole_zero.png", "link_bode.png"):

@@ -31,6 +31,7 @@ import scipy.linalg as sla
 
 from flexarm.control.base import ControllerBase
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
+from flexarm.inversion._lti import strictly_proper_abc
 
 __all__ = [
     "Exosystem",
@@ -203,16 +204,7 @@ class RegulatorSolution:
 
 
 def _abcd(sys) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    if isinstance(sys, control.TransferFunction):
-        sys = control.ss(sys)
-    if not isinstance(sys, control.StateSpace):
-        raise FlexarmError("plant must be a control.StateSpace (or TransferFunction)")
-    if not sys.isctime():
-        raise FlexarmError("plant must be a continuous-time system")
-    A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
-    if np.any(D != 0.0):
-        raise FlexarmError("plant must be strictly proper (D = 0) for output regulation")
-    return A, B, C
+    return strictly_proper_abc(sys, "output regulation")
 
 
 def solve_regulator_equations(sys, exo: Exosystem, rtol: float = 1e-9) -> RegulatorSolution:

@@ -41,6 +41,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
+from flexarm.inversion._lti import strictly_proper_abc
 
 __all__ = [
     "NormalForm",
@@ -171,15 +172,7 @@ class NormalForm:
 
 
 def _abc(sys) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    if isinstance(sys, control.TransferFunction):
-        sys = control.ss(sys)
-    if not isinstance(sys, control.StateSpace):
-        raise FlexarmError("system must be a control.StateSpace (or TransferFunction)")
-    if not sys.isctime():
-        raise FlexarmError("system must be continuous-time")
-    A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
-    if np.any(D != 0):
-        raise FlexarmError("system must be strictly proper (D = 0) for stable inversion")
+    A, B, C = strictly_proper_abc(sys, "stable inversion")
     if B.shape[1] != C.shape[0]:
         raise FlexarmError(
             f"stable inversion needs a square system: {B.shape[1]} inputs, {C.shape[0]} outputs"
