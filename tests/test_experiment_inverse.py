@@ -19,6 +19,7 @@ from flexarm.experiments._inverse_tools import (
     bounded_response,
     interval_mean,
     offline_inverse,
+    refit_input_matrix,
     shaped_multisine,
 )
 from flexarm.ident import IdentifiedModel
@@ -119,6 +120,8 @@ def test_command_line_json(tmp_path, capsys):
 def test_bad_options_are_user_errors():
     with pytest.raises(FlexarmError, match="input_kind"):
         inverse.run(quick=True, input_kind="tacho")
+    with pytest.raises(FlexarmError, match="operating_point"):
+        inverse.run(quick=True, operating_point="centre")
     s = SimpleNamespace(period=0.01, circle=CircleTrajectory())
     with pytest.raises(FlexarmError, match="excitation"):
         inverse.excitation_references(s, "noise")
@@ -199,3 +202,36 @@ def test_offline_references_reproduce_the_circle_on_a_linear_model(nmp, tol):
     assert err < tol
     if nmp == "mirror":  # the all-pass factors of the mirrored zeros lag the circle
         assert err > 5e-3
+
+
+def test_refit_restores_the_input_matrix_of_a_linear_model():
+    """With A, C exact, the simulation-error refit recovers B (and the DC gain) from a
+    record, whatever the B it starts from."""
+    from flexarm.ident import make_iodata
+
+    model = _linear_model()
+    rng = np.random.default_rng(0)
+    u = rng.standard_normal((3000, 3))
+    x = np.linalg.solve(np.eye(model.order) - model.A, model.B @ [0.0, 0.0, 0.0])
+    y = np.empty((u.shape[0], 3))
+    for k in range(u.shape[0]):
+        y[k] = model.C @ x
+        x = model.A @ x + model.B @ u[k]
+    rec = make_iodata(u, y, dt=model.dt)
+    from dataclasses import replace
+
+    wrong = replace(model, B=1.3 * model.B + 0.01)
+    fixed = refit_input_matrix(wrong, rec)
+    assert fixed.B == pytest.approx(model.B, abs=1e-8)
+    assert fixed.A is wrong.A and fixed.u_offset is wrong.u_offset
+
+
+def test_circle_operating_point_is_the_mean_over_whole_revolutions(result):
+    m = result[0].metrics
+    dev = m["models"]["deviation"]
+    # the rigid kinematics of the IK references average to the circle's centre (up to
+    # the loop samples within one revolution)
+    assert dev["circle_u_offset"] == pytest.approx([0.0, 0.8, 0.5], abs=1e-3)
+    # the tip's mean on the circle differs from the excitation's by the sag change only
+    assert np.abs(np.subtract(dev["circle_y_offset"], dev["y_offset"])).max() < 5e-3
+    assert m["refit"] is True and m["operating_point"] == "circle"

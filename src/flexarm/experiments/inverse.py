@@ -7,13 +7,21 @@ capture) as experiment 1:
 1. **IK + P** (experiment 1): the rigid-arm IK references of the paper's circle.
 2. **Data**: joint references u(t) about the circle-centre pose and the motion-capture tip
    y(t). ``excitation="multisine"`` (default): a periodic multisine with most power below
-   ``f_band`` = 2 Hz plus a full-band floor (persistently exciting for a 30-row horizon),
-   peak ``amplitude`` times the circle's joint half-ranges; ``"prbs"``: the same shape from
+   ``f_band`` = 1 Hz (the P loops' bandwidth is 0.48 Hz, the circle is at 0.2 Hz) plus a
+   full-band floor (persistently exciting for a 30-row horizon), peak ``amplitude`` = 0.3
+   times the circle's joint half-ranges (larger excursions cost fit to the kinematics'
+   curvature); ``"prbs"``: the same shape from
    binary sequences; ``"circle"``: the IK circle as the paper, plus a full-band dither of
    ``dither`` rad (the bare circle is a 0.2 Hz periodic signal, not persistently exciting:
    ``identify`` refuses it, which ``dither=0`` lets you see). The last period is held out.
 3. **Identification** (CVA, ``order`` = 10 states, D = 0, horizon 30, data detrended about
-   their means = the operating point u0, y0) of two models:
+   their means) of two models; with ``refit`` (default) B is then re-estimated for the least
+   simulation error on the estimation data, A and C kept (MATLAB's ``Focus =
+   "simulation"``). The arm with its PI servos and P loops has ~15 closed-loop states below
+   17 Hz; CVA's projection estimate of B puts the truncation error of a 10-state model
+   anywhere in frequency (5-15 % gain error at 0.2 Hz, erratic with the seed and the band),
+   the simulation-error fit puts it where the record has its power (fits 91-95 -> 96-98 %).
+   The models:
 
    * ``paper``: joint angles -> tip, ``y - y0 = G (u - u0)`` (the paper's model, eq. 1);
    * ``deviation``: the rigid-kinematics target ``p = FK(u)`` -> tip. The exact rigid
@@ -24,9 +32,18 @@ capture) as experiment 1:
 
    ``input_kind="commanded"`` (default): u is the joint *reference* the P loop receives, the
    quantity the inverse's output replaces, so the model (and its inverse) include the P
-   loop's lag and the servo's gravity droop (the joint settles g/(Kv Kp) below its
-   reference); ``"measured"``: the encoder angles, as the paper -- the inverse then gives
-   joint angles that the P loop only follows with its lag and droop.
+   loop's lag (Kp/(s + Kp): at the circle's 1.25 rad/s gain 0.92, phase -23 deg) and the
+   links' gravity sag; ``"measured"``: the encoder angles, as the paper -- the inverse then
+   gives joint angles that the P loop only follows with its lag.
+
+   **Operating point** (``operating_point="circle"``, default): the inverted models work
+   about the means of the IK + P run over its whole revolutions (the paper identified from
+   the IK circle run), not about the excitation's means. Over whole revolutions the two
+   means are related by the DC gain only, so this is an operating point of the same linear
+   model, and it carries the circle's mean sag and kinematic curvature: a joint-angle model
+   linearised about the centre pose puts the circle ~17 mm off in y (moving along x at
+   constant y needs more reach, which the tangent model reads as y), 16 mm RMS on the
+   nonlinear arm; about the circle's means 2.4 mm for the rigid kinematics alone.
 4. **Inverse**: ZOH equivalent in continuous time, Silverman inverse (eqs. 2-6) and the
    filtered inverse ``H = G^-1 F`` with a ``cutoff_hz`` = 50 Hz Butterworth low-pass
    (Fig. 11). The identified models have unstable zeros (4 here, at 15-30 Hz: the
@@ -47,13 +64,16 @@ capture) as experiment 1:
    runs see the same sensor noise sequence (common random numbers), so their spectra
    differ by the motion only.
 
-Results on gifu-3dof, seed 0, full run (simulator of 12 Dec 2026): validation fit 96/94/95 %
-(paper model) and 97/95/96 % (deviation model); model + inverse within 0.64 mm of the
-circle (7.2 mm with the mirrored zeros); on the arm RMS distance to the circle 78 mm (IK
-+ P: the servo's gravity droop puts the circle 81 mm off centre), 24 mm (paper model: the
-tangent linearisation of the kinematics, radius 10 mm short and 20 mm off in y) and
-5.6 mm (deviation model). The 3 Hz tip peaks of all three runs (~0.03 mm) sit at 2-3x the
-motion-capture noise floor; the noise-free tip has ~0.02 mm there: the simulated arm's
+Results on gifu-3dof (PI servos, simulator of 12 Dec 2026), seeds 0/1/2: full run
+validation fit >= 96.9 % (paper model) and >= 97.7 % (deviation model); model + inverse
+within 0.6 mm of the circle; on the arm RMS distance to the circle 12.0 mm (IK + P: the P
+loop's lag shrinks the circle by 9.6 mm, the sag moves it 4.1 mm), 3.2/3.2/4.4 mm (paper
+model) and 1.2/1.5/1.3 mm (deviation model); quick runs 12.4 mm (IK), 3.3/3.3/4.8 mm and
+1.1/1.1/1.5 mm. Before the simulation-error refit and the circle's operating point (and
+with the former 2 Hz band, amplitude 0.5) the quick runs gave 21.3 and 14.0 mm (seed 0):
+the models' 0.2 Hz gain was 5-15 % off and the paper model carried the tangent
+linearisation's 17 mm offset. The 3 Hz tip peaks of all three runs (~0.03-0.07 mm) sit at
+2-3x the motion-capture noise floor; the noise-free tip has ~0.03-0.05 mm there: the
 servos damp the modes so much that the circle hardly excites them, and the comparison of
 Fig. 14b is at noise level (it goes either way with the seed).
 
@@ -94,6 +114,7 @@ from flexarm.experiments._inverse_tools import (
     bounded_response,
     interval_mean,
     model_response,
+    refit_input_matrix,
     shaped_multisine,
 )
 from flexarm.experiments.result import ExperimentResult, Finding
@@ -107,6 +128,7 @@ LABELS = {"ik": "IK + P", "paper": "filtered inverse (paper model)",
 EXCITATIONS = ("multisine", "prbs", "circle")
 INPUT_KINDS = ("commanded", "measured")
 NMP = ("stable", "mirror")
+OPERATING_POINTS = ("circle", "data")
 FIT_MIN = 90.0
 """Validation fit the finding asks of the identified model [%]."""
 SIM_ERROR_MAX = 5e-3
@@ -128,7 +150,7 @@ def _summary(m: dict) -> dict:
 
 # ---------------------------------------------------------------------------- data
 def excitation_references(s, excitation: str = "multisine", quick: bool = False,
-                          amplitude: float = 0.5, f_band: float = 2.0, floor: float = 0.2,
+                          amplitude: float = 0.3, f_band: float = 1.0, floor: float = 0.2,
                           dither: float = 0.01, period: float | None = None,
                           n_periods: int | None = None, seed: int = 0):
     """Joint references for the identification run: ``(t, q_ref, n_periods)``.
@@ -202,9 +224,14 @@ def model_input(kind: str, q) -> np.ndarray:
 
 
 def identify_model(data: dict, kind: str, input_kind: str = "commanded", order: int = 10,
-                   method: str = "cva", horizon: int = 30, n_periods: int = 4):
+                   method: str = "cva", horizon: int = 30, n_periods: int = 4,
+                   refit: bool = True):
     """Identify model ``kind`` from the record; returns ``(model, estimation, validation)``
-    (:class:`flexarm.ident.IOData`, validation = the last of ``n_periods`` periods)."""
+    (:class:`flexarm.ident.IOData`, validation = the last of ``n_periods`` periods).
+
+    ``refit``: keep the subspace A and C and re-estimate B for the least simulation error
+    on the estimation data (:func:`~flexarm.experiments._inverse_tools.refit_input_matrix`).
+    """
     from flexarm.ident import identify, make_iodata
 
     names = ("q1", "q2", "q3") if kind == "paper" else ("px", "py", "pz")
@@ -212,7 +239,31 @@ def identify_model(data: dict, kind: str, input_kind: str = "commanded", order: 
         data["t"][1] - data["t"][0]), input_names=names, output_names=("x", "y", "z"))
     est, val = rec.detrend().split(1.0 / n_periods)
     model = identify(est, order=order, method=method, include_d=False, horizon=horizon)
+    if refit:
+        model = refit_input_matrix(model, est)
     return model, est, val
+
+
+def circle_operating_point(s, log, kind: str):
+    """Operating point ``(u0, y0)`` of model ``kind`` on the circle, from the IK + P run.
+
+    Means over the last whole revolutions of the IK run: ``u0`` of the model input (the IK
+    joint references [rad], or their rigid kinematics = the circle's centre [m]) and ``y0``
+    of the motion-capture tip [m]. None if the run has no whole revolution. Over whole
+    revolutions of a periodic motion the means are related by the model's DC gain only, so
+    ``(u0, y0)`` is a valid operating point of the linear model; unlike the excitation's
+    means it holds the circle's own mean tip sag and kinematic curvature (a joint-space
+    linearisation about the centre pose puts the circle 17 mm off in y: moving along x at
+    constant y asks for more reach, which the tangent model reads as y).
+    """
+    n_rev = int(np.floor((s.duration - s.settle) / s.circle.period + 1e-9))
+    if n_rev < 1:
+        return None
+    t0 = s.duration - n_rev * s.circle.period
+    tail = log.after(t0)
+    keep = tail.t < t0 + n_rev * s.circle.period - 1e-9
+    u = model_input(kind, s.reference.sample(tail.t[keep])[0])
+    return u.mean(axis=0), tail.measurements["mocap"][keep].mean(axis=0)
 
 
 def build_inverse(model, cutoff_hz: float = 50.0, nmp: str = "stable",
@@ -314,11 +365,12 @@ def pole_zero_check(gmp, inv) -> dict:
 # ---------------------------------------------------------------------------- run
 def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: bool = False,
         order: int = 10, method: str = "cva", horizon: int = 30,
-        input_kind: str = "commanded", excitation: str = "multisine", amplitude: float = 0.5,
-        f_band: float = 2.0, floor: float = 0.2, dither: float = 0.01,
+        input_kind: str = "commanded", excitation: str = "multisine", amplitude: float = 0.3,
+        f_band: float = 1.0, floor: float = 0.2, dither: float = 0.01,
         cutoff_hz: float = 50.0, filter_order: int | None = None, nmp: str = "stable",
         kp: float = PAPER_KP, fine_dt: float = 1e-3,
-        hold_advance: bool = True, **opts) -> ExperimentResult:
+        hold_advance: bool = True, refit: bool = True, operating_point: str = "circle",
+        **opts) -> ExperimentResult:
     """Run experiment 3 (identification, filtered inverse, three circle runs).
 
     Parameters
@@ -339,6 +391,11 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     kp : joint P gain [(rad/s)/rad] (paper: 3).
     fine_dt : grid of the off-line filtered inverse [s]; hold_advance: sample the
         reference half a period ahead.
+    refit : re-estimate B of the subspace model for the least simulation error (default;
+        False: B from the subspace projection, 5-15 % gain errors at the circle's 0.2 Hz).
+    operating_point : ``"circle"`` (default): the inverted models work about the means of
+        the IK run over its whole revolutions (:func:`circle_operating_point`);
+        ``"data"``: about the identification data's means (the centre pose).
     opts : passed to :func:`flexarm.experiments._circle.setup`.
 
     Outputs in ``out``: ``fig5_validation.png``, ``fig9_pole_zero.png``,
@@ -348,6 +405,9 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     if input_kind not in INPUT_KINDS:
         raise FlexarmError(f"input_kind must be one of {', '.join(INPUT_KINDS)}, "
                            f"got {input_kind!r}")
+    if operating_point not in OPERATING_POINTS:
+        raise FlexarmError(f"operating_point must be one of {', '.join(OPERATING_POINTS)}, "
+                           f"got {operating_point!r}")
     t_start = time.perf_counter()
     s = _circle.setup(robot, seed=seed, quick=quick, **opts)
 
@@ -365,9 +425,14 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     # 3.-5. models, inverses, references
     ident, inv_info, refs, track = {}, {}, {}, {}
     for kind in MODELS:
-        model, est, val = identify_model(data, kind, input_kind, order, method, horizon, n_per)
-        gc, gmp, inv, fi, n_bad = build_inverse(model, cutoff_hz, nmp, filter_order)
+        model, est, val = identify_model(data, kind, input_kind, order, method, horizon, n_per,
+                                         refit)
         ident[kind] = {"model": model, "est": est, "val": val}
+        op = circle_operating_point(s, logs["ik"], kind) if operating_point == "circle" else None
+        if op is not None:  # the same dynamics about the circle's operating point
+            model = replace(model, u_offset=op[0], y_offset=op[1])
+        ident[kind]["circle_model"] = model
+        gc, gmp, inv, fi, n_bad = build_inverse(model, cutoff_hz, nmp, filter_order)
         inv_info[kind] = {"gc": gc, "gmp": gmp, "inv": inv, "fi": fi, "n_unstable": n_bad,
                           "pz": pole_zero_check(gc if nmp == "stable" else gmp, inv)}
         refs[kind] = references(s, kind, model, fi, fine_dt, hold_advance)
@@ -397,7 +462,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         order=order, method=method, horizon=horizon, input_kind=input_kind,
         excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz,
         filter_order=filter_order, nmp=nmp, kp=kp,
-        n_periods=n_per, hold_advance=hold_advance))
+        n_periods=n_per, hold_advance=hold_advance, refit=refit,
+        operating_point=operating_point))
     figures = {}
     d = _circle.out_dir(out)
     if d is not None:
@@ -419,7 +485,7 @@ def _metrics(s, data, ident, inv_info, track, res, settings) -> dict:
          "identification_samples": int(data["t"].size),
          "input_reason": ("commanded joint references: the inverse's output replaces them as "
                           "the P loop's reference, so the model must include the loop's lag "
-                          "and the servo's gravity droop" if settings["input_kind"] ==
+                          "and the links' gravity sag" if settings["input_kind"] ==
                           "commanded" else "measured encoder angles, as the paper")}
     models = {}
     for kind in MODELS:
@@ -452,6 +518,8 @@ def _metrics(s, data, ident, inv_info, track, res, settings) -> dict:
             "sim_error_rms_m": float(np.sqrt(np.mean(np.sum(e**2, axis=1)))),
             "sim_error_other_nmp": info["sim_error_other"],
             "u_offset": mod.u_offset.tolist(), "y_offset": mod.y_offset.tolist(),
+            "circle_u_offset": ident[kind]["circle_model"].u_offset.tolist(),
+            "circle_y_offset": ident[kind]["circle_model"].y_offset.tolist(),
             "singular_values": mod.singular_values[:20].tolist(),
         }
     p = models["paper"]
