@@ -28,19 +28,23 @@ def test_metrics_and_files(result):
     assert res.figures["fig4_ik"] == out / "fig4_ik.png"
 
 
-CALIBRATION = ("gifu-3dof calibration (07:05): the servo velocity loop tau = Kv (u - qd) with "
-               "Kv = 60 N m s/rad lets gravity (15.5 N m at joint 2) pull the arm down by "
-               "g / (Kv Kp) = 0.09 rad; the first held-joint mode (2.96 Hz) is link 1's "
-               "out-of-plane bending, the in-plane one is 7.1 Hz and the servo damps it to "
-               "zeta = 0.6")
+CALIBRATION = (
+    "gifu-3dof calibration (PI servos, 12 Dec 08:00): the circle hardly excites the arm's "
+    "modes (closed-loop at the centre pose: 2.64 Hz zeta 0.13 out-of-plane sway, 5.02 Hz "
+    "zeta 0.72 in-plane servo + arm), so the motion-capture tip spectra show no peak above "
+    "the noise floor near 3 Hz in x, y or z (noise-free tip ~0.03 mm). Kv2 = 10 puts the "
+    "in-plane mode at 2.97 Hz (zeta 0.08): peaks at 2.92 Hz in y and/or z in quick runs, "
+    "none in full runs, none in x; Kv1 = 20, Ki1 = 1000 (sway 2.51 Hz, zeta 0.02) adds an x "
+    "peak at 2.52 Hz; both break experiment 3's inverse (unreachable tip targets at the "
+    "circle's start), so the preset keeps Kv = 60")
 
 
 def test_finding_radius_error_below_1cm(result):
     assert result[0].metrics["radius_error_m"] < 0.01
 
 
-@pytest.mark.xfail(reason=CALIBRATION, strict=False)
 def test_finding_centre_deviation_below_1cm(result):
+    # the PI servos hold the gravity load: the links' sag alone moves the centre (~4.6 mm)
     assert result[0].metrics["centre_deviation_m"] < 0.01
 
 
