@@ -14,6 +14,9 @@
   unstable poles; belongs in :mod:`flexarm.inversion`.
 * :func:`model_response` -- a discrete identified model driven from its steady state;
   belongs in :mod:`flexarm.ident.validation`.
+* :func:`refit_input_matrix` -- B of a subspace model re-estimated for the least
+  simulation error (A, C kept); belongs in :mod:`flexarm.ident` (an ``identify`` option
+  like MATLAB's ``Focus = "simulation"``).
 
 References
 ----------

@@ -72,9 +72,10 @@ model) and 1.2/1.5/1.3 mm (deviation model); quick runs 12.4 mm (IK), 3.3/3.3/4.
 1.1/1.1/1.5 mm. Before the simulation-error refit and the circle's operating point (and
 with the former 2 Hz band, amplitude 0.5) the quick runs gave 21.3 and 14.0 mm (seed 0):
 the models' 0.2 Hz gain was 5-15 % off and the paper model carried the tangent
-linearisation's 17 mm offset. The 3 Hz tip peaks of all three runs (~0.03-0.07 mm) sit at
-2-3x the motion-capture noise floor; the noise-free tip has ~0.03-0.05 mm there: the
-servos damp the modes so much that the circle hardly excites them, and the comparison of
+linearisation's 17 mm offset. The 3 Hz tip peaks of all three runs (0.03-0.06 mm) sit at
+2-3x the motion-capture noise floor; the noise-free tip has 0.02-0.06 mm there (the
+inverses' runs slightly more than IK's: they start the circle more sharply): the servos
+damp the modes so much that the circle hardly excites them, and the comparison of
 Fig. 14b is at noise level (it goes either way with the seed).
 
 Data from the IK circle itself (``excitation="circle"``) are not persistently exciting
