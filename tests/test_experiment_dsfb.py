@@ -40,7 +40,9 @@ CALIBRATION = (
     "0.56-1.29), but the filtered inverse of experiment 3 then asks for unreachable tip "
     "targets at the circle's start (quick seeds 1, 2: the rate step meets the lightly "
     "damped model) and the deviation model's inverse raises the 3 Hz tip peak 1.3-4x above "
-    "IK's, so the preset keeps Kv2 = 60")
+    "IK's; only a 10 Hz instead of the paper's 50 Hz inverse low-pass makes it robust "
+    "(3.2-4.5 / 1.2-1.4 mm vs IK 12.4 mm, model + inverse 3.0 mm off the circle from the "
+    "filter's lag), so the preset keeps Kv2 = 60")
 
 
 @pytest.mark.xfail(reason=CALIBRATION, strict=False)
