@@ -17,8 +17,9 @@ def main() -> int:
             continue
         print(f"== {name}", flush=True)
         module = importlib.import_module(f"benchmarks.{name}")
-        rc = module.main()
-        status = status or int(rc or 0)
+        rc = module.main()  # an exit code, or the measured numbers (a dict): both fine
+        if isinstance(rc, int):
+            status = status or rc
     return status
 
 
