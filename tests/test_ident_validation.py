@@ -87,3 +87,31 @@ def test_excitation_errors():
         prbs(10.0, 0.01, 3, amplitude=-1)
     with pytest.raises(FlexarmError, match="operating_point"):
         chirp(10.0, 0.01, 3, operating_point=[0, 0])
+
+
+def test_simulation_focus_recovers_b_of_a_truncated_model():
+    """focus='simulation' keeps A, C and refits B for the least simulation error: on an
+    exact-order noise-free record it returns the true input matrix (in the model's
+    coordinates), and on a record of a higher-order plant it lowers the simulation error."""
+    import control
+
+    rng = np.random.default_rng(3)
+    A = np.array([[0, 1, 0, 0], [-40, -4, 2, 0], [0, 0, 0, 1], [3, 0, -90, -6.0]])
+    B = np.array([[0, 0], [40, 0], [0, 0], [0, 90.0]])
+    C = np.array([[1, 0, 0, 0], [0, 0, 1, 0.0]])
+    plant = control.c2d(control.ss(A, B, C, 0), 0.01)
+    u = rng.standard_normal((3000, 2))
+    y = control.forced_response(plant, U=u.T).outputs.T
+    data = make_iodata(u, y, dt=0.01)
+    sub = identify(data, order=4, method="n4sid", include_d=False, horizon=20)
+    sim = identify(data, order=4, method="n4sid", include_d=False, horizon=20,
+                   focus="simulation")
+    np.testing.assert_allclose(sim.A, sub.A)
+    assert compare(sim, data).fit_percent.min() >= compare(sub, data).fit_percent.min() - 1e-9
+    assert compare(sim, data).fit_percent.min() > 99.9
+    low_sub = identify(data, order=2, method="n4sid", include_d=False, horizon=20)
+    low_sim = identify(data, order=2, method="n4sid", include_d=False, horizon=20,
+                       focus="simulation")
+    assert compare(low_sim, data).fit_percent.mean() > compare(low_sub, data).fit_percent.mean()
+    with pytest.raises(FlexarmError, match="focus"):
+        identify(data, order=2, focus="best")

@@ -209,49 +209,8 @@ def model_response(A, B, C, D, u) -> np.ndarray:
 
 
 def refit_input_matrix(model, data):
-    """The model with B (and D if it is nonzero) re-estimated for the least simulation error.
+    """B (and D) re-estimated for the least simulation error: see
+    :func:`flexarm.ident.refit.refit_input_matrix` (``identify(..., focus="simulation")``)."""
+    from flexarm.ident.refit import refit_input_matrix as refit
 
-    Given the subspace estimates of A and C (kept: poles and output directions), the
-    simulated output ``y_k = C A^k x0 + sum_j C A^(k-1-j) B u_j (+ D u_k)`` is linear in
-    ``(B, D, x0)``, so the B (and D) that minimise the simulation error over the record
-    ``data`` (:class:`flexarm.ident.IOData`, detrended like the model) follow from one linear
-    least-squares problem. Subspace methods estimate B and D from a projection that weights
-    the fit over the horizon, not the simulation error; for a model of lower order than the
-    plant the truncation then falls anywhere in frequency (a 5-15 % gain error at 0.2 Hz on
-    gifu-3dof). The simulation-error fit puts it where the record has its power (MATLAB's
-    ``n4sid`` with ``Focus = "simulation"`` does the same). Returns a new
-    :class:`flexarm.ident.IdentifiedModel`; belongs in :mod:`flexarm.ident`.
-    """
-    from dataclasses import replace as _replace
-
-    A, C, D0 = (np.asarray(x, dtype=float) for x in (model.A, model.C, model.D))
-    u = np.asarray(data.u, dtype=float)
-    y = np.asarray(data.y, dtype=float)
-    N, m = u.shape
-    n, p = A.shape[0], C.shape[0]
-    with_d = bool(np.any(D0 != 0))
-    # regressors: Z_b[k] = sum_{j<k} A^(k-1-j) u_{j,b}  (n x n) -> y_k = C Z_b[k] B[:, b]
-    cols = []
-    for b in range(m):
-        # state of x+ = A x + e_a u_b for each a at once: columns of X (N, n, n)
-        X = np.empty((N, n, n))
-        Z = np.zeros((n, n))
-        for k in range(N):
-            X[k] = Z
-            Z = A @ Z
-            Z[np.diag_indices(n)] += u[k, b]
-        cols.append(np.einsum("in,knm->kim", C, X))  # (N, p, n): d y / d B[:, b]
-    Phi = [np.concatenate(cols, axis=2)]  # (N, p, n m), B column-major by input
-    if with_d:
-        Phi.append(np.einsum("ij,kb->kijb", np.eye(p), u).reshape(N, p, p * m))
-    obs = np.empty((N, p, n))
-    M = C.copy()
-    for k in range(N):
-        obs[k] = M
-        M = M @ A
-    Phi.append(obs)
-    Phi = np.concatenate(Phi, axis=2).reshape(N * p, -1)
-    theta = np.linalg.lstsq(Phi, y.reshape(-1), rcond=None)[0]
-    B = theta[:n * m].reshape(m, n).T
-    D = theta[n * m:n * m + p * m].reshape(p, m) if with_d else D0
-    return _replace(model, B=B, D=D)
+    return refit(model, data)

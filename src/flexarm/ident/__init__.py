@@ -12,6 +12,7 @@ subspace identification (10 states, 3 inputs, 3 outputs, D = 0).
 
 from flexarm.ident.data import IOData, load_csv, load_npz, make_iodata, save_npz
 from flexarm.ident.model import IdentifiedModel, d2c, load_model, save_model
+from flexarm.ident.refit import refit_input_matrix
 from flexarm.ident.subspace import METHODS, hankel_lq, identify, kalman_gain, select_order
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "load_model",
     "load_npz",
     "make_iodata",
+    "refit_input_matrix",
     "save_model",
     "save_npz",
     "select_order",

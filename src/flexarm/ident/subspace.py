@@ -203,6 +203,7 @@ def identify(
     include_d: bool = True,
     chunk_rows: int = 8192,
     lq_algorithm: str = "auto",
+    focus: str = "prediction",
 ) -> IdentifiedModel:
     """Identify a discrete innovations model ``(A, B, C, D, K)`` from an input/output record.
 
@@ -229,6 +230,10 @@ def identify(
         Hankel columns per QR step (memory ~ chunk_rows x 2 i (m + p) doubles).
     lq_algorithm : {"auto", "cholqr2", "householder"}
         How the LQ factor is computed (see :func:`hankel_lq`).
+    focus : {"prediction", "simulation"}
+        ``"simulation"`` re-estimates B (and D) for the least simulation error on ``data``
+        (:func:`flexarm.ident.refit.refit_input_matrix`), keeping A and C: better low-order
+        models of higher-order plants where the record has its power.
 
     Returns
     -------
@@ -242,6 +247,8 @@ def identify(
         persistently exciting (input Hankel condition number >= 1e9; a ``UserWarning``
         from 1e6: weak excitation, e.g. an input band-limited well below Nyquist).
     """
+    if focus not in ("prediction", "simulation"):
+        raise FlexarmError(f"focus must be 'prediction' or 'simulation', got {focus!r}")
     method = str(method).lower()
     if method not in METHODS:
         raise FlexarmError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
@@ -336,12 +343,17 @@ def identify(
     cov = res @ res.T
     K, noise_cov = kalman_gain(A, C, cov[:n, :n], cov[:n, n:], cov[n:, n:])
 
-    return IdentifiedModel(
+    model = IdentifiedModel(
         A=A, B=B, C=C, D=D, K=K, dt=data.dt, singular_values=s, method=method, order=n,
         horizon=i, noise_cov=noise_cov, input_condition=input_cond,
         input_names=data.input_names,
         output_names=data.output_names, u_offset=data.u_offset, y_offset=data.y_offset,
     )
+    if focus == "simulation":
+        from flexarm.ident.refit import refit_input_matrix
+
+        model = refit_input_matrix(model, data)
+    return model
 
 
 def _solve_bd(Gp, M, A, C, i, m, p, include_d):
