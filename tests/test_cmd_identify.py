@@ -116,3 +116,22 @@ def test_npz_input(capsys, tmp_path):
                                    "--order", "2", "--json"])
     assert code == 0, err
     assert json.loads(out)["order"] == 2
+
+
+def test_simulation_focus_option(tmp_path, capsys):
+    """--focus simulation goes through to identify() and keeps the JSON contract."""
+    import control
+
+    rng = np.random.default_rng(5)
+    A = np.array([[0, 1], [-40, -4.0]])
+    sysd = control.c2d(control.ss(A, [[0], [40]], [[1, 0]], 0), 0.01)
+    u = rng.standard_normal(2000)
+    y = control.forced_response(sysd, U=u).outputs
+    t = np.arange(u.size) * 0.01
+    csv = tmp_path / "rec.csv"
+    np.savetxt(csv, np.column_stack([t, u, y]), delimiter=",", header="t,u1,y1", comments="")
+    rc = main(["identify", str(csv), "--inputs", "u1", "--outputs", "y1", "--order", "2",
+               "--no-d", "--focus", "simulation", "--json"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["order"] == 2 and out["fit_percent"][0] > 99

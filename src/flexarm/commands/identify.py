@@ -31,6 +31,9 @@ def add_parser(sub) -> None:
                    help="SVD weighting (default n4sid; the seed used cva)")
     p.add_argument("--horizon", type=int, default=None, help="block rows i (default 10+)")
     p.add_argument("--no-d", action="store_true", help="fix the feed-through D = 0")
+    p.add_argument("--focus", choices=("prediction", "simulation"), default="prediction",
+                   help="simulation: re-fit B, D for the least simulation error (default "
+                   "prediction: the subspace estimate)")
     p.add_argument("--no-detrend", action="store_true", help="do not subtract the means")
     p.add_argument("--validate", type=float, default=None, metavar="FRACTION",
                    help="hold out the last FRACTION of the record for the fit")
@@ -86,6 +89,7 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, object]:
     else:
         est = val = data
     model = identify(est, order=args.order, method=args.method, horizon=args.horizon,
+                     focus=args.focus,
                      include_d=not args.no_d)
     cmp = compare(model, val, "simulation")
     poles = model.poles
