@@ -411,6 +411,15 @@ def _split(Aee: np.ndarray, tol: float):
     return T11, T22, Vs, Vu, W[:ns], W[ns:]
 
 
+def _problem(sys, t, yd):
+    """Normal form, (A, B, C), the uniform grid (t, h, K) and the desired output chain."""
+    nf = normal_form(sys)
+    t = require_finite_array("t", t).ravel()
+    h = _uniform_step(t)
+    xi, dxi, v = _desired_chain(yd, nf.r, t.size)
+    return nf, _abc(sys), t, h, t.size, xi, dxi, v
+
+
 def stable_inversion(
     sys,
     t: np.ndarray,
@@ -461,12 +470,7 @@ def stable_inversion(
     ----------
     Lecture seeds/002, "Stable inversion of non-minimum phase system".
     """
-    nf = normal_form(sys)
-    A, B, C = _abc(sys)
-    t = require_finite_array("t", t).ravel()
-    h = _uniform_step(t)
-    K = t.size
-    xi, dxi, v = _desired_chain(yd, nf.r, K)
+    nf, (A, B, C), t, h, K, xi, dxi, v = _problem(sys, t, yd)
     g, dg = nf.A_eta_xi @ xi, nf.A_eta_xi @ dxi
     Aee = nf.A_eta_eta
     k = Aee.shape[0]
@@ -577,12 +581,7 @@ def causal_inversion(sys, t: np.ndarray, yd, x0: np.ndarray | None = None):
     -------
     x : (n, K) array, u : (m, K) array
     """
-    nf = normal_form(sys)
-    A, B, C = _abc(sys)
-    t = require_finite_array("t", t).ravel()
-    h = _uniform_step(t)
-    K = t.size
-    xi, dxi, v = _desired_chain(yd, nf.r, K)
+    nf, (A, B, C), t, h, K, xi, dxi, v = _problem(sys, t, yd)
     if x0 is None:
         z0 = np.concatenate([xi[:, 0], np.zeros(A.shape[0] - nf.n_xi)])
         x0 = nf.Tinv @ z0
