@@ -4,6 +4,7 @@ import json
 import re
 import shutil
 import subprocess
+from pathlib import Path
 
 import matplotlib
 
@@ -85,3 +86,17 @@ def test_report_in_headless_chromium(quick_report, tmp_path):
         capture_output=True, text=True, timeout=120,
     )
     assert shot.stat().st_size > 20000
+
+
+def test_reproduce_on_an_arm_the_circle_does_not_fit(tmp_path, capsys):
+    """Stages that cannot run on a 1-joint arm give one grouped message and exit 2, while
+    the stages that can still land in the report."""
+    arm = Path(__file__).resolve().parent.parent / "examples" / "my_arm.yaml"
+    rc = main(["reproduce", "--robot", str(arm), "--out", str(tmp_path), "--quick",
+               "--only", "link,ik,dsfb"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "ik, dsfb: the circle experiments need the 3-joint spatial arm" in err
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert "link" in metrics and set(metrics["errors"]) == {"ik", "dsfb"}
+    assert "This stage failed" in (tmp_path / "report.html").read_text()

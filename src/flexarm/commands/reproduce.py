@@ -113,10 +113,14 @@ def run(args: argparse.Namespace) -> int:
             print_findings(titles[r.name], r, console)
         print_controllers(ordered, console)
         console.print(f"report: {out / 'report.html'}   metrics: {out / 'metrics.json'}")
-    for name, msg in (errors | user_errors).items():
+    for name, msg in errors.items():
         console.print(f"[red]stage {name} failed:[/] {msg.strip().splitlines()[-1]}")
     if errors:
         return 1
     if user_errors:
-        raise FlexarmError("; ".join(f"{k}: {v}" for k, v in user_errors.items()))
+        by_msg: dict[str, list[str]] = {}
+        for name, msg in user_errors.items():
+            by_msg.setdefault(msg, []).append(name)
+        raise FlexarmError("; ".join(f"{', '.join(names)}: {msg}" for msg, names in by_msg.items())
+                           + " (the other stages' results are in the report)")
     return 0
