@@ -28,31 +28,17 @@ def test_metrics_keys_and_files(result):
         assert res.figures[name].read_bytes()[:4] == b"\x89PNG"
 
 
-CALIBRATION = (
-    "gifu-3dof calibration (PI servos Kv = 60, 60, 30 N m s/rad, Ki = 600, 600, 300 N m/rad, "
-    "12 Dec 08:00): at the circle-centre pose the P-controlled arm's modes are 2.64 Hz "
-    "(zeta 0.13: link 1's out-of-plane sway, which elevation joints 2 and 3 cannot damp), "
-    "5.02 Hz (zeta 0.72: the in-plane servo + arm mode, the lowest one DSFB reaches), 11.1, "
-    "16.9 Hz; no standard amplifier range lets K_S = 0.4 triple the 5 Hz mode's damping (best "
-    "x1.14), so the 3 Hz strain ratios are at noise level (0.7-1.5 over seeds 0-2). A softer "
-    "joint-2 velocity loop (Kv2 = 10) puts the in-plane mode at 2.97 Hz, zeta 0.083, and "
-    "reproduces all DSFB findings (3 Hz ratios 0.15-0.22 quick, 0.36-0.46 full; 7 Hz "
-    "0.56-1.29), but the filtered inverse of experiment 3 then asks for unreachable tip "
-    "targets at the circle's start (quick seeds 1, 2: the rate step meets the lightly "
-    "damped model) and the deviation model's inverse raises the 3 Hz tip peak 1.3-4x above "
-    "IK's; only a 10 Hz instead of the paper's 50 Hz inverse low-pass makes it robust "
-    "(3.2-4.5 / 1.2-1.4 mm vs IK 12.4 mm, model + inverse 3.0 mm off the circle from the "
-    "filter's lag), so the preset keeps Kv2 = 60")
+# gifu-3dof calibration (docs/robot-description.md): joint-2 Kv = 7 puts the in-plane
+# servo + arm mode DSFB acts on at 2.97 Hz, zeta 0.044; seeds 0-2 give 3 Hz strain ratios
+# 0.08-0.12 (quick) and 0.33-0.39 (full), compensated 0.18-0.48, 7 Hz ratios 0.69-1.32.
 
 
-@pytest.mark.xfail(reason=CALIBRATION, strict=False)
 def test_finding_3hz_strain_peak_at_least_halved(result):
     m = result[0].metrics
     for link in ("link1", "link2"):
         assert m[f"strain_3hz_{link}_ratio_dsfb"] <= 0.5
 
 
-@pytest.mark.xfail(reason=CALIBRATION, strict=False)
 def test_finding_7hz_reduced_much_less(result):
     m = result[0].metrics
     for link in ("link1", "link2"):
@@ -64,7 +50,6 @@ def test_finding_dsfb_path_worse_than_ik(result):
     assert runs["dsfb"]["rms_error_m"] > runs["p"]["rms_error_m"]
 
 
-@pytest.mark.xfail(reason=CALIBRATION, strict=False)
 def test_finding_compensated_dsfb_keeps_half_the_3hz_reduction(result):
     m = result[0].metrics
     for link in ("link1", "link2"):
@@ -81,7 +66,6 @@ def test_finding_compensated_dsfb_tracks_within_2mm_of_ik(result):
     assert runs["dsfb"]["rms_error_m"] - runs["p"]["rms_error_m"] > 5e-3
 
 
-@pytest.mark.xfail(reason=CALIBRATION, strict=False)
 def test_all_findings_match(result):
     assert result[0].all_match, [f for f in result[0].findings if not f.match]
 
@@ -135,7 +119,6 @@ def test_amplifier_range_is_a_standard_setting_with_its_predicted_effect():
     assert fac == pytest.approx(fac_check)
 
 
-@pytest.mark.xfail(reason=CALIBRATION, strict=False)
 def test_amplifier_range_gives_ks_a_real_damping_effect_on_the_arm():
     import numpy as np
 

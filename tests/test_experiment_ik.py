@@ -28,15 +28,11 @@ def test_metrics_and_files(result):
     assert res.figures["fig4_ik"] == out / "fig4_ik.png"
 
 
-CALIBRATION = (
-    "gifu-3dof calibration (PI servos, 12 Dec 08:00): the circle hardly excites the arm's "
-    "modes (closed-loop at the centre pose: 2.64 Hz zeta 0.13 out-of-plane sway, 5.02 Hz "
-    "zeta 0.72 in-plane servo + arm), so the motion-capture tip spectra show no peak above "
-    "the noise floor near 3 Hz in x, y or z (noise-free tip ~0.03 mm). Kv2 = 10 puts the "
-    "in-plane mode at 2.97 Hz (zeta 0.08): peaks at 2.92 Hz in y and/or z in quick runs, "
-    "none in full runs, none in x; Kv1 = 20, Ki1 = 1000 (sway 2.51 Hz, zeta 0.02) adds an x "
-    "peak at 2.52 Hz; both break experiment 3's inverse (unreachable tip targets at the "
-    "circle's start), so the preset keeps Kv = 60")
+# gifu-3dof calibration (docs/robot-description.md): under the P loop the arm's lowest
+# closed-loop modes are link 1's horizontal sway (2.83 Hz, zeta 0.013, joint-1 Ki = 4000)
+# and the in-plane servo + arm mode (2.97 Hz, zeta 0.044, joint-2 Kv = 7); the circle's
+# start and its running excitation show both in the motion-capture spectra: x 2.79-3.05 Hz,
+# y 2.85-2.98, z 2.92-2.98 on seeds 0-2, quick and full runs.
 
 
 def test_finding_radius_error_below_1cm(result):
@@ -48,7 +44,6 @@ def test_finding_centre_deviation_below_1cm(result):
     assert result[0].metrics["centre_deviation_m"] < 0.01
 
 
-@pytest.mark.xfail(reason=CALIBRATION, strict=False)
 def test_finding_resonance_near_3hz_in_x_y_z(result):
     r = result[0].metrics["resonance_hz"]
     for ax in "xyz":
@@ -63,7 +58,6 @@ def test_findings_listed(result):
     assert res.findings[1].match == (m["centre_deviation_m"] < 0.01)
 
 
-@pytest.mark.xfail(reason=CALIBRATION, strict=False)
 def test_all_findings_match(result):
     assert result[0].all_match, [f for f in result[0].findings if not f.match]
 

@@ -8,10 +8,12 @@ from flexarm.robot import load_robot, parse_robot
 from flexarm.sim.simulator import ArmSimulator
 
 
-def _gifu(ki_scale: float):
+def _gifu(ki_scale: float, kv=None):
     d = load_robot("gifu-3dof").model_dump()
-    for j in d["joints"]:
+    for i, j in enumerate(d["joints"]):
         j["motor"]["velocity_integral_gain"] *= ki_scale
+        if kv is not None:
+            j["motor"]["velocity_gain"] = kv[i]
     return load_model(parse_robot(d))
 
 
@@ -34,8 +36,10 @@ def test_pi_loop_holds_gravity_exactly():
 
 def test_p_loop_droops_by_g_over_kv_kp_when_disturbed():
     """With Ki = 0 a load change is resisted only by Kv Kp: perturb the rest input away
-    and the joint settles g/(Kv Kp) below the reference."""
-    model = _gifu(0.0)
+    and the joint settles g/(Kv Kp) below the reference. Checked with stiff velocity loops
+    (Kv = 60 on joints 1 and 2): with the preset's soft joint-2 loop (Kv = 7) the droop
+    would be ~0.8 rad, far outside the small-angle regime of g/(Kv Kp)."""
+    model = _gifu(0.0, kv=(60.0, 60.0, 30.0))
     sim = ArmSimulator(model)
     sim.reset()
     theta_ref = np.asarray(model.description.home)

@@ -64,19 +64,33 @@ capture) as experiment 1:
    runs see the same sensor noise sequence (common random numbers), so their spectra
    differ by the motion only.
 
-Results on gifu-3dof (PI servos, simulator of 12 Dec 2026), seeds 0/1/2: full run
-validation fit >= 96.9 % (paper model) and >= 97.7 % (deviation model); model + inverse
-within 0.6 mm of the circle; on the arm RMS distance to the circle 12.0 mm (IK + P: the P
-loop's lag shrinks the circle by 9.6 mm, the sag moves it 4.1 mm), 3.2/3.2/4.4 mm (paper
-model) and 1.2/1.5/1.3 mm (deviation model); quick runs 12.4 mm (IK), 3.3/3.3/4.8 mm and
-1.1/1.1/1.5 mm. Before the simulation-error refit and the circle's operating point (and
-with the former 2 Hz band, amplitude 0.5) the quick runs gave 21.3 and 14.0 mm (seed 0):
-the models' 0.2 Hz gain was 5-15 % off and the paper model carried the tangent
-linearisation's 17 mm offset. The 3 Hz tip peaks of all three runs (0.03-0.06 mm) sit at
-2-3x the motion-capture noise floor; the noise-free tip has 0.02-0.06 mm there (the
-inverses' runs slightly more than IK's: they start the circle more sharply): the servos
-damp the modes so much that the circle hardly excites them, and the comparison of
-Fig. 14b is at noise level (it goes either way with the seed).
+Circle start (``ramp_time``, default :data:`RAMP_TIME` = 0.4 s): the three circle runs of
+this experiment (IK + P and both inverses, the same reference circle) ramp the angular rate
+in with a quintic blend instead of the paper's step. The calibrated arm has two lightly
+damped modes near 3 Hz under the P loop (link 1's horizontal sway 2.83 Hz, zeta 0.013; the
+in-plane servo + arm mode 2.97 Hz, zeta 0.044, see docs/robot-description.md); the inverse
+cancels them, so the rate step's kink in the tip target becomes, through the 50 Hz
+low-pass, a correction the arm cannot follow: with ``ramp_time=0`` the deviation model's
+inverse asks for tip targets outside the workspace on every seed 0-2 (quick and full).
+With the 0.4 s ramp (~1.2 periods of the 3 Hz modes) it does not, with the paper's 50 Hz
+low-pass.
+
+Results on gifu-3dof (PI servos Kv = 60, 7, 30, Ki = 4000, 600, 300; simulator of 12 Dec
+2026; 0.4 s ramp), seeds 0/1/2: model + inverse within 0.6-1.6 mm of the circle; on the arm
+RMS distance to the circle, full runs, 11.97 mm (IK + P: the P loop's lag shrinks the
+circle by 9.5 mm, the sag moves it 4.1 mm), 3.4/3.3/4.3 mm (paper model) and 1.8/2.1/1.7
+mm (deviation model); quick runs 12.2 mm (IK), 3.3/3.2/4.5 mm and 1.1/1.4/1.4 mm. Before
+the simulation-error refit and the circle's operating point (and with the former 2 Hz
+band, amplitude 0.5) the quick runs gave 21.3 and 14.0 mm (seed 0): the models' 0.2 Hz gain
+was 5-15 % off and the paper model carried the tangent linearisation's 17 mm offset. The
+3 Hz tip peaks (motion capture) are 0.09-0.16 mm for IK + P, 0.09-0.17 mm (paper model) and
+0.08-0.25 mm (deviation model), 5-20x the noise floor: the inverses do not cancel the
+vibration the circle keeps exciting in the sway (they are built from the centre pose's
+model, the modes shift along the circle), so Fig. 14b's "suppressed the 3 Hz component"
+holds only on some seeds (paper model quick seeds 1, 2; deviation model full seed 1). The
+identification of the deviation model is the fragile step: neighbouring servo tunings
+(joint-1 Ki = 6000) give, on single seeds, a model whose inverse misses the circle by
+~20 mm (seed 0 full) although its validation fit is 96 %.
 
 Data from the IK circle itself (``excitation="circle"``) are not persistently exciting
 (``dither=0``: ``identify`` refuses, condition 4e16); with a 0.01-0.05 rad dither the
@@ -134,6 +148,16 @@ FIT_MIN = 90.0
 """Validation fit the finding asks of the identified model [%]."""
 SIM_ERROR_MAX = 5e-3
 """Paper, Fig. 13: error of identified model + inverse within 5 mm in x, y and z [m]."""
+RAMP_TIME = 0.4
+"""Quintic ramp-in of the circle's angular rate in experiment 3 [s], the same for all three
+compared runs (IK + P and both inverses; recorded as ``ramp_time`` in the metrics). The
+paper's rate step (0 -> 1.25 rad/s at the circle's start) is a kink in the tip target; the
+filtered inverse of a model with lightly damped modes near 3 Hz (link 1's sway, zeta 0.013,
+and the in-plane servo + arm mode, zeta 0.044) turns it, through the 50 Hz low-pass, into a
+correction that leaves the workspace (seeds 0-2, quick and full: unreachable tip targets).
+0.4 s is ~1.2 periods of the 3 Hz modes: the reference then has bounded acceleration and
+jerk (peak 1.17 m/s^2 at the tip) that the arm can follow. Experiments 1 and 2 keep the
+paper's step (its transient is part of their findings)."""
 
 
 def _summary(m: dict) -> dict:
@@ -371,7 +395,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         cutoff_hz: float = 50.0, filter_order: int | None = None, nmp: str = "stable",
         kp: float = PAPER_KP, fine_dt: float = 1e-3,
         hold_advance: bool = True, refit: bool = True, operating_point: str = "circle",
-        **opts) -> ExperimentResult:
+        ramp_time: float = RAMP_TIME, **opts) -> ExperimentResult:
     """Run experiment 3 (identification, filtered inverse, three circle runs).
 
     Parameters
@@ -397,6 +421,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     operating_point : ``"circle"`` (default): the inverted models work about the means of
         the IK run over its whole revolutions (:func:`circle_operating_point`);
         ``"data"``: about the identification data's means (the centre pose).
+    ramp_time : smooth ramp-in of the circle's rate [s] for all three circle runs
+        (default :data:`RAMP_TIME`; 0: the paper's rate step, see :data:`RAMP_TIME`).
     opts : passed to :func:`flexarm.experiments._circle.setup`.
 
     Outputs in ``out``: ``fig5_validation.png``, ``fig9_pole_zero.png``,
@@ -410,7 +436,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         raise FlexarmError(f"operating_point must be one of {', '.join(OPERATING_POINTS)}, "
                            f"got {operating_point!r}")
     t_start = time.perf_counter()
-    s = _circle.setup(robot, seed=seed, quick=quick, **opts)
+    s = _circle.setup(robot, seed=seed, quick=quick, ramp_time=ramp_time, **opts)
 
     # 1. IK + P (experiment 1)
     logs, res = {}, {}
@@ -464,7 +490,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz,
         filter_order=filter_order, nmp=nmp, kp=kp,
         n_periods=n_per, hold_advance=hold_advance, refit=refit,
-        operating_point=operating_point))
+        operating_point=operating_point, ramp_time=ramp_time))
     figures = {}
     d = _circle.out_dir(out)
     if d is not None:

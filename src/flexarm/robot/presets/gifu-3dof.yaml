@@ -7,20 +7,24 @@ gravity: [0.0, 0.0, -9.81]
 actuator: servo
 # speed-control servo amplifiers with a PI velocity loop (Kv, Ki): the integral holds the
 # gravity load, so an outer P position loop has no static droop (a P velocity loop would
-# let gravity pull joint 2 down by g/(Kv Kp), about 0.09 rad here)
+# let gravity pull joint 2 down by g/(Kv Kp), about 0.09 rad with Kv = 60)
+# servo tuning (docs/robot-description.md, "gifu-3dof calibration"): joint 1 stiff
+# integral (Ki = 4000: link 1's horizontal sway stays a lightly damped 2.83 Hz mode, zeta
+# 0.013, seen in x); joint 2 soft velocity loop (Kv = 7: the in-plane servo + arm mode at
+# 2.97 Hz, zeta 0.044 under the P loop, the 3 Hz mode DSFB damps, paper section 4)
 # rest pose: rigid tip at the paper's circle centre (0, 0.8, 0.5) m, eq. 3.13 (theta3 = +acos)
 home: [1.5707963267948966, -0.036780310, 1.189571350]
 joints:
   - name: joint1            # twist about the vertical axis
     dh: {alpha: 1.5707963267948966, d: 0.0}
     hub: {mass: 0.0, inertia: [0.02, 0.02, 0.02]}
-    motor: {rotor_inertia: 1.0e-5, gear_ratio: 50, velocity_gain: 60.0, velocity_integral_gain: 600.0,
+    motor: {rotor_inertia: 1.0e-5, gear_ratio: 50, velocity_gain: 60.0, velocity_integral_gain: 4000.0,
             torque_limit: 30.0}
   - name: joint2            # shoulder elevation
     dh: {alpha: 0.0, d: 0.0}
     hub: {mass: 0.0, inertia: [0.001, 0.001, 0.001]}
     counterweight: {mass: 3.0, distance: 0.12}
-    motor: {rotor_inertia: 1.0e-5, gear_ratio: 50, velocity_gain: 60.0, velocity_integral_gain: 600.0,
+    motor: {rotor_inertia: 1.0e-5, gear_ratio: 50, velocity_gain: 7.0, velocity_integral_gain: 600.0,
             torque_limit: 30.0}
     link:
       length: 0.569
