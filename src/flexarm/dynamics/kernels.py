@@ -466,23 +466,26 @@ def evaluate(d, q, qd, M, c, g, ws):
             t0 += x0
             t1 += x1
             t2 += x2
-        # hub rotary inertia: I alpha + w x I w (its M part is inside Theta)
+        # hub rotary inertia: I alpha + w x I w (its M part is inside Theta), evaluated in
+        # the body frame: R (H R^T alpha + (R^T w) x H R^T w)
         if _flags[i, 3]:
-            for ii in range(3):
-                for jj in range(3):
-                    tmp[ii, jj] = (R[ii, 0] * _hubI[i, 0, jj] + R[ii, 1] * _hubI[i, 1, jj]
-                                   + R[ii, 2] * _hubI[i, 2, jj])
-            for ii in range(3):
-                for jj in range(3):
-                    tmp2[ii, jj] = (tmp[ii, 0] * R[jj, 0] + tmp[ii, 1] * R[jj, 1]
-                                    + tmp[ii, 2] * R[jj, 2])
-            Iw0 = tmp2[0, 0] * w[0] + tmp2[0, 1] * w[1] + tmp2[0, 2] * w[2]
-            Iw1 = tmp2[1, 0] * w[0] + tmp2[1, 1] * w[1] + tmp2[1, 2] * w[2]
-            Iw2 = tmp2[2, 0] * w[0] + tmp2[2, 1] * w[1] + tmp2[2, 2] * w[2]
-            x0, x1, x2 = _cross(w[0], w[1], w[2], Iw0, Iw1, Iw2)
-            t0 += tmp2[0, 0] * alb[0] + tmp2[0, 1] * alb[1] + tmp2[0, 2] * alb[2] + x0
-            t1 += tmp2[1, 0] * alb[0] + tmp2[1, 1] * alb[1] + tmp2[1, 2] * alb[2] + x1
-            t2 += tmp2[2, 0] * alb[0] + tmp2[2, 1] * alb[1] + tmp2[2, 2] * alb[2] + x2
+            wb0 = R[0, 0] * w[0] + R[1, 0] * w[1] + R[2, 0] * w[2]
+            wb1 = R[0, 1] * w[0] + R[1, 1] * w[1] + R[2, 1] * w[2]
+            wb2 = R[0, 2] * w[0] + R[1, 2] * w[1] + R[2, 2] * w[2]
+            ab0 = R[0, 0] * alb[0] + R[1, 0] * alb[1] + R[2, 0] * alb[2]
+            ab1 = R[0, 1] * alb[0] + R[1, 1] * alb[1] + R[2, 1] * alb[2]
+            ab2 = R[0, 2] * alb[0] + R[1, 2] * alb[1] + R[2, 2] * alb[2]
+            H = _hubI[i]
+            Iw0 = H[0, 0] * wb0 + H[0, 1] * wb1 + H[0, 2] * wb2
+            Iw1 = H[1, 0] * wb0 + H[1, 1] * wb1 + H[1, 2] * wb2
+            Iw2 = H[2, 0] * wb0 + H[2, 1] * wb1 + H[2, 2] * wb2
+            x0, x1, x2 = _cross(wb0, wb1, wb2, Iw0, Iw1, Iw2)
+            x0 += H[0, 0] * ab0 + H[0, 1] * ab1 + H[0, 2] * ab2
+            x1 += H[1, 0] * ab0 + H[1, 1] * ab1 + H[1, 2] * ab2
+            x2 += H[2, 0] * ab0 + H[2, 1] * ab1 + H[2, 2] * ab2
+            t0 += R[0, 0] * x0 + R[0, 1] * x1 + R[0, 2] * x2
+            t1 += R[1, 0] * x0 + R[1, 1] * x1 + R[1, 2] * x2
+            t2 += R[2, 0] * x0 + R[2, 1] * x1 + R[2, 2] * x2
         # gravity: force m g on Jr, moment S x g on Jw
         fg0 = mass * gv[0]
         fg1 = mass * gv[1]
@@ -730,6 +733,7 @@ class RK4Work(NamedTuple):
     xs: np.ndarray  # (2n,)
     qdd: np.ndarray
     ue: np.ndarray  # (2N,) input then servo integrators, for batch runs
+    tip0: np.ndarray  # (3,) tip position at the start of the last rk4_hold call
 
 
 def make_rk4work(data: KernelData) -> RK4Work:
@@ -737,7 +741,7 @@ def make_rk4work(data: KernelData) -> RK4Work:
     n = data.K.shape[0]
     N = data.jidx.shape[0]
     return RK4Work(np.zeros((n, n)), np.zeros(n), np.zeros(n), np.zeros(N), np.zeros((4, 2 * n)),
-                   np.zeros(2 * n), np.zeros(n), np.zeros(2 * N))
+                   np.zeros(2 * n), np.zeros(n), np.zeros(2 * N), np.zeros(3))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -755,7 +759,8 @@ def rk4_hold(d, x, u, dt, nsub, bound, rw, ws):
     """Advance state x = (q, q̇) (kinematic order) in place over dt with u held, by nsub
     classical RK4 steps (``u`` (2N,): input and servo integrators, see
     :func:`joint_torque`; the integrators themselves advance in :func:`servo_integrate`).
-    Returns 0 on success, or 1 + the index of the first state coordinate that became
+    The tip position at the start state is left in ``rw.tip0``. Returns 0 on success, or
+    1 + the index of the first state coordinate that became
     NaN/inf or exceeded ``bound`` in magnitude (x left at the last good sub-step), with the
     sub-step number in ``rw.xs[0]`` on failure."""
     m = x.shape[0]
@@ -778,6 +783,10 @@ def rk4_hold(d, x, u, dt, nsub, bound, rw, ws):
                     xs[i] = x[i] + cst * k[st - 1, i]
             ok = ok and accel(d, xs[:n], xs[n:], u, step * h + cst, qdd, rw.M, rw.c, rw.g,
                               rw.tau, ws)
+            if step == 0 and st == 0:  # the first stage evaluates at the start state
+                rw.tip0[0] = ws.out[0]
+                rw.tip0[1] = ws.out[1]
+                rw.tip0[2] = ws.out[2]
             for i in range(n):
                 k[st, i] = xs[n + i]
                 k[st, n + i] = qdd[i]
@@ -810,15 +819,19 @@ def rk4_run(d, x, U, psi, dt, nsub, bound, X, tips, rw, ws):
     for kk in range(K):
         for i in range(m):
             X[kk, i] = x[i]
-        evaluate(d, x[:n], x[n:], rw.M, rw.c, rw.g, ws)
-        tips[kk, 0] = ws.out[0]
-        tips[kk, 1] = ws.out[1]
-        tips[kk, 2] = ws.out[2]
         N = psi.shape[0]
         for i in range(N):
             rw.ue[i] = U[kk, i]
             rw.ue[N + i] = psi[i]
+        if nsub < 1:
+            evaluate(d, x[:n], x[n:], rw.M, rw.c, rw.g, ws)
+            for i in range(3):
+                rw.tip0[i] = ws.out[i]
+        # the tip at the start of the sample comes from the first RK4 stage (same state)
         st = rk4_hold(d, x, rw.ue, dt, nsub, bound, rw, ws)
+        tips[kk, 0] = rw.tip0[0]
+        tips[kk, 1] = rw.tip0[1]
+        tips[kk, 2] = rw.tip0[2]
         if st != 0:
             return st, kk
         servo_integrate(d, x, rw.ue, psi, dt)
