@@ -110,6 +110,45 @@ def _rot(e, s, out):
 
 
 @njit(cache=True, inline="always")
+def _bias_axis(l0, l1, l2, w0, w1, w2, n0, n1, n2):
+    """α × n + ω × (ω × n)."""
+    e0, e1, e2 = _cross(l0, l1, l2, n0, n1, n2)
+    f0, f1, f2 = _cross(w0, w1, w2, n0, n1, n2)
+    h0, h1, h2 = _cross(w0, w1, w2, f0, f1, f2)
+    return e0 + h0, e1 + h1, e2 + h2
+
+
+@njit(cache=True, inline="always")
+def _mul_rot(R, e, s):
+    """R ← R · Rot(e, s) (:func:`_rot`), in registers: no scratch matrices, whose stores
+    the compiler cannot keep apart from R."""
+    if abs(s) < 0.05:
+        s2 = s * s
+        sn = s * (1.0 - s2 / 6.0 * (1.0 - s2 / 20.0 * (1.0 - s2 / 42.0 * (1.0 - s2 / 72.0))))
+        c = 1.0 - s2 / 2.0 * (1.0 - s2 / 12.0 * (1.0 - s2 / 30.0 * (1.0 - s2 / 56.0
+                                                                      * (1.0 - s2 / 90.0))))
+    else:
+        c = math.cos(s)
+        sn = math.sin(s)
+    v = 1.0 - c
+    x, y, z = e[0], e[1], e[2]
+    a00 = c + x * x * v
+    a01 = x * y * v - z * sn
+    a02 = x * z * v + y * sn
+    a10 = y * x * v + z * sn
+    a11 = c + y * y * v
+    a12 = y * z * v - x * sn
+    a20 = z * x * v - y * sn
+    a21 = z * y * v + x * sn
+    a22 = c + z * z * v
+    for i in range(3):
+        r0, r1, r2 = R[i, 0], R[i, 1], R[i, 2]
+        R[i, 0] = r0 * a00 + r1 * a10 + r2 * a20
+        R[i, 1] = r0 * a01 + r1 * a11 + r2 * a21
+        R[i, 2] = r0 * a02 + r1 * a12 + r2 * a22
+
+
+@njit(cache=True, inline="always")
 def _matmul3(A, B, out):
     for i in range(3):
         for j in range(3):
@@ -145,8 +184,14 @@ def _fixed(R, r, Jw, Jr, w, alb, ab, n, Rf, pf, tmp):
         ab[0] += e0 + g0
         ab[1] += e1 + g1
         ab[2] += e2 + g2
-    _matmul3(R, Rf, tmp)
-    _copy3(tmp, R)
+    f00, f01, f02 = Rf[0, 0], Rf[0, 1], Rf[0, 2]
+    f10, f11, f12 = Rf[1, 0], Rf[1, 1], Rf[1, 2]
+    f20, f21, f22 = Rf[2, 0], Rf[2, 1], Rf[2, 2]
+    for i in range(3):
+        r0, r1, r2 = R[i, 0], R[i, 1], R[i, 2]
+        R[i, 0] = r0 * f00 + r1 * f10 + r2 * f20
+        R[i, 1] = r0 * f01 + r1 * f11 + r2 * f21
+        R[i, 2] = r0 * f02 + r1 * f12 + r2 * f22
 
 
 @njit(cache=True, inline="always")
@@ -168,35 +213,53 @@ def _rotate(R, Jw, w, alb, e, s, sdot, cols, weights, ncols, tmp, tmp2):
     w[0] += n0 * sdot
     w[1] += n1 * sdot
     w[2] += n2 * sdot
-    _rot(e, s, tmp)
-    _matmul3(R, tmp, tmp2)
-    _copy3(tmp2, R)
+    _mul_rot(R, e, s)
 
 
 @njit(cache=True, inline="always")
 def _rotary(R, Jw, w, alb, Iloc, n, M, c, tmp, tmp2):
-    """Add a rigid rotary inertia Iloc (in frame R) to M and c."""
-    # Iw = R Iloc R^T
-    for i in range(3):
-        for j in range(3):
-            tmp[i, j] = R[i, 0] * Iloc[0, j] + R[i, 1] * Iloc[1, j] + R[i, 2] * Iloc[2, j]
-    for i in range(3):
-        for j in range(3):
-            tmp2[i, j] = tmp[i, 0] * R[j, 0] + tmp[i, 1] * R[j, 1] + tmp[i, 2] * R[j, 2]
-    Iw0 = tmp2[0, 0] * w[0] + tmp2[0, 1] * w[1] + tmp2[0, 2] * w[2]
-    Iw1 = tmp2[1, 0] * w[0] + tmp2[1, 1] * w[1] + tmp2[1, 2] * w[2]
-    Iw2 = tmp2[2, 0] * w[0] + tmp2[2, 1] * w[1] + tmp2[2, 2] * w[2]
-    g0, g1, g2 = _cross(w[0], w[1], w[2], Iw0, Iw1, Iw2)
-    f0 = tmp2[0, 0] * alb[0] + tmp2[0, 1] * alb[1] + tmp2[0, 2] * alb[2] + g0
-    f1 = tmp2[1, 0] * alb[0] + tmp2[1, 1] * alb[1] + tmp2[1, 2] * alb[2] + g1
-    f2 = tmp2[2, 0] * alb[0] + tmp2[2, 1] * alb[1] + tmp2[2, 2] * alb[2] + g2
+    """Add a rigid rotary inertia Iloc (in frame R) to M and c (upper triangle of M)."""
+    # I = R Iloc R^T, in registers (stores to M would otherwise force reloads of scratch)
+    l00, l01, l02 = Iloc[0, 0], Iloc[0, 1], Iloc[0, 2]
+    l10, l11, l12 = Iloc[1, 0], Iloc[1, 1], Iloc[1, 2]
+    l20, l21, l22 = Iloc[2, 0], Iloc[2, 1], Iloc[2, 2]
+    R00, R01, R02 = R[0, 0], R[0, 1], R[0, 2]
+    R10, R11, R12 = R[1, 0], R[1, 1], R[1, 2]
+    R20, R21, R22 = R[2, 0], R[2, 1], R[2, 2]
+    p00 = R00 * l00 + R01 * l10 + R02 * l20
+    p01 = R00 * l01 + R01 * l11 + R02 * l21
+    p02 = R00 * l02 + R01 * l12 + R02 * l22
+    p10 = R10 * l00 + R11 * l10 + R12 * l20
+    p11 = R10 * l01 + R11 * l11 + R12 * l21
+    p12 = R10 * l02 + R11 * l12 + R12 * l22
+    p20 = R20 * l00 + R21 * l10 + R22 * l20
+    p21 = R20 * l01 + R21 * l11 + R22 * l21
+    p22 = R20 * l02 + R21 * l12 + R22 * l22
+    i00 = p00 * R00 + p01 * R01 + p02 * R02
+    i01 = p00 * R10 + p01 * R11 + p02 * R12
+    i02 = p00 * R20 + p01 * R21 + p02 * R22
+    i10 = p10 * R00 + p11 * R01 + p12 * R02
+    i11 = p10 * R10 + p11 * R11 + p12 * R12
+    i12 = p10 * R20 + p11 * R21 + p12 * R22
+    i20 = p20 * R00 + p21 * R01 + p22 * R02
+    i21 = p20 * R10 + p21 * R11 + p22 * R12
+    i22 = p20 * R20 + p21 * R21 + p22 * R22
+    w0, w1, w2 = w[0], w[1], w[2]
+    Iw0 = i00 * w0 + i01 * w1 + i02 * w2
+    Iw1 = i10 * w0 + i11 * w1 + i12 * w2
+    Iw2 = i20 * w0 + i21 * w1 + i22 * w2
+    g0, g1, g2 = _cross(w0, w1, w2, Iw0, Iw1, Iw2)
+    f0 = i00 * alb[0] + i01 * alb[1] + i02 * alb[2] + g0
+    f1 = i10 * alb[0] + i11 * alb[1] + i12 * alb[2] + g1
+    f2 = i20 * alb[0] + i21 * alb[1] + i22 * alb[2] + g2
     for j in range(n):
-        c[j] += Jw[j, 0] * f0 + Jw[j, 1] * f1 + Jw[j, 2] * f2
-        a0 = tmp2[0, 0] * Jw[j, 0] + tmp2[0, 1] * Jw[j, 1] + tmp2[0, 2] * Jw[j, 2]
-        a1 = tmp2[1, 0] * Jw[j, 0] + tmp2[1, 1] * Jw[j, 1] + tmp2[1, 2] * Jw[j, 2]
-        a2 = tmp2[2, 0] * Jw[j, 0] + tmp2[2, 1] * Jw[j, 1] + tmp2[2, 2] * Jw[j, 2]
-        for i in range(j + 1):
-            M[i, j] += Jw[i, 0] * a0 + Jw[i, 1] * a1 + Jw[i, 2] * a2
+        o0, o1, o2 = Jw[j, 0], Jw[j, 1], Jw[j, 2]
+        c[j] += o0 * f0 + o1 * f1 + o2 * f2
+        a0 = i00 * o0 + i01 * o1 + i02 * o2
+        a1 = i10 * o0 + i11 * o1 + i12 * o2
+        a2 = i20 * o0 + i21 * o1 + i22 * o2
+        for ii in range(j + 1):
+            M[ii, j] += Jw[ii, 0] * a0 + Jw[ii, 1] * a1 + Jw[ii, 2] * a2
 
 
 @njit(cache=True, inline="always")
@@ -285,7 +348,7 @@ def evaluate(d, q, qd, M, c, g, ws):
     """
     n = q.shape[0]
     R, r, Jw, Jr, w, alb, ab = ws.R, ws.r, ws.Jw, ws.Jr, ws.w, ws.alb, ws.ab
-    Y, Th, at, Gh, Gt, s = ws.Y, ws.Th, ws.at, ws.Gh, ws.Gt, ws.s
+    Y, Gh, Gt, s = ws.Y, ws.Gh, ws.Gt, ws.s
     tmp, tmp2, cols, wts = ws.tmp, ws.tmp2, ws.cols, ws.wts
     gv = d.gvec
     _midx = d.midx
@@ -341,48 +404,76 @@ def evaluate(d, q, qd, M, c, g, ws):
         nm = _nm[i]
         Kb = nm + 2
         # bias accelerations a~ = (ab, alb x n_m + w x (w x n_m)), n_m = R e_m
-        at[0, 0] = ab[0]
-        at[0, 1] = ab[1]
-        at[0, 2] = ab[2]
-        for m in range(3):
-            e0, e1, e2 = _cross(alb[0], alb[1], alb[2], R[0, m], R[1, m], R[2, m])
-            f0, f1, f2 = _cross(w[0], w[1], w[2], R[0, m], R[1, m], R[2, m])
-            h0, h1, h2 = _cross(w[0], w[1], w[2], f0, f1, f2)
-            at[m + 1, 0] = e0 + h0
-            at[m + 1, 1] = e1 + h1
-            at[m + 1, 2] = e2 + h2
+        # (in registers: stores to the work arrays would force reloads of w, alb, R)
+        w0, w1, w2 = w[0], w[1], w[2]
+        l0, l1, l2 = alb[0], alb[1], alb[2]
+        a00, a01, a02 = ab[0], ab[1], ab[2]
+        a10, a11, a12 = _bias_axis(l0, l1, l2, w0, w1, w2, R[0, 0], R[1, 0], R[2, 0])
+        a20, a21, a22 = _bias_axis(l0, l1, l2, w0, w1, w2, R[0, 1], R[1, 1], R[2, 1])
+        a30, a31, a32 = _bias_axis(l0, l1, l2, w0, w1, w2, R[0, 2], R[1, 2], R[2, 2])
         # Gh = G T, Gt = T^T G T  (T maps the K basis vectors onto (r, e1, e2, e3))
         for k in range(Kb):
+            gy = 0.0
+            gz = 0.0
+            for a in range(nm):
+                v = _G[i, k, 2 + a] * q[_midx[i, a]]
+                if _mdir[i, a] == 0:
+                    gy += v
+                else:
+                    gz += v
             Gh[k, 0] = _G[i, k, 0]
             Gh[k, 1] = _G[i, k, 1]
-            Gh[k, 2] = 0.0
-            Gh[k, 3] = 0.0
-            for a in range(nm):
-                Gh[k, 2 + _mdir[i, a]] += _G[i, k, 2 + a] * q[_midx[i, a]]
+            Gh[k, 2] = gy
+            Gh[k, 3] = gz
         for m in range(4):
+            gy = 0.0
+            gz = 0.0
+            for a in range(nm):
+                v = q[_midx[i, a]] * Gh[2 + a, m]
+                if _mdir[i, a] == 0:
+                    gy += v
+                else:
+                    gz += v
             Gt[0, m] = Gh[0, m]
             Gt[1, m] = Gh[1, m]
-            Gt[2, m] = 0.0
-            Gt[3, m] = 0.0
-        for a in range(nm):
-            eta = q[_midx[i, a]]
-            dd = 2 + _mdir[i, a]
-            for m in range(4):
-                Gt[dd, m] += eta * Gh[2 + a, m]
+            Gt[2, m] = gy
+            Gt[3, m] = gz
         # spatial inertia of the deformed body about its base: mass, first moment S,
         # inertia tensor Theta = tr(Gamma) I - Gamma (+ hub), Gamma = int rho u u^T
         mass = Gt[0, 0]
         trg = Gt[1, 1] + Gt[2, 2] + Gt[3, 3]
-        for ii in range(3):
-            for jj in range(3):
-                tmp[ii, jj] = (trg if ii == jj else 0.0) - Gt[1 + ii, 1 + jj] + _hubI[i, ii, jj]
-        for ii in range(3):
-            for jj in range(3):
-                tmp2[ii, jj] = R[ii, 0] * tmp[0, jj] + R[ii, 1] * tmp[1, jj] + R[ii, 2] * tmp[2, jj]
-        for ii in range(3):
-            for jj in range(3):
-                Th[ii, jj] = (tmp2[ii, 0] * R[jj, 0] + tmp2[ii, 1] * R[jj, 1]
-                              + tmp2[ii, 2] * R[jj, 2])
+        # Th = R X R^T with X = Theta (body frame), in registers
+        H = _hubI[i]
+        x00 = trg - Gt[1, 1] + H[0, 0]
+        x01 = -Gt[1, 2] + H[0, 1]
+        x02 = -Gt[1, 3] + H[0, 2]
+        x10 = -Gt[2, 1] + H[1, 0]
+        x11 = trg - Gt[2, 2] + H[1, 1]
+        x12 = -Gt[2, 3] + H[1, 2]
+        x20 = -Gt[3, 1] + H[2, 0]
+        x21 = -Gt[3, 2] + H[2, 1]
+        x22 = trg - Gt[3, 3] + H[2, 2]
+        R00, R01, R02 = R[0, 0], R[0, 1], R[0, 2]
+        R10, R11, R12 = R[1, 0], R[1, 1], R[1, 2]
+        R20, R21, R22 = R[2, 0], R[2, 1], R[2, 2]
+        p0 = R00 * x00 + R01 * x10 + R02 * x20
+        p1 = R00 * x01 + R01 * x11 + R02 * x21
+        p2 = R00 * x02 + R01 * x12 + R02 * x22
+        h00 = p0 * R00 + p1 * R01 + p2 * R02
+        h01 = p0 * R10 + p1 * R11 + p2 * R12
+        h02 = p0 * R20 + p1 * R21 + p2 * R22
+        p0 = R10 * x00 + R11 * x10 + R12 * x20
+        p1 = R10 * x01 + R11 * x11 + R12 * x21
+        p2 = R10 * x02 + R11 * x12 + R12 * x22
+        h10 = p0 * R00 + p1 * R01 + p2 * R02
+        h11 = p0 * R10 + p1 * R11 + p2 * R12
+        h12 = p0 * R20 + p1 * R21 + p2 * R22
+        p0 = R20 * x00 + R21 * x10 + R22 * x20
+        p1 = R20 * x01 + R21 * x11 + R22 * x21
+        p2 = R20 * x02 + R21 * x12 + R22 * x22
+        h20 = p0 * R00 + p1 * R01 + p2 * R02
+        h21 = p0 * R10 + p1 * R11 + p2 * R12
+        h22 = p0 * R20 + p1 * R21 + p2 * R22
         S0 = R[0, 0] * Gt[0, 1] + R[0, 1] * Gt[0, 2] + R[0, 2] * Gt[0, 3]
         S1 = R[1, 0] * Gt[0, 1] + R[1, 1] * Gt[0, 2] + R[1, 2] * Gt[0, 3]
         S2 = R[2, 0] * Gt[0, 1] + R[2, 1] * Gt[0, 2] + R[2, 2] * Gt[0, 3]
@@ -395,9 +486,9 @@ def evaluate(d, q, qd, M, c, g, ws):
             Y[j, 0] = mass * r0 + x0
             Y[j, 1] = mass * r1 + x1
             Y[j, 2] = mass * r2 + x2
-            Y[j, 3] = Th[0, 0] * o0 + Th[0, 1] * o1 + Th[0, 2] * o2 + y0
-            Y[j, 4] = Th[1, 0] * o0 + Th[1, 1] * o1 + Th[1, 2] * o2 + y1
-            Y[j, 5] = Th[2, 0] * o0 + Th[2, 1] * o1 + Th[2, 2] * o2 + y2
+            Y[j, 3] = h00 * o0 + h01 * o1 + h02 * o2 + y0
+            Y[j, 4] = h10 * o0 + h11 * o1 + h12 * o2 + y1
+            Y[j, 5] = h20 * o0 + h21 * o1 + h22 * o2 + y2
         for j in range(nc):
             y0, y1, y2, y3, y4, y5 = Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4], Y[j, 5]
             for ii in range(j + 1):
@@ -435,37 +526,45 @@ def evaluate(d, q, qd, M, c, g, ws):
                         M[ca, cb] += _G[i, 2 + a, 2 + b]
         # bias: s_k = sum_m Gh_km a~_m + sum_b G_k,2+b 2 etadot_b (w x n_d(b))
         for k in range(Kb):
-            for cc in range(3):
-                s[k, cc] = (Gh[k, 0] * at[0, cc] + Gh[k, 1] * at[1, cc] + Gh[k, 2] * at[2, cc]
-                            + Gh[k, 3] * at[3, cc])
+            gk0, gk1, gk2, gk3 = Gh[k, 0], Gh[k, 1], Gh[k, 2], Gh[k, 3]
+            s[k, 0] = gk0 * a00 + gk1 * a10 + gk2 * a20 + gk3 * a30
+            s[k, 1] = gk0 * a01 + gk1 * a11 + gk2 * a21 + gk3 * a31
+            s[k, 2] = gk0 * a02 + gk1 * a12 + gk2 * a22 + gk3 * a32
         for b in range(nm):
             dd = _mdir[i, b]
             ed = 2.0 * qd[_midx[i, b]]
-            f0, f1, f2 = _cross(w[0], w[1], w[2], R[0, 1 + dd], R[1, 1 + dd], R[2, 1 + dd])
+            f0, f1, f2 = _cross(w0, w1, w2, R[0, 1 + dd], R[1, 1 + dd], R[2, 1 + dd])
             for k in range(Kb):
                 gk = _G[i, k, 2 + b] * ed
                 s[k, 0] += gk * f0
                 s[k, 1] += gk * f1
                 s[k, 2] += gk * f2
         # sigma_m = sum_k T_km s_k; force on Jr: sigma_0, moment on Jw: sum_m n_m x sigma_m
-        for cc in range(3):
-            at[0, cc] = s[0, cc]
-            at[1, cc] = s[1, cc]
-            at[2, cc] = 0.0
-            at[3, cc] = 0.0
+        y0 = 0.0
+        y1 = 0.0
+        y2 = 0.0
+        z0 = 0.0
+        z1 = 0.0
+        z2 = 0.0
         for a in range(nm):
             eta = q[_midx[i, a]]
-            dd = _mdir[i, a]
-            for cc in range(3):
-                at[2 + dd, cc] += eta * s[2 + a, cc]
-        t0 = 0.0
-        t1 = 0.0
-        t2 = 0.0
-        for m in range(3):
-            x0, x1, x2 = _cross(R[0, m], R[1, m], R[2, m], at[1 + m, 0], at[1 + m, 1], at[1 + m, 2])
-            t0 += x0
-            t1 += x1
-            t2 += x2
+            if _mdir[i, a] == 0:
+                y0 += eta * s[2 + a, 0]
+                y1 += eta * s[2 + a, 1]
+                y2 += eta * s[2 + a, 2]
+            else:
+                z0 += eta * s[2 + a, 0]
+                z1 += eta * s[2 + a, 1]
+                z2 += eta * s[2 + a, 2]
+        t0, t1, t2 = _cross(R[0, 0], R[1, 0], R[2, 0], s[1, 0], s[1, 1], s[1, 2])
+        x0, x1, x2 = _cross(R[0, 1], R[1, 1], R[2, 1], y0, y1, y2)
+        t0 += x0
+        t1 += x1
+        t2 += x2
+        x0, x1, x2 = _cross(R[0, 2], R[1, 2], R[2, 2], z0, z1, z2)
+        t0 += x0
+        t1 += x1
+        t2 += x2
         # hub rotary inertia: I alpha + w x I w (its M part is inside Theta), evaluated in
         # the body frame: R (H R^T alpha + (R^T w) x H R^T w)
         if _flags[i, 3]:
@@ -475,7 +574,6 @@ def evaluate(d, q, qd, M, c, g, ws):
             ab0 = R[0, 0] * alb[0] + R[1, 0] * alb[1] + R[2, 0] * alb[2]
             ab1 = R[0, 1] * alb[0] + R[1, 1] * alb[1] + R[2, 1] * alb[2]
             ab2 = R[0, 2] * alb[0] + R[1, 2] * alb[1] + R[2, 2] * alb[2]
-            H = _hubI[i]
             Iw0 = H[0, 0] * wb0 + H[0, 1] * wb1 + H[0, 2] * wb2
             Iw1 = H[1, 0] * wb0 + H[1, 1] * wb1 + H[1, 2] * wb2
             Iw2 = H[2, 0] * wb0 + H[2, 1] * wb1 + H[2, 2] * wb2
@@ -491,7 +589,7 @@ def evaluate(d, q, qd, M, c, g, ws):
         fg1 = mass * gv[1]
         fg2 = mass * gv[2]
         mg0, mg1, mg2 = _cross(S0, S1, S2, gv[0], gv[1], gv[2])
-        s00, s01, s02 = at[0, 0], at[0, 1], at[0, 2]
+        s00, s01, s02 = s[0, 0], s[0, 1], s[0, 2]
         for j in range(nc):
             c[j] += (Jr[j, 0] * s00 + Jr[j, 1] * s01 + Jr[j, 2] * s02
                      + Jw[j, 0] * t0 + Jw[j, 1] * t1 + Jw[j, 2] * t2)
