@@ -83,33 +83,6 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @njit(cache=True, inline="always")
-def _rot(e, s, out):
-    """Rodrigues rotation about unit axis e by angle s into out (3,3).
-
-    Small angles (|s| < 0.05, e.g. tip slopes) use the Taylor series of sin and cos to
-    machine precision (error < 1e-19), which is cheaper than two libm calls."""
-    if abs(s) < 0.05:
-        s2 = s * s
-        sn = s * (1.0 - s2 / 6.0 * (1.0 - s2 / 20.0 * (1.0 - s2 / 42.0 * (1.0 - s2 / 72.0))))
-        c = 1.0 - s2 / 2.0 * (1.0 - s2 / 12.0 * (1.0 - s2 / 30.0 * (1.0 - s2 / 56.0
-                                                                      * (1.0 - s2 / 90.0))))
-    else:
-        c = math.cos(s)
-        sn = math.sin(s)
-    v = 1.0 - c
-    x, y, z = e[0], e[1], e[2]
-    out[0, 0] = c + x * x * v
-    out[0, 1] = x * y * v - z * sn
-    out[0, 2] = x * z * v + y * sn
-    out[1, 0] = y * x * v + z * sn
-    out[1, 1] = c + y * y * v
-    out[1, 2] = y * z * v - x * sn
-    out[2, 0] = z * x * v - y * sn
-    out[2, 1] = z * y * v + x * sn
-    out[2, 2] = c + z * z * v
-
-
-@njit(cache=True, inline="always")
 def _bias_axis(l0, l1, l2, w0, w1, w2, n0, n1, n2):
     """α × n + ω × (ω × n)."""
     e0, e1, e2 = _cross(l0, l1, l2, n0, n1, n2)
@@ -120,8 +93,11 @@ def _bias_axis(l0, l1, l2, w0, w1, w2, n0, n1, n2):
 
 @njit(cache=True, inline="always")
 def _mul_rot(R, e, s):
-    """R ← R · Rot(e, s) (:func:`_rot`), in registers: no scratch matrices, whose stores
-    the compiler cannot keep apart from R."""
+    """R ← R · Rot(e, s): Rodrigues rotation about the unit axis e by the angle s, in
+    registers (no scratch matrices, whose stores the compiler cannot keep apart from R).
+
+    Small angles (|s| < 0.05, e.g. tip slopes) use the Taylor series of sin and cos to
+    machine precision (error < 1e-19), which is cheaper than two libm calls."""
     if abs(s) < 0.05:
         s2 = s * s
         sn = s * (1.0 - s2 / 6.0 * (1.0 - s2 / 20.0 * (1.0 - s2 / 42.0 * (1.0 - s2 / 72.0))))
@@ -146,21 +122,6 @@ def _mul_rot(R, e, s):
         R[i, 0] = r0 * a00 + r1 * a10 + r2 * a20
         R[i, 1] = r0 * a01 + r1 * a11 + r2 * a21
         R[i, 2] = r0 * a02 + r1 * a12 + r2 * a22
-
-
-@njit(cache=True, inline="always")
-def _matmul3(A, B, out):
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-
-
-@njit(cache=True, inline="always")
-def _copy3(src, dst):
-    for i in range(3):
-        dst[i, 0] = src[i, 0]
-        dst[i, 1] = src[i, 1]
-        dst[i, 2] = src[i, 2]
 
 
 @njit(cache=True, inline="always")
