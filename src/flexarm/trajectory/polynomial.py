@@ -39,6 +39,15 @@ def rest_to_rest_coefficients(degree: int) -> np.ndarray:
     return np.trim_zeros(c, "b")
 
 
+def _endpoints(p0, p1, T: float, t0: float):
+    """Validated rest-to-rest end points (same shape), duration T > 0 [s] and start t0 [s]."""
+    a = np.atleast_1d(require_finite_array("p0", p0))
+    b = np.atleast_1d(require_finite_array("p1", p1))
+    if a.shape != b.shape:
+        raise FlexarmError(f"p0 and p1 differ in shape: {a.shape} vs {b.shape}")
+    return a, b, require_positive("T", T), float(t0)
+
+
 class PolynomialTrajectory:
     """Rest-to-rest polynomial from ``p0`` (at ``t0``) to ``p1`` (at ``t0 + T``).
 
@@ -56,12 +65,7 @@ class PolynomialTrajectory:
     """
 
     def __init__(self, p0, p1, T: float, degree: int = 5, t0: float = 0.0) -> None:
-        self.p0 = np.atleast_1d(require_finite_array("p0", p0))
-        self.p1 = np.atleast_1d(require_finite_array("p1", p1))
-        if self.p0.shape != self.p1.shape:
-            raise FlexarmError(f"p0 and p1 differ in shape: {self.p0.shape} vs {self.p1.shape}")
-        self.T = require_positive("T", T)
-        self.t0 = float(t0)
+        self.p0, self.p1, self.T, self.t0 = _endpoints(p0, p1, T, t0)
         self.degree = int(degree)
         self.coef = rest_to_rest_coefficients(degree)
         self._d = [self.coef]
@@ -96,12 +100,7 @@ class CycloidalTrajectory:
     """
 
     def __init__(self, p0, p1, T: float, t0: float = 0.0) -> None:
-        self.p0 = np.atleast_1d(require_finite_array("p0", p0))
-        self.p1 = np.atleast_1d(require_finite_array("p1", p1))
-        if self.p0.shape != self.p1.shape:
-            raise FlexarmError(f"p0 and p1 differ in shape: {self.p0.shape} vs {self.p1.shape}")
-        self.T = require_positive("T", T)
-        self.t0 = float(t0)
+        self.p0, self.p1, self.T, self.t0 = _endpoints(p0, p1, T, t0)
         self.n = self.p0.size
 
     def sample(self, t):
