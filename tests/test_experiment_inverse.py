@@ -19,10 +19,9 @@ from flexarm.experiments._inverse_tools import (
     bounded_response,
     interval_mean,
     offline_inverse,
-    refit_input_matrix,
     shaped_multisine,
 )
-from flexarm.ident import IdentifiedModel
+from flexarm.ident import IdentifiedModel, refit_input_matrix
 from flexarm.trajectory import CircleTrajectory
 
 CONTROLLER_KEYS = {"radius_error_m", "centre_deviation_m", "rms_error_m", "max_error_m",

@@ -35,13 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"flexarm {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
-        try:
-            module = importlib.import_module(f"flexarm.commands.{name}")
-        except ModuleNotFoundError as exc:  # a command whose module is not installed
-            if exc.name != f"flexarm.commands.{name}":
-                raise
-            continue
-        module.add_parser(sub)
+        importlib.import_module(f"flexarm.commands.{name}").add_parser(sub)
     return parser
 
 

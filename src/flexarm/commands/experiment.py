@@ -27,13 +27,10 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from flexarm.errors import FlexarmError
     from flexarm.experiments import registry
     from flexarm.io import write_json
 
     info = registry.get(args.name)
-    if info not in registry.available():
-        raise FlexarmError(f"experiment {args.name!r} is not available in this installation")
     out = Path(args.out) / args.name
     result = registry.run(info, robot=args.robot, out=out, seed=args.seed, quick=args.quick)
     write_json(out / "metrics.json", result.metrics)

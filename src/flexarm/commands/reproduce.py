@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from flexarm.report.html import render_report
 
     robot = args.robot
-    infos = registry.available()
+    infos = list(registry.EXPERIMENTS)
     if args.only:
         wanted = [s.strip() for s in args.only.split(",") if s.strip()]
         for w in wanted:

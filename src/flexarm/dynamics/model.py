@@ -167,8 +167,6 @@ class ArmModel:
             qk = self.to_kinematic(self._q(q))
             psi = require_finite_array("psi", psi)
         ue = np.concatenate([np.asarray(u, dtype=float).reshape(N), np.asarray(psi, float)])
-        if q is None or psi is None:
-            ue[N:] = 0.0
         tau = np.zeros(N)
         kn.joint_torque(self.data, qk, qdk, ue, 0.0, tau)
         return tau

@@ -14,9 +14,6 @@
   unstable poles; belongs in :mod:`flexarm.inversion`.
 * :func:`model_response` -- a discrete identified model driven from its steady state;
   belongs in :mod:`flexarm.ident.validation`.
-* :func:`refit_input_matrix` -- B of a subspace model re-estimated for the least
-  simulation error (A, C kept); belongs in :mod:`flexarm.ident` (an ``identify`` option
-  like MATLAB's ``Focus = "simulation"``).
 
 References
 ----------
@@ -208,9 +205,3 @@ def model_response(A, B, C, D, u) -> np.ndarray:
     return np.asarray(y)
 
 
-def refit_input_matrix(model, data):
-    """B (and D) re-estimated for the least simulation error: see
-    :func:`flexarm.ident.refit.refit_input_matrix` (``identify(..., focus="simulation")``)."""
-    from flexarm.ident.refit import refit_input_matrix as refit
-
-    return refit(model, data)

@@ -129,7 +129,6 @@ from flexarm.experiments._inverse_tools import (
     bounded_response,
     interval_mean,
     model_response,
-    refit_input_matrix,
     shaped_multisine,
 )
 from flexarm.experiments.result import ExperimentResult, Finding
@@ -255,7 +254,7 @@ def identify_model(data: dict, kind: str, input_kind: str = "commanded", order: 
     (:class:`flexarm.ident.IOData`, validation = the last of ``n_periods`` periods).
 
     ``refit``: keep the subspace A and C and re-estimate B for the least simulation error
-    on the estimation data (:func:`~flexarm.experiments._inverse_tools.refit_input_matrix`).
+    on the estimation data (``identify(..., focus="simulation")``).
     """
     from flexarm.ident import identify, make_iodata
 
@@ -263,9 +262,8 @@ def identify_model(data: dict, kind: str, input_kind: str = "commanded", order: 
     rec = make_iodata(model_input(kind, data[input_kind]), data["tip"], dt=float(
         data["t"][1] - data["t"][0]), input_names=names, output_names=("x", "y", "z"))
     est, val = rec.detrend().split(1.0 / n_periods)
-    model = identify(est, order=order, method=method, include_d=False, horizon=horizon)
-    if refit:
-        model = refit_input_matrix(model, est)
+    model = identify(est, order=order, method=method, include_d=False, horizon=horizon,
+                     focus="simulation" if refit else "prediction")
     return model, est, val
 
 

@@ -26,20 +26,6 @@ EXPERIMENTS: tuple[ExperimentInfo, ...] = (
 )
 
 
-def available() -> list[ExperimentInfo]:
-    """The experiments whose module is installed."""
-    out = []
-    for info in EXPERIMENTS:
-        try:
-            importlib.import_module(f"flexarm.experiments.{info.module}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"flexarm.experiments.{info.module}":
-                raise
-            continue
-        out.append(info)
-    return out
-
-
 def get(name: str) -> ExperimentInfo:
     """Look an experiment up by name."""
     for info in EXPERIMENTS:
