@@ -47,3 +47,11 @@ def test_bad_robot_file_is_one_line_exit_2(tmp_path):
 def test_version(capsys):
     assert main(["--version"]) == 0
     assert "flexarm" in capsys.readouterr().out
+
+
+def test_encoder_gear_ratio_is_checked_and_only_for_circle_experiments(tmp_path, capsys):
+    assert main(["experiment", "link", "--encoder-gear-ratio", "50", "--out", str(tmp_path)]) == 2
+    assert "circle experiments" in capsys.readouterr().err
+    assert main(["experiment", "ik", "--quick", "--encoder-gear-ratio", "0",
+                 "--out", str(tmp_path)]) == 2
+    assert "encoder_gear_ratio" in capsys.readouterr().err

@@ -234,3 +234,33 @@ def test_circle_operating_point_is_the_mean_over_whole_revolutions(result):
     # the tip's mean on the circle differs from the excitation's by the sag change only
     assert np.abs(np.subtract(dev["circle_y_offset"], dev["y_offset"])).max() < 5e-3
     assert m["refit"] is True and m["operating_point"] == "circle"
+
+
+def test_quantisation_check_reruns_the_circles_with_motor_shaft_encoders(result):
+    """The 3 Hz peaks once more with the encoders on the 50:1 motor shafts: a 50x finer
+    resolution, and the paper model's inverse then rings less at 3 Hz than IK + P does
+    (with the joint-side 1.57 mrad counts all three runs ring alike, see QUANTISATION_NOTE).
+    """
+    res, _ = result
+    runs = res.metrics["runs"]
+    qf = {k: runs[k]["quantisation_free"] for k in inverse.RUNS}
+    assert res.metrics["encoder_gear_ratio"] == 1.0
+    for v in qf.values():
+        assert v["encoder_gear_ratio"] == 50.0
+        assert v["encoder_resolution_rad"] == pytest.approx(2 * np.pi / 4000 / 50)
+        assert v["tip_peak_3hz_m"] > 0
+    assert qf["paper"]["tip_peak_3hz_m"] < qf["ik"]["tip_peak_3hz_m"]
+    # quantisation excites the 3 Hz modes: IK's peak drops with the finer encoder
+    assert qf["ik"]["tip_peak_3hz_m"] < 0.7 * runs["ik"]["tip_peak_3hz_m"]["x"]
+    f = _finding(res, inverse.LABELS["paper"] + " on the arm: 3 Hz")[0]
+    assert "50:1 motor shafts" in f.ours
+
+
+def test_no_quantisation_check_when_the_encoders_already_sit_on_the_motors():
+    from flexarm.experiments import _circle
+
+    s = _circle.setup("gifu-3dof", quick=True, encoder_gear_ratio=50.0)
+    assert s.encoder_gear_ratio == 50.0
+    assert inverse.quantisation_free_peaks(s, {}) == {}
+    with pytest.raises(FlexarmError, match="encoder_gear_ratio"):
+        _circle.setup("gifu-3dof", quick=True, encoder_gear_ratio=0.0)

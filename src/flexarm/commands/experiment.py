@@ -22,6 +22,10 @@ def add_parser(sub) -> None:
     add_out(p, default="out")
     add_seed(p)
     p.add_argument("--quick", action="store_true", help="shorter runs (for a first look)")
+    p.add_argument("--encoder-gear-ratio", type=float, default=None, metavar="N",
+                   help="circle experiments: motor turns per joint turn seen by the 1000 "
+                   "pulse/rev encoders (default 1: 1.57 mrad at the joint; the preset's 50 "
+                   "puts them on the motor shafts, 31 urad)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -31,8 +35,18 @@ def run(args: argparse.Namespace) -> int:
     from flexarm.io import write_json
 
     info = registry.get(args.name)
+    kwargs = {}
+    if args.encoder_gear_ratio is not None:
+        if not info.needs_robot:
+            from flexarm.errors import FlexarmError
+
+            raise FlexarmError("--encoder-gear-ratio applies to the circle experiments ("
+                               + ", ".join(e.name for e in registry.EXPERIMENTS if e.needs_robot)
+                               + f"), not to {args.name!r}")
+        kwargs["encoder_gear_ratio"] = args.encoder_gear_ratio
     out = Path(args.out) / args.name
-    result = registry.run(info, robot=args.robot, out=out, seed=args.seed, quick=args.quick)
+    result = registry.run(info, robot=args.robot, out=out, seed=args.seed, quick=args.quick,
+                          **kwargs)
     write_json(out / "metrics.json", result.metrics)
     if args.json:
         print_json(result.metrics)

@@ -25,7 +25,7 @@ from flexarm.analysis import (
     peak_amplitude,
     peak_frequency,
 )
-from flexarm.errors import FlexarmError
+from flexarm.errors import FlexarmError, require_positive
 from flexarm.sim.loop import DEFAULT_PERIOD, LoopLog, run_loop
 from flexarm.sim.sensors import Encoder, MotionCapture, StrainGauge
 from flexarm.trajectory import CircleTrajectory, DelayedTrajectory, IKJointTrajectory
@@ -57,6 +57,7 @@ class CircleSetup:
     strain_range: dict = field(default_factory=dict)
     plant_factory: object = None
     opts: dict = field(default_factory=dict)
+    encoder_gear_ratio: float = 1.0
 
 
 def load(robot):
@@ -85,9 +86,17 @@ def make_plant(model, factory=None):
 
 def setup(robot="gifu-3dof", seed: int = 0, quick: bool = False, periods: float | None = None,
           settle: float = 1.0, ramp_time: float = 0.0, period: float = DEFAULT_PERIOD,
-          plant_factory=None, elbow: str = ELBOW, strain_range="auto", **opts) -> CircleSetup:
+          plant_factory=None, elbow: str = ELBOW, strain_range="auto",
+          encoder_gear_ratio: float = 1.0, **opts) -> CircleSetup:
     """Build model, circle and joint reference. ``periods``: circle revolutions (full: 3,
     quick: 1.5).
+
+    ``encoder_gear_ratio``: motor turns per joint turn seen by the 1000 pulse/rev encoders
+    (:class:`flexarm.sim.sensors.Encoder`). Default 1: the paper's resolution referred to
+    the joint, 2 pi / 4000 = 1.57 mrad, whose count steps through the P loop keep the
+    lightly damped 3 Hz modes ringing during the circle (the resonance of Fig. 4b). The
+    preset's gear ratio (50) puts the encoder on the motor shaft: 31 urad, quantisation
+    then negligible.
 
     ``strain_range``: full-scale range of the strain amplifiers [indicated microstrain at
     5 V]. ``"auto"`` (default): the standard range with which the paper's K_S = 0.4 about
@@ -135,13 +144,14 @@ def setup(robot="gifu-3dof", seed: int = 0, quick: bool = False, periods: float 
                                f"{strain_range!r}")
         info.update(range_ue=R, volts_per_microstrain=5.0 / R)
     return CircleSetup(model, circle, ref, settle, duration, period, seed, pol, info,
-                       plant_factory, opts)
+                       plant_factory, opts,
+                       require_positive("encoder_gear_ratio", encoder_gear_ratio))
 
 
 def sensors(s: CircleSetup, seed_offset: int = 0):
     """Encoder, strain gauges and motion capture of the paper's rig (seeded)."""
     base = np.random.SeedSequence([s.seed, seed_offset]).spawn(2)
-    return [Encoder(),
+    return [Encoder(gear_ratio=s.encoder_gear_ratio),
             StrainGauge(polarity=s.gauge_polarity,
                         volts_per_microstrain=s.strain_range["volts_per_microstrain"],
                         seed=int(base[0].generate_state(1)[0])),

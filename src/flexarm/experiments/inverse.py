@@ -84,10 +84,15 @@ the simulation-error refit and the circle's operating point (and with the former
 band, amplitude 0.5) the quick runs gave 21.3 and 14.0 mm (seed 0): the models' 0.2 Hz gain
 was 5-15 % off and the paper model carried the tangent linearisation's 17 mm offset. The
 3 Hz tip peaks (motion capture) are 0.09-0.16 mm for IK + P, 0.09-0.17 mm (paper model) and
-0.08-0.25 mm (deviation model), 5-20x the noise floor: the inverses do not cancel the
-vibration the circle keeps exciting in the sway (they are built from the centre pose's
-model, the modes shift along the circle), so Fig. 14b's "suppressed the 3 Hz component"
-holds only on some seeds (paper model quick seeds 1, 2; deviation model full seed 1). The
+0.08-0.25 mm (deviation model), 5-20x the noise floor, and they are set by the encoders:
+each 1.57 mrad count steps the P loop's velocity command and rings link 1's sway in every
+run alike (:data:`QUANTISATION_NOTE`), so Fig. 14b's "suppressed the 3 Hz component" holds
+only on some seeds. With the encoders on the 50:1 motor shafts (``quantisation_check``,
+31 urad) IK's peak drops to 0.028-0.098 mm and the paper model's inverse rings less than IK
+on 5 of 6 runs (0.026-0.067 mm; seed 1 full 0.037 vs 0.035); the deviation model's inverse
+rings the sway more (0.07-0.20 mm): fed the paper model's references it predicts 0.24 mm
+of sway where the arm shows 0.07 mm, so its inverse adds a joint-1 correction the arm does
+not need (docs/robot-description.md, "Encoder resolution"). The
 identification of the deviation model is the fragile step: neighbouring servo tunings
 (joint-1 Ki = 6000) give, on single seeds, a model whose inverse misses the circle by
 ~20 mm (seed 0 full) although its validation fit is 96 %.
@@ -132,6 +137,7 @@ from flexarm.experiments._inverse_tools import (
     shaped_multisine,
 )
 from flexarm.experiments.result import ExperimentResult, Finding
+from flexarm.experiments.summary import controller_summary
 from flexarm.io import write_json
 
 SOURCE = "paper, section 5"
@@ -157,19 +163,6 @@ correction that leaves the workspace (seeds 0-2, quick and full: unreachable tip
 0.4 s is ~1.2 periods of the 3 Hz modes: the reference then has bounded acceleration and
 jerk (peak 1.17 m/s^2 at the tip) that the arm can follow. Experiments 1 and 2 keep the
 paper's step (its transient is part of their findings)."""
-
-
-def _summary(m: dict) -> dict:
-    try:
-        from flexarm.experiments.summary import controller_summary
-    except ImportError:  # pragma: no cover - while summary.py is not installed
-        return {"radius_error_m": m["radius_error_m"],
-                "centre_deviation_m": m["centre_deviation_m"],
-                "rms_error_m": m["rms_error_m"], "max_error_m": m["max_error_m"],
-                "peak_3hz": max(m["tip_peak_3hz_m"].values()),
-                "peak_7hz": max(m["tip_peak_7hz_m"].values()),
-                "peak_joint_velocity_rad_s": m["peak_joint_velocity_rad_s"]}
-    return controller_summary(m)
 
 
 # ---------------------------------------------------------------------------- data
@@ -385,6 +378,53 @@ def pole_zero_check(gmp, inv) -> dict:
             "zeros_vs_poles": max(_set_distance(iz, poles), _set_distance(poles, iz))}
 
 
+def motor_encoder_gear_ratio(model) -> float:
+    """Gear ratio between the motors and the joints of ``model`` (the smallest one, i.e. the
+    coarsest joint resolution, if they differ): the paper's encoders sit on the motor shafts
+    (section 2: "the motor shaft encoder"), so each count is 1/n of a pulse at the joint."""
+    return float(min(j.motor.gear_ratio for j in model.description.joints))
+
+
+QUANTISATION_NOTE = (
+    "encoder quantisation: with the paper's 1000 pulse/rev (x4) read at the joint, each "
+    "1.57 mrad count steps the P loop's velocity command by Kp r = 4.7 mrad/s and keeps "
+    "link 1's sway (2.83 Hz, zeta 0.013) ringing at about 0.1 mm during the whole circle, "
+    "in every run alike; a feedforward cannot remove it, so with these encoders the 3 Hz "
+    "peaks compare the sensor's excitation, not the references'")
+"""Why the 3 Hz tip peaks of the three runs are about equal with joint-side encoders."""
+
+
+def quantisation_free_peaks(s, refs: dict, kp: float = PAPER_KP) -> dict:
+    """The three circle runs (IK + P, both inverses' ``refs``) once more with the encoders
+    on the motor shafts (:func:`motor_encoder_gear_ratio`), same sensor noise sequence.
+
+    Returns ``{run: {"encoder_gear_ratio", "encoder_resolution_rad", "tip_peak_3hz_m",
+    "true_tip_peak_3hz_m", "rms_error_m"}}`` (peaks: largest over x, y, z of the motion
+    capture / noise-free tip spectra, as the main runs), or {} when the setup's encoders
+    already are on the motor shafts.
+    """
+    g = motor_encoder_gear_ratio(s.model)
+    if g == s.encoder_gear_ratio:
+        return {}
+    sq = replace(s, encoder_gear_ratio=g)
+    out = {}
+    for kind in RUNS:
+        ref = s.reference if kind == "ik" else refs[kind]
+        si = replace(sq, reference=ref)
+        sens = _circle.sensors(si, seed_offset=0)
+        log = _circle.simulate(si, JointPController(ref, kp=kp), sens)
+        r = _circle.analyse(si, log, _circle.gauge_of(sens))
+        f, A = amplitude_spectrum(log.after(s.settle).tip, log.fs)
+        out[kind] = {"encoder_gear_ratio": g,
+                     "encoder_resolution_rad": float(sens[0].resolution),
+                     "tip_peak_3hz_m": max(r["tip_peak_3hz_m"].values()),
+                     "true_tip_peak_3hz_m": max(peak_amplitude(f, A[:, k], _circle.F1,
+                                                               _circle.BAND1)
+                                                for k in range(3)),
+                     "rms_error_m": r["rms_error_m"]}
+    return out
+
+
 # ---------------------------------------------------------------------------- run
 def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: bool = False,
         order: int = 10, method: str = "cva", horizon: int = 30,
@@ -393,7 +433,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         cutoff_hz: float = 50.0, filter_order: int | None = None, nmp: str = "stable",
         kp: float = PAPER_KP, fine_dt: float = 1e-3,
         hold_advance: bool = True, refit: bool = True, operating_point: str = "circle",
-        ramp_time: float = RAMP_TIME, **opts) -> ExperimentResult:
+        ramp_time: float = RAMP_TIME, quantisation_check: bool = True,
+        **opts) -> ExperimentResult:
     """Run experiment 3 (identification, filtered inverse, three circle runs).
 
     Parameters
@@ -421,7 +462,13 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         ``"data"``: about the identification data's means (the centre pose).
     ramp_time : smooth ramp-in of the circle's rate [s] for all three circle runs
         (default :data:`RAMP_TIME`; 0: the paper's rate step, see :data:`RAMP_TIME`).
-    opts : passed to :func:`flexarm.experiments._circle.setup`.
+    quantisation_check : run the three circles once more with the encoders on the motor
+        shafts (:func:`motor_encoder_gear_ratio`; joint resolution 2 pi / (4000 n), 31 urad
+        for gifu-3dof's 50:1 gears) and report their 3 Hz tip peaks beside the main ones
+        (``runs[...]["quantisation_free"]``): the share of the 3 Hz component set by the
+        encoder quantisation, which no feedforward removes (see :data:`QUANTISATION_NOTE`).
+        Skipped when ``encoder_gear_ratio`` already is that ratio.
+    opts : passed to :func:`flexarm.experiments._circle.setup` (e.g. ``encoder_gear_ratio``).
 
     Outputs in ``out``: ``fig5_validation.png``, ``fig9_pole_zero.png``,
     ``fig10_bode.png``, ``fig12_filtered_bode.png``, ``fig13_sim_error.png``,
@@ -476,6 +523,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         logs[kind] = _circle.simulate(si, JointPController(refs[kind], kp=kp), sens)
         res[kind] = _circle.analyse(si, logs[kind], _circle.gauge_of(sens))
 
+    fine = quantisation_free_peaks(s, refs, kp) if quantisation_check else {}
     for kind in RUNS:
         tail = logs[kind].after(s.settle)
         f, A = amplitude_spectrum(tail.tip, logs[kind].fs)
@@ -488,7 +536,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz,
         filter_order=filter_order, nmp=nmp, kp=kp,
         n_periods=n_per, hold_advance=hold_advance, refit=refit,
-        operating_point=operating_point, ramp_time=ramp_time))
+        operating_point=operating_point, ramp_time=ramp_time,
+        encoder_gear_ratio=s.encoder_gear_ratio), fine)
     figures = {}
     d = _circle.out_dir(out)
     if d is not None:
@@ -502,7 +551,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     return ExperimentResult("inverse", metrics, figures, findings)
 
 
-def _metrics(s, data, ident, inv_info, track, res, settings) -> dict:
+def _metrics(s, data, ident, inv_info, track, res, settings, fine) -> dict:
     from flexarm.ident.validation import compare
 
     m = {"experiment": "inverse", **settings,
@@ -561,10 +610,14 @@ def _metrics(s, data, ident, inv_info, track, res, settings) -> dict:
                       "true_tip_peak_7hz_m": r["true_tip_peak_7hz_m"]}
         if "tip_noise_floor_m" in r:
             runs[kind]["tip_noise_floor_max_m"] = max(r["tip_noise_floor_m"].values())
+        if kind in fine:
+            runs[kind]["quantisation_free"] = fine[kind]
+    if fine:
+        m["quantisation_note"] = QUANTISATION_NOTE
     m["runs"] = runs
     m["sensor_noise"] = ("the three circle runs see the same sensor noise sequence (common "
                          "random numbers): their spectra differ by the motion only")
-    m["controllers"] = {LABELS[k]: _summary(res[k]) for k in RUNS}
+    m["controllers"] = {LABELS[k]: controller_summary(res[k]) for k in RUNS}
     return m
 
 
@@ -590,12 +643,19 @@ def findings_inverse(m: dict) -> list[Finding]:
         out.append(Finding(f"{LABELS[kind]} on the arm: RMS error at most half of IK's",
                            f"{r['rms_error_m'] * 1e3:.2f} mm vs {ik['rms_error_m'] * 1e3:.2f} mm",
                            r["rms_error_m"] <= 0.5 * ik["rms_error_m"], SOURCE + ", Fig. 14a"))
-        floor = m["runs"][kind].get("tip_noise_floor_max_m", float("nan"))
-        out.append(Finding(f"{LABELS[kind]} on the arm: 3 Hz tip peak below IK's",
-                           f"{r['peak_3hz'] * 1e3:.3f} mm vs {ik['peak_3hz'] * 1e3:.3f} mm "
-                           f"(spectrum noise floor {floor * 1e3:.3f} mm; noise-free tip "
-                           f"{m['runs'][kind]['true_tip_peak_3hz_m'] * 1e3:.3f} vs "
-                           f"{m['runs']['ik']['true_tip_peak_3hz_m'] * 1e3:.3f} mm)",
+        run = m["runs"][kind]
+        floor = run.get("tip_noise_floor_max_m", float("nan"))
+        ours = (f"{r['peak_3hz'] * 1e3:.3f} mm vs {ik['peak_3hz'] * 1e3:.3f} mm "
+                f"(spectrum noise floor {floor * 1e3:.3f} mm; noise-free tip "
+                f"{run['true_tip_peak_3hz_m'] * 1e3:.3f} vs "
+                f"{m['runs']['ik']['true_tip_peak_3hz_m'] * 1e3:.3f} mm)")
+        if "quantisation_free" in run:
+            qf, qi = run["quantisation_free"], m["runs"]["ik"]["quantisation_free"]
+            ours += (f"; encoders on the {qf['encoder_gear_ratio']:g}:1 motor shafts "
+                     f"({qf['encoder_resolution_rad'] * 1e6:.0f} urad, quantisation "
+                     f"negligible): {qf['tip_peak_3hz_m'] * 1e3:.3f} vs "
+                     f"{qi['tip_peak_3hz_m'] * 1e3:.3f} mm")
+        out.append(Finding(f"{LABELS[kind]} on the arm: 3 Hz tip peak below IK's", ours,
                            r["peak_3hz"] < ik["peak_3hz"], SOURCE + ", Fig. 14b"))
     mp = m["models"]["paper"]
     ok = mp["inverse_poles_vs_model_zeros"] < 1e-3 and mp["inverse_zeros_vs_model_poles"] < 1e-3
