@@ -228,11 +228,19 @@ def test_refit_restores_the_input_matrix_of_a_linear_model():
 def test_circle_operating_point_is_the_mean_over_whole_revolutions(result):
     m = result[0].metrics
     dev = m["models"]["deviation"]
-    # the rigid kinematics of the IK references average to the circle's centre (up to
-    # the loop samples within one revolution)
-    assert dev["circle_u_offset"] == pytest.approx([0.0, 0.8, 0.5], abs=1e-3)
-    # the tip's mean on the circle differs from the excitation's by the sag change only
-    assert np.abs(np.subtract(dev["circle_y_offset"], dev["y_offset"])).max() < 5e-3
+    # the rigid kinematics of the IK references average to the circle's mean in the
+    # model's cylindrical frame (up to the loop samples within one revolution)
+    c = CircleTrajectory()
+    ring = inverse.to_frame(c.sample(np.linspace(0, c.period, 2001)[:-1])[0])
+    assert dev["circle_u_offset"] == pytest.approx(ring.mean(axis=0), abs=1e-3)
+    assert dev["input_names"] == ["p_arc", "p_rho", "p_z"]
+    assert dev["output_names"] == ["arc", "rho", "z"]
+    # the tip's mean on the circle differs from the excitation's by the rigid targets'
+    # difference (the circle's mean reach exceeds the centre's by 7 mm) and the sag change
+    dy = np.subtract(dev["circle_y_offset"], dev["y_offset"])
+    du = np.subtract(dev["circle_u_offset"], dev["u_offset"])
+    assert du[1] > 5e-3
+    assert np.abs(dy - du).max() < 5e-3
     assert m["refit"] is True and m["operating_point"] == "circle"
 
 
@@ -250,6 +258,8 @@ def test_quantisation_check_reruns_the_circles_with_motor_shaft_encoders(result)
         assert v["encoder_resolution_rad"] == pytest.approx(2 * np.pi / 4000 / 50)
         assert v["tip_peak_3hz_m"] > 0
     assert qf["paper"]["tip_peak_3hz_m"] < qf["ik"]["tip_peak_3hz_m"]
+    # in the cylindrical frame the deviation model's inverse does not ring the sway either
+    assert qf["deviation"]["tip_peak_3hz_m"] < qf["ik"]["tip_peak_3hz_m"]
     # quantisation excites the 3 Hz modes: IK's peak drops with the finer encoder
     assert qf["ik"]["tip_peak_3hz_m"] < 0.7 * runs["ik"]["tip_peak_3hz_m"]["x"]
     f = _finding(res, inverse.LABELS["paper"] + " on the arm: 3 Hz")[0]
@@ -264,3 +274,26 @@ def test_no_quantisation_check_when_the_encoders_already_sit_on_the_motors():
     assert inverse.quantisation_free_peaks(s, {}) == {}
     with pytest.raises(FlexarmError, match="encoder_gear_ratio"):
         _circle.setup("gifu-3dof", quick=True, encoder_gear_ratio=0.0)
+
+
+def test_cylindrical_frame_round_trip_and_azimuth():
+    """The deviation model's frame: arc = ARC_RADIUS * theta_1 of the rigid arm, reach, z."""
+    from flexarm.trajectory import forward_kinematics
+
+    q = np.array([[1.2, 0.4, 0.9], [1.9, 0.1, 1.3], [np.pi / 2, -0.2, 0.6]])
+    p = forward_kinematics(q)
+    c = inverse.to_frame(p)
+    assert c[:, 0] == pytest.approx(inverse.ARC_RADIUS * q[:, 0], abs=1e-12)
+    assert c[:, 1] == pytest.approx(np.hypot(p[:, 0], p[:, 1]), abs=1e-12)
+    assert inverse.from_frame(c) == pytest.approx(p, abs=1e-12)
+    assert inverse.to_frame(p, "cartesian") is not None
+    assert inverse.from_frame(p, "cartesian") == pytest.approx(p)
+    # one point, and a path crossing phi = pi stays continuous (unwrapped)
+    assert inverse.to_frame(p[0]) == pytest.approx(c[0])
+    phi = np.linspace(3.0, 3.3, 7)
+    ring = np.stack([np.cos(phi), np.sin(phi), np.zeros(7)], axis=1)
+    assert np.all(np.diff(inverse.to_frame(ring)[:, 0]) > 0)
+    with pytest.raises(FlexarmError, match="frame"):
+        inverse.to_frame(p, "polar")
+    with pytest.raises(FlexarmError, match="frame"):
+        inverse.run(quick=True, frame="polar")

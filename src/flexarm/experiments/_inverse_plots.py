@@ -40,7 +40,7 @@ def fig5_validation(ident: dict, path: Path) -> Path:
     for j, kind in enumerate(kinds):
         c = compare(ident[kind]["model"], ident[kind]["val"])
         t = c.time - c.time[0]
-        for i, ax_name in enumerate("xyz"):
+        for i, ax_name in enumerate(ident[kind]["val"].output_names):
             ax = axs[i, j]
             ax.plot(t, c.y[:, i] * 1e3, color="0.3", lw=1.0, label="measured (motion capture)")
             ax.plot(t, c.y_model[:, i] * 1e3, lw=0.9, label=f"model (fit {c.fit_percent[i]:.1f} %)")

@@ -28,7 +28,14 @@ capture) as experiment 1:
      kinematics is taken out of the model, which keeps only the servo, flexibility and
      gravity effects about it (nearly linear); a linear joint -> tip model must otherwise
      also absorb the curvature of FK over the 0.15 m circle (a tangent linearisation at the
-     centre is off by up to 19 mm in y).
+     centre is off by up to 19 mm in y). Target and tip are taken in a cylindrical frame
+     about joint 1's axis (``frame="cylindrical"``, default, :func:`to_frame`: arc, reach,
+     height), the frame the arm's modes turn with: link 1's sway is a tangential mode. In
+     fixed Cartesian axes (``frame="cartesian"``) the model reads the reach changes at the
+     circle's sides (theta_1 = 90 +- 11 deg) as x, i.e. as tangential: fed the paper
+     model's references it predicts 0.24 mm of 2-4 Hz sway where the arm shows 0.07 mm (a
+     tangent-linear input: 0.08 mm), and its inverse adds a joint-1 correction that rings
+     the sway (0.07-0.20 mm 3 Hz peaks with motor-side encoders, 2-6x IK's).
 
    ``input_kind="commanded"`` (default): u is the joint *reference* the P loop receives, the
    quantity the inverse's output replaces, so the model (and its inverse) include the P
@@ -78,21 +85,20 @@ low-pass.
 Results on gifu-3dof (PI servos Kv = 60, 7, 30, Ki = 4000, 600, 300; simulator of 12 Dec
 2026; 0.4 s ramp), seeds 0/1/2: model + inverse within 0.6-1.6 mm of the circle; on the arm
 RMS distance to the circle, full runs, 11.97 mm (IK + P: the P loop's lag shrinks the
-circle by 9.5 mm, the sag moves it 4.1 mm), 3.4/3.3/4.3 mm (paper model) and 1.8/2.1/1.7
-mm (deviation model); quick runs 12.2 mm (IK), 3.3/3.2/4.5 mm and 1.1/1.4/1.4 mm. Before
+circle by 9.5 mm, the sag moves it 4.1 mm), 3.4/3.3/4.3 mm (paper model) and 1.7/1.7/1.7
+mm (deviation model); quick runs 12.2 mm (IK), 3.3/3.2/4.5 mm and 1.2/1.4/1.3 mm. Before
 the simulation-error refit and the circle's operating point (and with the former 2 Hz
 band, amplitude 0.5) the quick runs gave 21.3 and 14.0 mm (seed 0): the models' 0.2 Hz gain
 was 5-15 % off and the paper model carried the tangent linearisation's 17 mm offset. The
 3 Hz tip peaks (motion capture) are 0.09-0.16 mm for IK + P, 0.09-0.17 mm (paper model) and
-0.08-0.25 mm (deviation model), 5-20x the noise floor, and they are set by the encoders:
+0.07-0.16 mm (deviation model), 5-20x the noise floor, and they are set by the encoders:
 each 1.57 mrad count steps the P loop's velocity command and rings link 1's sway in every
 run alike (:data:`QUANTISATION_NOTE`), so Fig. 14b's "suppressed the 3 Hz component" holds
 only on some seeds. With the encoders on the 50:1 motor shafts (``quantisation_check``,
 31 urad) IK's peak drops to 0.028-0.098 mm and the paper model's inverse rings less than IK
-on 5 of 6 runs (0.026-0.067 mm; seed 1 full 0.037 vs 0.035); the deviation model's inverse
-rings the sway more (0.07-0.20 mm): fed the paper model's references it predicts 0.24 mm
-of sway where the arm shows 0.07 mm, so its inverse adds a joint-1 correction the arm does
-not need (docs/robot-description.md, "Encoder resolution"). The
+on 5 of 6 runs (0.026-0.067 mm; seed 1 full 0.037 vs 0.035), the deviation model's too
+(0.026-0.049 mm; seed 1 full 0.037 vs 0.035) (docs/robot-description.md, "Encoder
+resolution"). The
 identification of the deviation model is the fragile step: neighbouring servo tunings
 (joint-1 Ki = 6000) give, on single seeds, a model whose inverse misses the circle by
 ~20 mm (seed 0 full) although its validation fit is 96 %.
@@ -230,37 +236,86 @@ def collect(s, t, q_ref, kp: float = PAPER_KP, seed_offset: int = 10) -> dict:
 
 
 # ---------------------------------------------------------------------------- models
-def model_input(kind: str, q) -> np.ndarray:
+FRAMES = ("cylindrical", "cartesian")
+ARC_RADIUS = 0.8
+"""Scale of the cylindrical frame's azimuth [m/rad]: ``arc = ARC_RADIUS * phi`` keeps the
+three coordinates in metres (0.8 m: the circle centre's distance from joint 1's axis). Any
+constant gives the same linear model up to the scaling of one input and one output."""
+
+
+def to_frame(p, frame: str = "cylindrical") -> np.ndarray:
+    """Points p (N, 3) [m] in the deviation model's frame: ``"cartesian"`` (x, y, z) or
+    ``"cylindrical"`` about joint 1's (vertical) axis: (ARC_RADIUS * phi, rho, z) with
+    phi = atan2(y, x) [rad] (= theta_1 of the rigid arm, unwrapped along the rows) and
+    rho = hypot(x, y) [m]."""
+    p = np.asarray(p, dtype=float)
+    if frame == "cartesian":
+        return p
+    if frame not in FRAMES:
+        raise FlexarmError(f"frame must be one of {', '.join(FRAMES)}, got {frame!r}")
+    phi = np.unwrap(np.arctan2(p[..., 1], p[..., 0]), axis=0) if p.ndim > 1 else \
+        np.arctan2(p[1], p[0])
+    return np.stack([ARC_RADIUS * phi, np.hypot(p[..., 0], p[..., 1]), p[..., 2]], axis=-1)
+
+
+def from_frame(c, frame: str = "cylindrical") -> np.ndarray:
+    """Inverse of :func:`to_frame`: Cartesian points (N, 3) [m]."""
+    c = np.asarray(c, dtype=float)
+    if frame == "cartesian":
+        return c
+    phi = c[..., 0] / ARC_RADIUS
+    return np.stack([c[..., 1] * np.cos(phi), c[..., 1] * np.sin(phi), c[..., 2]], axis=-1)
+
+
+def model_input(kind: str, q, frame: str = "cylindrical") -> np.ndarray:
     """Input of model ``kind`` for joint angles q (N, 3): q itself (``paper``) or the
-    rigid-kinematics tip point FK(q) [m] (``deviation``)."""
+    rigid-kinematics tip point FK(q) [m] in ``frame`` (``deviation``, :func:`to_frame`)."""
     if kind == "paper":
         return np.asarray(q, dtype=float)
     from flexarm.trajectory import forward_kinematics
 
-    return forward_kinematics(q)
+    return to_frame(forward_kinematics(q), frame)
+
+
+def model_output(kind: str, tip, frame: str = "cylindrical") -> np.ndarray:
+    """Output of model ``kind`` for tip positions (N, 3) [m]: the tip itself (``paper``) or
+    the tip in ``frame`` (``deviation``)."""
+    return np.asarray(tip, dtype=float) if kind == "paper" else to_frame(tip, frame)
+
+
+def signal_names(kind: str, frame: str = "cylindrical") -> tuple[tuple, tuple]:
+    """(input names, output names) of model ``kind``."""
+    if kind == "paper":
+        return ("q1", "q2", "q3"), ("x", "y", "z")
+    if frame == "cartesian":
+        return ("px", "py", "pz"), ("x", "y", "z")
+    return ("p_arc", "p_rho", "p_z"), ("arc", "rho", "z")
 
 
 def identify_model(data: dict, kind: str, input_kind: str = "commanded", order: int = 10,
                    method: str = "cva", horizon: int = 30, n_periods: int = 4,
-                   refit: bool = True):
+                   refit: bool = True, frame: str = "cylindrical"):
     """Identify model ``kind`` from the record; returns ``(model, estimation, validation)``
     (:class:`flexarm.ident.IOData`, validation = the last of ``n_periods`` periods).
 
     ``refit``: keep the subspace A and C and re-estimate B for the least simulation error
-    on the estimation data (``identify(..., focus="simulation")``).
+    on the estimation data (``identify(..., focus="simulation")``). ``frame``: coordinates
+    of the deviation model (:func:`to_frame`).
     """
     from flexarm.ident import identify, make_iodata
 
-    names = ("q1", "q2", "q3") if kind == "paper" else ("px", "py", "pz")
-    rec = make_iodata(model_input(kind, data[input_kind]), data["tip"], dt=float(
-        data["t"][1] - data["t"][0]), input_names=names, output_names=("x", "y", "z"))
+    inames, onames = signal_names(kind, frame)
+    rec = make_iodata(model_input(kind, data[input_kind], frame),
+                      model_output(kind, data["tip"], frame),
+                      dt=float(data["t"][1] - data["t"][0]), input_names=inames,
+                      output_names=onames)
     est, val = rec.detrend().split(1.0 / n_periods)
     model = identify(est, order=order, method=method, include_d=False, horizon=horizon,
                      focus="simulation" if refit else "prediction")
     return model, est, val
 
 
-def circle_operating_point(s, log, kind: str):
+def circle_operating_point(s, log, kind: str, frame: str = "cylindrical"):
     """Operating point ``(u0, y0)`` of model ``kind`` on the circle, from the IK + P run.
 
     Means over the last whole revolutions of the IK run: ``u0`` of the model input (the IK
@@ -278,8 +333,8 @@ def circle_operating_point(s, log, kind: str):
     t0 = s.duration - n_rev * s.circle.period
     tail = log.after(t0)
     keep = tail.t < t0 + n_rev * s.circle.period - 1e-9
-    u = model_input(kind, s.reference.sample(tail.t[keep])[0])
-    return u.mean(axis=0), tail.measurements["mocap"][keep].mean(axis=0)
+    u = model_input(kind, s.reference.sample(tail.t[keep])[0], frame)
+    return u.mean(axis=0), model_output(kind, tail.measurements["mocap"][keep], frame).mean(axis=0)
 
 
 def build_inverse(model, cutoff_hz: float = 50.0, nmp: str = "stable",
@@ -305,7 +360,8 @@ def build_inverse(model, cutoff_hz: float = 50.0, nmp: str = "stable",
 
 
 def references(s, kind: str, model, fi, fine_dt: float = 1e-3,
-               hold_advance: bool = True, tail: float = 0.5) -> SampledTrajectory:
+               hold_advance: bool = True, tail: float = 0.5,
+               frame: str = "cylindrical") -> SampledTrajectory:
     """Joint references [rad] for the circle (after ``s.settle`` s at its first point) from
     the filtered inverse of model ``kind``, on a ``fine_dt`` grid (see the module notes)."""
     from flexarm.trajectory import DelayedTrajectory, inverse_kinematics
@@ -317,7 +373,7 @@ def references(s, kind: str, model, fi, fine_dt: float = 1e-3,
     slow = np.min(np.real(ev[np.real(ev) > 0]), initial=np.inf)
     tail = max(float(tail), 10.0 / slow if np.isfinite(slow) else 0.0)
     tf = np.arange(int(round((s.duration + tail) / fine_dt)) + 1) * fine_dt
-    r = DelayedTrajectory(s.circle, s.settle).sample(tf)[0]
+    r = model_output(kind, DelayedTrajectory(s.circle, s.settle).sample(tf)[0], frame)
     u = model.u_offset + bounded_response(fi.system, tf, r - model.y_offset)
     if hold_advance:
         u = interval_mean(u, int(round(s.period / fine_dt)))
@@ -327,7 +383,7 @@ def references(s, kind: str, model, fi, fine_dt: float = 1e-3,
         q = u
     else:
         try:
-            q = inverse_kinematics(u, elbow=_circle.ELBOW)
+            q = inverse_kinematics(from_frame(u, frame), elbow=_circle.ELBOW)
         except FlexarmError as exc:
             raise FlexarmError(f"the inverse of the {kind} model asks for a tip target the "
                                f"arm cannot reach ({exc}); the identified model is not "
@@ -335,12 +391,16 @@ def references(s, kind: str, model, fi, fine_dt: float = 1e-3,
     return SampledTrajectory(tf, q, shift=0.5 * s.period if hold_advance else 0.0)
 
 
-def model_tracking(s, kind: str, model, ref: SampledTrajectory) -> dict:
+def model_tracking(s, kind: str, model, ref: SampledTrajectory,
+                   frame: str = "cylindrical") -> dict:
     """Identified (discrete) model driven by the inverse's references at the loop samples:
-    ``t`` (from the circle start) [s], tip ``y`` and error ``e = y - circle`` (K, 3) [m]."""
+    ``t`` (from the circle start) [s], tip ``y`` and error ``e = y - circle`` (K, 3) [m]
+    (Cartesian)."""
     tk = np.arange(int(round(s.duration / s.period))) * s.period
-    u = model_input(kind, ref.sample(tk)[0]) - model.u_offset
+    u = model_input(kind, ref.sample(tk)[0], frame) - model.u_offset
     y = model_response(model.A, model.B, model.C, model.D, u) + model.y_offset
+    if kind != "paper":
+        y = from_frame(y, frame)
     keep = tk >= s.settle - 1e-9
     ideal = s.circle.sample(tk[keep] - s.settle)[0]
     return {"t": tk[keep] - s.settle, "y": y[keep], "e": y[keep] - ideal}
@@ -434,6 +494,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         kp: float = PAPER_KP, fine_dt: float = 1e-3,
         hold_advance: bool = True, refit: bool = True, operating_point: str = "circle",
         ramp_time: float = RAMP_TIME, quantisation_check: bool = True,
+        frame: str = "cylindrical",
         **opts) -> ExperimentResult:
     """Run experiment 3 (identification, filtered inverse, three circle runs).
 
@@ -460,6 +521,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     operating_point : ``"circle"`` (default): the inverted models work about the means of
         the IK run over its whole revolutions (:func:`circle_operating_point`);
         ``"data"``: about the identification data's means (the centre pose).
+    frame : coordinates of the deviation model's target and tip, ``"cylindrical"`` about
+        joint 1's axis (default) or ``"cartesian"`` (see the module notes, :func:`to_frame`).
     ramp_time : smooth ramp-in of the circle's rate [s] for all three circle runs
         (default :data:`RAMP_TIME`; 0: the paper's rate step, see :data:`RAMP_TIME`).
     quantisation_check : run the three circles once more with the encoders on the motor
@@ -477,6 +540,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     if input_kind not in INPUT_KINDS:
         raise FlexarmError(f"input_kind must be one of {', '.join(INPUT_KINDS)}, "
                            f"got {input_kind!r}")
+    if frame not in FRAMES:
+        raise FlexarmError(f"frame must be one of {', '.join(FRAMES)}, got {frame!r}")
     if operating_point not in OPERATING_POINTS:
         raise FlexarmError(f"operating_point must be one of {', '.join(OPERATING_POINTS)}, "
                            f"got {operating_point!r}")
@@ -498,21 +563,22 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     ident, inv_info, refs, track = {}, {}, {}, {}
     for kind in MODELS:
         model, est, val = identify_model(data, kind, input_kind, order, method, horizon, n_per,
-                                         refit)
+                                         refit, frame)
         ident[kind] = {"model": model, "est": est, "val": val}
-        op = circle_operating_point(s, logs["ik"], kind) if operating_point == "circle" else None
+        op = (circle_operating_point(s, logs["ik"], kind, frame) if operating_point == "circle"
+              else None)
         if op is not None:  # the same dynamics about the circle's operating point
             model = replace(model, u_offset=op[0], y_offset=op[1])
         ident[kind]["circle_model"] = model
         gc, gmp, inv, fi, n_bad = build_inverse(model, cutoff_hz, nmp, filter_order)
         inv_info[kind] = {"gc": gc, "gmp": gmp, "inv": inv, "fi": fi, "n_unstable": n_bad,
                           "pz": pole_zero_check(gc if nmp == "stable" else gmp, inv)}
-        refs[kind] = references(s, kind, model, fi, fine_dt, hold_advance)
-        track[kind] = model_tracking(s, kind, model, refs[kind])
+        refs[kind] = references(s, kind, model, fi, fine_dt, hold_advance, frame=frame)
+        track[kind] = model_tracking(s, kind, model, refs[kind], frame)
         other = "mirror" if nmp == "stable" else "stable"  # the other treatment, for metrics
         fi_o = build_inverse(model, cutoff_hz, other, filter_order)[3]
         e_o = model_tracking(s, kind, model, references(s, kind, model, fi_o, fine_dt,
-                                                        hold_advance))["e"]
+                                                        hold_advance, frame=frame), frame)["e"]
         inv_info[kind]["sim_error_other"] = {"nmp": other,
                                              "sim_error_max_m": float(np.max(np.abs(e_o)))}
 
@@ -536,7 +602,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz,
         filter_order=filter_order, nmp=nmp, kp=kp,
         n_periods=n_per, hold_advance=hold_advance, refit=refit,
-        operating_point=operating_point, ramp_time=ramp_time,
+        operating_point=operating_point, ramp_time=ramp_time, frame=frame,
         encoder_gear_ratio=s.encoder_gear_ratio), fine)
     figures = {}
     d = _circle.out_dir(out)
@@ -572,6 +638,8 @@ def _metrics(s, data, ident, inv_info, track, res, settings, fine) -> dict:
         fi = info["fi"]
         models[kind] = {
             "fit_percent": cv.fit_percent.tolist(),
+            "input_names": list(ident[kind]["val"].input_names),
+            "output_names": list(ident[kind]["val"].output_names),
             "fit_percent_estimation": ce.fit_percent.tolist(),
             "vaf_percent": cv.vaf_percent.tolist(),
             "poles_discrete": _c(mod.poles),
@@ -630,7 +698,8 @@ def findings_inverse(m: dict) -> list[Finding]:
     for kind, name in (("paper", "paper's model"), ("deviation", "deviation model")):
         fit = m["models"][kind]["fit_percent"]
         out.append(Finding(f"identified model ({name}) fits the validation data (>= 90 %)",
-                           ", ".join(f"{a}: {v:.1f} %" for a, v in zip("xyz", fit)),
+                           ", ".join(f"{a}: {v:.1f} %" for a, v in
+                                     zip(m["models"][kind]["output_names"], fit)),
                            min(fit) >= FIT_MIN, SOURCE + ", Fig. 5"))
     for kind, name in (("paper", "paper's model"), ("deviation", "deviation model")):
         ax = m["models"][kind]["sim_error_axis_max_m"]
