@@ -17,8 +17,17 @@ masses) and the Jacobians ``J_k`` / bias accelerations ``a_k = J̇_k q̇`` of ``
 (d'Alembert, exact for any q), plus ``Jωᵀ I Jω`` and ``Jωᵀ (I α + ω × I ω)`` for the rigid
 rotary inertias of hubs and payloads. Since ``J_{1+a} = η_a A_d + n_d e_idxᵀ`` with
 ``A_d = -[n_d]× Jω`` shared by all modes of a plane, the sums are contracted to four 3×n
-Jacobians ``J̃ = (J_r, A_1, A_y, A_z)`` before the products, which keeps one evaluation of
-the 3-joint, 8-mode arm at about a microsecond.
+Jacobians ``J̃ = (J_r, A_1, A_y, A_z)`` before the products: each body reduces to its
+6 x 6 spatial inertia (mass, first moment, inertia tensor of the deformed body), its bias
+wrench, and per mode the wrench of its own deformation against the rigid motion of its base.
+
+The Jacobian columns are spatial twists ``S_j = (ω_j, v_j)``, v_j being the velocity of
+the point at the world origin: then a column is the same for every body it moves (a
+translation along the chain changes nothing), and the products are accumulated
+composite-rigid-body style from the last body back to the first,
+``M_jk = S_jᵀ I_c(k) S_k`` (j ≤ k), ``c_k = S_kᵀ W_c(k)``, with I_c(k), W_c(k) the sums
+of the spatial inertias about the origin and bias wrenches of all bodies column k moves
+(plus the own-deformation wrench of mode k against the columns of its link's base).
 
 The next link's base frame is the tip frame rotated by ``Rz(w_y'(ℓ)) Ry(-w_z'(ℓ))``; each
 rotation is about a fixed local axis by an angle linear in q, so its angular-velocity map
@@ -125,8 +134,9 @@ def _mul_rot(R, e, s):
 
 
 @njit(cache=True, inline="always")
-def _fixed(R, r, Jw, Jr, w, alb, ab, n, Rf, pf, tmp):
-    """Frame ← frame · (Rf, pf): translation then rotation, Jacobians and bias accelerations."""
+def _fixed(R, r, w, alb, ab, Rf, pf):
+    """Frame ← frame · (Rf, pf): translation then rotation, and the bias acceleration of
+    the new origin (the spatial Jacobian columns do not change)."""
     d0 = R[0, 0] * pf[0] + R[0, 1] * pf[1] + R[0, 2] * pf[2]
     d1 = R[1, 0] * pf[0] + R[1, 1] * pf[1] + R[1, 2] * pf[2]
     d2 = R[2, 0] * pf[0] + R[2, 1] * pf[1] + R[2, 2] * pf[2]
@@ -134,11 +144,6 @@ def _fixed(R, r, Jw, Jr, w, alb, ab, n, Rf, pf, tmp):
         r[0] += d0
         r[1] += d1
         r[2] += d2
-        for j in range(n):
-            c0, c1, c2 = _cross(Jw[j, 0], Jw[j, 1], Jw[j, 2], d0, d1, d2)
-            Jr[j, 0] += c0
-            Jr[j, 1] += c1
-            Jr[j, 2] += c2
         e0, e1, e2 = _cross(alb[0], alb[1], alb[2], d0, d1, d2)
         f0, f1, f2 = _cross(w[0], w[1], w[2], d0, d1, d2)
         g0, g1, g2 = _cross(w[0], w[1], w[2], f0, f1, f2)
@@ -156,17 +161,23 @@ def _fixed(R, r, Jw, Jr, w, alb, ab, n, Rf, pf, tmp):
 
 
 @njit(cache=True, inline="always")
-def _rotate(R, Jw, w, alb, e, s, sdot, cols, weights, ncols, tmp, tmp2):
-    """Frame ← frame · Rot(e, s) with s = Σ weights_k q[cols_k] (exact angular velocity map)."""
+def _rotate(R, r, Jw, Jv, w, alb, e, s, sdot, cols, weights, ncols):
+    """Frame ← frame · Rot(e, s) with s = Σ weights_k q[cols_k] (exact angular velocity map):
+    column cols_k gains the twist weights_k (n, r × n) of the rotation about the axis
+    n = R e through the frame origin r."""
     n0 = R[0, 0] * e[0] + R[0, 1] * e[1] + R[0, 2] * e[2]
     n1 = R[1, 0] * e[0] + R[1, 1] * e[1] + R[1, 2] * e[2]
     n2 = R[2, 0] * e[0] + R[2, 1] * e[1] + R[2, 2] * e[2]
+    m0, m1, m2 = _cross(r[0], r[1], r[2], n0, n1, n2)
     for k in range(ncols):
         j = cols[k]
         wk = weights[k]
         Jw[j, 0] += n0 * wk
         Jw[j, 1] += n1 * wk
         Jw[j, 2] += n2 * wk
+        Jv[j, 0] += m0 * wk
+        Jv[j, 1] += m1 * wk
+        Jv[j, 2] += m2 * wk
     c0, c1, c2 = _cross(w[0], w[1], w[2], n0, n1, n2)
     alb[0] += c0 * sdot
     alb[1] += c1 * sdot
@@ -178,8 +189,9 @@ def _rotate(R, Jw, w, alb, e, s, sdot, cols, weights, ncols, tmp, tmp2):
 
 
 @njit(cache=True, inline="always")
-def _rotary(R, Jw, w, alb, Iloc, n, M, c, tmp, tmp2):
-    """Add a rigid rotary inertia Iloc (in frame R) to M and c (upper triangle of M)."""
+def _rotary(R, w, alb, Iloc, out):
+    """A rigid rotary inertia Iloc (in frame R) as world-frame inertia I = R Iloc Rᵀ and
+    moment I α + ω × I ω; out = (I_00, I_11, I_22, I_01, I_02, I_12, moment)."""
     # I = R Iloc R^T, in registers (stores to M would otherwise force reloads of scratch)
     l00, l01, l02 = Iloc[0, 0], Iloc[0, 1], Iloc[0, 2]
     l10, l11, l12 = Iloc[1, 0], Iloc[1, 1], Iloc[1, 2]
@@ -199,28 +211,23 @@ def _rotary(R, Jw, w, alb, Iloc, n, M, c, tmp, tmp2):
     i00 = p00 * R00 + p01 * R01 + p02 * R02
     i01 = p00 * R10 + p01 * R11 + p02 * R12
     i02 = p00 * R20 + p01 * R21 + p02 * R22
-    i10 = p10 * R00 + p11 * R01 + p12 * R02
     i11 = p10 * R10 + p11 * R11 + p12 * R12
     i12 = p10 * R20 + p11 * R21 + p12 * R22
-    i20 = p20 * R00 + p21 * R01 + p22 * R02
-    i21 = p20 * R10 + p21 * R11 + p22 * R12
     i22 = p20 * R20 + p21 * R21 + p22 * R22
     w0, w1, w2 = w[0], w[1], w[2]
     Iw0 = i00 * w0 + i01 * w1 + i02 * w2
-    Iw1 = i10 * w0 + i11 * w1 + i12 * w2
-    Iw2 = i20 * w0 + i21 * w1 + i22 * w2
+    Iw1 = i01 * w0 + i11 * w1 + i12 * w2
+    Iw2 = i02 * w0 + i12 * w1 + i22 * w2
     g0, g1, g2 = _cross(w0, w1, w2, Iw0, Iw1, Iw2)
-    f0 = i00 * alb[0] + i01 * alb[1] + i02 * alb[2] + g0
-    f1 = i10 * alb[0] + i11 * alb[1] + i12 * alb[2] + g1
-    f2 = i20 * alb[0] + i21 * alb[1] + i22 * alb[2] + g2
-    for j in range(n):
-        o0, o1, o2 = Jw[j, 0], Jw[j, 1], Jw[j, 2]
-        c[j] += o0 * f0 + o1 * f1 + o2 * f2
-        a0 = i00 * o0 + i01 * o1 + i02 * o2
-        a1 = i10 * o0 + i11 * o1 + i12 * o2
-        a2 = i20 * o0 + i21 * o1 + i22 * o2
-        for ii in range(j + 1):
-            M[ii, j] += Jw[ii, 0] * a0 + Jw[ii, 1] * a1 + Jw[ii, 2] * a2
+    out[0] = i00
+    out[1] = i11
+    out[2] = i22
+    out[3] = i01
+    out[4] = i02
+    out[5] = i12
+    out[6] = i00 * alb[0] + i01 * alb[1] + i02 * alb[2] + g0
+    out[7] = i01 * alb[0] + i11 * alb[1] + i12 * alb[2] + g1
+    out[8] = i02 * alb[0] + i12 * alb[1] + i22 * alb[2] + g2
 
 
 @njit(cache=True, inline="always")
@@ -266,36 +273,35 @@ class Workspace(NamedTuple):
 
     R: np.ndarray
     r: np.ndarray
-    Jw: np.ndarray
-    Jr: np.ndarray
+    Jw: np.ndarray  # (n,3) angular part of the spatial Jacobian columns
+    Jv: np.ndarray  # (n,3) linear part: velocity of the point at the world origin
     w: np.ndarray
     alb: np.ndarray
     ab: np.ndarray
-    Y: np.ndarray  # (n,6) spatial inertia times the body Jacobian
-    Th: np.ndarray  # (3,3) body inertia tensor (world)
-    at: np.ndarray  # (4,3)
     Gh: np.ndarray  # (K,4)
     Gt: np.ndarray  # (4,4)
     s: np.ndarray  # (K,3)
-    tmp: np.ndarray
-    tmp2: np.ndarray
     cols: np.ndarray  # int (A+1,)
     wts: np.ndarray  # (A+1,)
     ev: np.ndarray  # (3,)
     out: np.ndarray  # (4,) tip position + gravity potential
+    Ib: np.ndarray  # (N,10) body spatial inertia about the origin: m, S (3), Θ (6)
+    Wb: np.ndarray  # (N,6) body bias wrench about the origin: moment, force
+    Tb: np.ndarray  # (N,9) payload rotary inertia Θ (6) and its bias moment (3)
+    Fo: np.ndarray  # (n,6) own-deformation wrench of each bending mode: moment, force
 
 
 def make_workspace(data: KernelData) -> Workspace:
     """Allocate the buffers for ``data``."""
     n = data.K.shape[0]
+    N = data.jidx.shape[0]
     A = max(data.mdir.shape[1], data.tidx.shape[1])
     Kb = data.mdir.shape[1] + 2
     return Workspace(
         np.eye(3), np.zeros(3), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(3), np.zeros(3),
-        np.zeros(3), np.zeros((n, 6)), np.zeros((3, 3)), np.zeros((4, 3)),
-        np.zeros((Kb, 4)), np.zeros((4, 4)), np.zeros((Kb, 3)),
-        np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(A + 1, dtype=np.int64), np.zeros(A + 1),
-        np.zeros(3), np.zeros(4),
+        np.zeros(3), np.zeros((Kb, 4)), np.zeros((4, 4)), np.zeros((Kb, 3)),
+        np.zeros(A + 1, dtype=np.int64), np.zeros(A + 1), np.zeros(3), np.zeros(4),
+        np.zeros((N, 10)), np.zeros((N, 6)), np.zeros((N, 9)), np.zeros((n, 6)),
     )
 
 
@@ -308,9 +314,9 @@ def evaluate(d, q, qd, M, c, g, ws):
     potential energy U_g [J] in ``out[3]``.
     """
     n = q.shape[0]
-    R, r, Jw, Jr, w, alb, ab = ws.R, ws.r, ws.Jw, ws.Jr, ws.w, ws.alb, ws.ab
-    Y, Gh, Gt, s = ws.Y, ws.Gh, ws.Gt, ws.s
-    tmp, tmp2, cols, wts = ws.tmp, ws.tmp2, ws.cols, ws.wts
+    R, r, Jw, Jv, w, alb, ab = ws.R, ws.r, ws.Jw, ws.Jv, ws.w, ws.alb, ws.ab
+    Gh, Gt, s, cols, wts = ws.Gh, ws.Gt, ws.s, ws.cols, ws.wts
+    Ib, Wb, Tb, Fo = ws.Ib, ws.Wb, ws.Tb, ws.Fo
     gv = d.gvec
     _midx = d.midx
     _mdir = d.mdir
@@ -341,7 +347,7 @@ def evaluate(d, q, qd, M, c, g, ws):
             M[i, j] = 0.0
         for j in range(3):
             Jw[i, j] = 0.0
-            Jr[i, j] = 0.0
+            Jv[i, j] = 0.0
     for i in range(3):
         r[i] = 0.0
         w[i] = 0.0
@@ -354,13 +360,13 @@ def evaluate(d, q, qd, M, c, g, ws):
     for i in range(N):
         nc = _ncol[i]
         if _flags[i, 0]:
-            _fixed(R, r, Jw, Jr, w, alb, ab, nc, _pre_R[i], _pre_p[i], tmp)
+            _fixed(R, r, w, alb, ab, _pre_R[i], _pre_p[i])
         ji = _jidx[i]
         cols[0] = ji
         wts[0] = 1.0
-        _rotate(R, Jw, w, alb, _axis[i], q[ji] + _offset[i], qd[ji], cols, wts, 1, tmp, tmp2)
+        _rotate(R, r, Jw, Jv, w, alb, _axis[i], q[ji] + _offset[i], qd[ji], cols, wts, 1)
         if _flags[i, 1]:
-            _fixed(R, r, Jw, Jr, w, alb, ab, nc, _post_R[i], _post_p[i], tmp)
+            _fixed(R, r, w, alb, ab, _post_R[i], _post_p[i])
         # ---- distributed + point masses of body i (link, hub, counterweight, payload)
         nm = _nm[i]
         Kb = nm + 2
@@ -403,60 +409,56 @@ def evaluate(d, q, qd, M, c, g, ws):
         # inertia tensor Theta = tr(Gamma) I - Gamma (+ hub), Gamma = int rho u u^T
         mass = Gt[0, 0]
         trg = Gt[1, 1] + Gt[2, 2] + Gt[3, 3]
-        # Th = R X R^T with X = Theta (body frame), in registers
+        # h = R X R^T with X = Theta (body frame, symmetric: upper triangle), in registers
         H = _hubI[i]
         x00 = trg - Gt[1, 1] + H[0, 0]
         x01 = -Gt[1, 2] + H[0, 1]
         x02 = -Gt[1, 3] + H[0, 2]
-        x10 = -Gt[2, 1] + H[1, 0]
         x11 = trg - Gt[2, 2] + H[1, 1]
         x12 = -Gt[2, 3] + H[1, 2]
-        x20 = -Gt[3, 1] + H[2, 0]
-        x21 = -Gt[3, 2] + H[2, 1]
         x22 = trg - Gt[3, 3] + H[2, 2]
         R00, R01, R02 = R[0, 0], R[0, 1], R[0, 2]
         R10, R11, R12 = R[1, 0], R[1, 1], R[1, 2]
         R20, R21, R22 = R[2, 0], R[2, 1], R[2, 2]
-        p0 = R00 * x00 + R01 * x10 + R02 * x20
-        p1 = R00 * x01 + R01 * x11 + R02 * x21
+        p0 = R00 * x00 + R01 * x01 + R02 * x02
+        p1 = R00 * x01 + R01 * x11 + R02 * x12
         p2 = R00 * x02 + R01 * x12 + R02 * x22
         h00 = p0 * R00 + p1 * R01 + p2 * R02
         h01 = p0 * R10 + p1 * R11 + p2 * R12
         h02 = p0 * R20 + p1 * R21 + p2 * R22
-        p0 = R10 * x00 + R11 * x10 + R12 * x20
-        p1 = R10 * x01 + R11 * x11 + R12 * x21
+        p0 = R10 * x00 + R11 * x01 + R12 * x02
+        p1 = R10 * x01 + R11 * x11 + R12 * x12
         p2 = R10 * x02 + R11 * x12 + R12 * x22
-        h10 = p0 * R00 + p1 * R01 + p2 * R02
         h11 = p0 * R10 + p1 * R11 + p2 * R12
         h12 = p0 * R20 + p1 * R21 + p2 * R22
-        p0 = R20 * x00 + R21 * x10 + R22 * x20
-        p1 = R20 * x01 + R21 * x11 + R22 * x21
+        p0 = R20 * x00 + R21 * x01 + R22 * x02
+        p1 = R20 * x01 + R21 * x11 + R22 * x12
         p2 = R20 * x02 + R21 * x12 + R22 * x22
-        h20 = p0 * R00 + p1 * R01 + p2 * R02
-        h21 = p0 * R10 + p1 * R11 + p2 * R12
         h22 = p0 * R20 + p1 * R21 + p2 * R22
         S0 = R[0, 0] * Gt[0, 1] + R[0, 1] * Gt[0, 2] + R[0, 2] * Gt[0, 3]
         S1 = R[1, 0] * Gt[0, 1] + R[1, 1] * Gt[0, 2] + R[1, 2] * Gt[0, 3]
         S2 = R[2, 0] * Gt[0, 1] + R[2, 1] * Gt[0, 2] + R[2, 2] * Gt[0, 3]
-        # M += [Jr; Jw]^T I6 [Jr; Jw]  via Y_j = I6 [Jr_j; Jw_j]
-        for j in range(nc):
-            r0, r1, r2 = Jr[j, 0], Jr[j, 1], Jr[j, 2]
-            o0, o1, o2 = Jw[j, 0], Jw[j, 1], Jw[j, 2]
-            x0, x1, x2 = _cross(o0, o1, o2, S0, S1, S2)
-            y0, y1, y2 = _cross(S0, S1, S2, r0, r1, r2)
-            Y[j, 0] = mass * r0 + x0
-            Y[j, 1] = mass * r1 + x1
-            Y[j, 2] = mass * r2 + x2
-            Y[j, 3] = h00 * o0 + h01 * o1 + h02 * o2 + y0
-            Y[j, 4] = h10 * o0 + h11 * o1 + h12 * o2 + y1
-            Y[j, 5] = h20 * o0 + h21 * o1 + h22 * o2 + y2
-        for j in range(nc):
-            y0, y1, y2, y3, y4, y5 = Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4], Y[j, 5]
-            for ii in range(j + 1):
-                M[ii, j] += (Jr[ii, 0] * y0 + Jr[ii, 1] * y1 + Jr[ii, 2] * y2
-                             + Jw[ii, 0] * y3 + Jw[ii, 1] * y4 + Jw[ii, 2] * y5)
-        # cross terms with the mode columns: v_a[j] = Gh_a0 (Jr_j . n_d) + Jw_j . R kappa_a,
-        # kappa_a = sum_m Gh_am (e_m x e_d)
+        # spatial inertia about the world origin (composite accumulation after the chain):
+        # S_O = S + m r, Theta_O = Theta + 2 (r . v) 1 - (r v^T + v r^T), v = S + m r / 2
+        r0, r1, r2 = r[0], r[1], r[2]
+        v0 = S0 + 0.5 * mass * r0
+        v1 = S1 + 0.5 * mass * r1
+        v2 = S2 + 0.5 * mass * r2
+        rv2 = 2.0 * (r0 * v0 + r1 * v1 + r2 * v2)
+        ib = Ib[i]
+        ib[0] = mass
+        ib[1] = S0 + mass * r0
+        ib[2] = S1 + mass * r1
+        ib[3] = S2 + mass * r2
+        ib[4] = h00 + rv2 - 2.0 * r0 * v0
+        ib[5] = h11 + rv2 - 2.0 * r1 * v1
+        ib[6] = h22 + rv2 - 2.0 * r2 * v2
+        ib[7] = h01 - (r0 * v1 + v0 * r1)
+        ib[8] = h02 - (r0 * v2 + v0 * r2)
+        ib[9] = h12 - (r1 * v2 + v1 * r2)
+        # own deformation of each mode against the rigid columns: the wrench
+        # (kappa_w + r x nd, nd) with nd = Gh_a0 n_d, kappa_w = R kappa_a,
+        # kappa_a = sum_m Gh_am (e_m x e_d); the mode-mode terms are constant
         for a in range(nm):
             ca = _midx[i, a]
             dd = _mdir[i, a]
@@ -471,15 +473,14 @@ def evaluate(d, q, qd, M, c, g, ws):
             kw2 = R[2, 0] * k0 + R[2, 1] * k1 + R[2, 2] * k2
             g0 = Gh[2 + a, 0]
             nd0, nd1, nd2 = g0 * R[0, e], g0 * R[1, e], g0 * R[2, e]
-            for j in range(nc):
-                v = (Jr[j, 0] * nd0 + Jr[j, 1] * nd1 + Jr[j, 2] * nd2
-                     + Jw[j, 0] * kw0 + Jw[j, 1] * kw1 + Jw[j, 2] * kw2)
-                if j < ca:
-                    M[j, ca] += v
-                elif j > ca:
-                    M[ca, j] += v
-                else:
-                    M[ca, ca] += 2.0 * v
+            x0, x1, x2 = _cross(r0, r1, r2, nd0, nd1, nd2)
+            fo = Fo[ca]
+            fo[0] = kw0 + x0
+            fo[1] = kw1 + x1
+            fo[2] = kw2 + x2
+            fo[3] = nd0
+            fo[4] = nd1
+            fo[5] = nd2
             for b in range(nm):
                 if _mdir[i, b] == dd:
                     cb = _midx[i, b]
@@ -500,7 +501,7 @@ def evaluate(d, q, qd, M, c, g, ws):
                 s[k, 0] += gk * f0
                 s[k, 1] += gk * f1
                 s[k, 2] += gk * f2
-        # sigma_m = sum_k T_km s_k; force on Jr: sigma_0, moment on Jw: sum_m n_m x sigma_m
+        # sigma_m = sum_k T_km s_k; force sigma_0 at r, moment about r: sum_m n_m x sigma_m
         y0 = 0.0
         y1 = 0.0
         y2 = 0.0
@@ -545,17 +546,17 @@ def evaluate(d, q, qd, M, c, g, ws):
             t0 += R[0, 0] * x0 + R[0, 1] * x1 + R[0, 2] * x2
             t1 += R[1, 0] * x0 + R[1, 1] * x1 + R[1, 2] * x2
             t2 += R[2, 0] * x0 + R[2, 1] * x1 + R[2, 2] * x2
-        # gravity: force m g on Jr, moment S x g on Jw
-        fg0 = mass * gv[0]
-        fg1 = mass * gv[1]
-        fg2 = mass * gv[2]
-        mg0, mg1, mg2 = _cross(S0, S1, S2, gv[0], gv[1], gv[2])
+        # bias wrench about the origin (force s_0, moment t + r x s_0); gravity acts on the
+        # composite mass and first moment
         s00, s01, s02 = s[0, 0], s[0, 1], s[0, 2]
-        for j in range(nc):
-            c[j] += (Jr[j, 0] * s00 + Jr[j, 1] * s01 + Jr[j, 2] * s02
-                     + Jw[j, 0] * t0 + Jw[j, 1] * t1 + Jw[j, 2] * t2)
-            g[j] -= (Jr[j, 0] * fg0 + Jr[j, 1] * fg1 + Jr[j, 2] * fg2
-                     + Jw[j, 0] * mg0 + Jw[j, 1] * mg1 + Jw[j, 2] * mg2)
+        x0, x1, x2 = _cross(r0, r1, r2, s00, s01, s02)
+        wb = Wb[i]
+        wb[0] = t0 + x0
+        wb[1] = t1 + x1
+        wb[2] = t2 + x2
+        wb[3] = s00
+        wb[4] = s01
+        wb[5] = s02
         for a in range(nm):
             ca = _midx[i, a]
             e = 1 + _mdir[i, a]
@@ -592,18 +593,13 @@ def evaluate(d, q, qd, M, c, g, ws):
             r[0] += Ru0
             r[1] += Ru1
             r[2] += Ru2
-            for j in range(nc):
-                c0, c1, c2 = _cross(Jw[j, 0], Jw[j, 1], Jw[j, 2], Ru0, Ru1, Ru2)
-                Jr[j, 0] += c0
-                Jr[j, 1] += c1
-                Jr[j, 2] += c2
-            for a in range(nm):
+            for a in range(nm):  # tip translation psi_a(l) n_d of everything downstream
                 ca = _midx[i, a]
                 dd = 1 + _mdir[i, a]
                 pa = _psiL[i, a]
-                Jr[ca, 0] += pa * R[0, dd]
-                Jr[ca, 1] += pa * R[1, dd]
-                Jr[ca, 2] += pa * R[2, dd]
+                Jv[ca, 0] += pa * R[0, dd]
+                Jv[ca, 1] += pa * R[1, dd]
+                Jv[ca, 2] += pa * R[2, dd]
             e0, e1, e2 = _cross(alb[0], alb[1], alb[2], Ru0, Ru1, Ru2)
             f0, f1, f2 = _cross(w[0], w[1], w[2], Ru0, Ru1, Ru2)
             h0, h1, h2 = _cross(w[0], w[1], w[2], f0, f1, f2)
@@ -628,7 +624,7 @@ def evaluate(d, q, qd, M, c, g, ws):
                 ev[1] = 0.0
                 ev[2] = 0.0
                 ev[2 - dd] = 1.0  # in-plane slope about local z, out-of-plane about local y
-                _rotate(R, Jw, w, alb, ev, sang, sdot, cols, wts, ncols, tmp, tmp2)
+                _rotate(R, r, Jw, Jv, w, alb, ev, sang, sdot, cols, wts, ncols)
         if ntb > 0:  # tip twist about the local link axis
             sang = 0.0
             sdot = 0.0
@@ -640,11 +636,81 @@ def evaluate(d, q, qd, M, c, g, ws):
             ev[0] = 1.0
             ev[1] = 0.0
             ev[2] = 0.0
-            _rotate(R, Jw, w, alb, ev, sang, sdot, cols, wts, ntb, tmp, tmp2)
+            _rotate(R, r, Jw, Jv, w, alb, ev, sang, sdot, cols, wts, ntb)
         if _flags[i, 4]:
-            _rotary(R, Jw, w, alb, _tipI[i], nc, M, c, tmp, tmp2)
+            _rotary(R, w, alb, _tipI[i], Tb[i])
         if _flags[i, 2]:
-            _fixed(R, r, Jw, Jr, w, alb, ab, nc, _tip_R[i], _tip_p[i], tmp)
+            _fixed(R, r, w, alb, ab, _tip_R[i], _tip_p[i])
+    # ---- composite-rigid-body projection, from the last body back to the first: column k
+    # (spatial twist S_k = (Jw_k, Jv_k)) moves every body from its first one on, so
+    # M[j, k] = S_j . (I_c S_k) for j <= k and c_k = S_k . W_c, g_k = -S_k . W_g with the
+    # composite inertia I_c, bias wrench W_c and gravity wrench W_g of those bodies
+    cm = 0.0
+    cs0 = cs1 = cs2 = 0.0
+    t00 = t11 = t22 = t01 = t02 = t12 = 0.0
+    wm0 = wm1 = wm2 = wf0 = wf1 = wf2 = 0.0
+    for i in range(N - 1, -1, -1):
+        ji = _jidx[i]
+        if _flags[i, 4]:  # the payload moves with the link's modes but not with joint i+1
+            tb = Tb[i]
+            t00 += tb[0]
+            t11 += tb[1]
+            t22 += tb[2]
+            t01 += tb[3]
+            t02 += tb[4]
+            t12 += tb[5]
+            wm0 += tb[6]
+            wm1 += tb[7]
+            wm2 += tb[8]
+        for k in range(_ncol[i] - 1, ji - 1, -1):
+            if k == ji:  # the joint moves body i itself
+                ib = Ib[i]
+                cm += ib[0]
+                cs0 += ib[1]
+                cs1 += ib[2]
+                cs2 += ib[3]
+                t00 += ib[4]
+                t11 += ib[5]
+                t22 += ib[6]
+                t01 += ib[7]
+                t02 += ib[8]
+                t12 += ib[9]
+                wb = Wb[i]
+                wm0 += wb[0]
+                wm1 += wb[1]
+                wm2 += wb[2]
+                wf0 += wb[3]
+                wf1 += wb[4]
+                wf2 += wb[5]
+            o0, o1, o2 = Jw[k, 0], Jw[k, 1], Jw[k, 2]
+            v0, v1, v2 = Jv[k, 0], Jv[k, 1], Jv[k, 2]
+            # F = I_c S_k: moment Theta o + S x v, force m v + o x S
+            x0, x1, x2 = _cross(cs0, cs1, cs2, v0, v1, v2)
+            y0, y1, y2 = _cross(o0, o1, o2, cs0, cs1, cs2)
+            fm0 = t00 * o0 + t01 * o1 + t02 * o2 + x0
+            fm1 = t01 * o0 + t11 * o1 + t12 * o2 + x1
+            fm2 = t02 * o0 + t12 * o1 + t22 * o2 + x2
+            ff0 = cm * v0 + y0
+            ff1 = cm * v1 + y1
+            ff2 = cm * v2 + y2
+            gm0, gm1, gm2 = _cross(cs0, cs1, cs2, gv[0], gv[1], gv[2])
+            c[k] += o0 * wm0 + o1 * wm1 + o2 * wm2 + v0 * wf0 + v1 * wf1 + v2 * wf2
+            g[k] -= (o0 * gm0 + o1 * gm1 + o2 * gm2
+                     + cm * (v0 * gv[0] + v1 * gv[1] + v2 * gv[2]))
+            for j in range(ji + 1, k + 1):  # later columns of body i: its modes
+                M[j, k] += (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
+                            + Jv[j, 0] * ff0 + Jv[j, 1] * ff1 + Jv[j, 2] * ff2)
+            if k > ji:  # a mode also deforms body i against the columns that move it
+                fo = Fo[k]
+                fm0 += fo[0]
+                fm1 += fo[1]
+                fm2 += fo[2]
+                ff0 += fo[3]
+                ff1 += fo[4]
+                ff2 += fo[5]
+            for j in range(ji + 1):
+                M[j, k] += (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
+                            + Jv[j, 0] * ff0 + Jv[j, 1] * ff1 + Jv[j, 2] * ff2)
     for j in range(n):
         for ii in range(j):
             M[j, ii] = M[ii, j]
