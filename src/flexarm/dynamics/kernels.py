@@ -278,9 +278,6 @@ class Workspace(NamedTuple):
     w: np.ndarray
     alb: np.ndarray
     ab: np.ndarray
-    Gh: np.ndarray  # (K,4)
-    Gt: np.ndarray  # (4,4)
-    s: np.ndarray  # (K,3)
     cols: np.ndarray  # int (A+1,)
     wts: np.ndarray  # (A+1,)
     ev: np.ndarray  # (3,)
@@ -296,11 +293,9 @@ def make_workspace(data: KernelData) -> Workspace:
     n = data.K.shape[0]
     N = data.jidx.shape[0]
     A = max(data.mdir.shape[1], data.tidx.shape[1])
-    Kb = data.mdir.shape[1] + 2
     return Workspace(
         np.eye(3), np.zeros(3), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(3), np.zeros(3),
-        np.zeros(3), np.zeros((Kb, 4)), np.zeros((4, 4)), np.zeros((Kb, 3)),
-        np.zeros(A + 1, dtype=np.int64), np.zeros(A + 1), np.zeros(3), np.zeros(4),
+        np.zeros(3), np.zeros(A + 1, dtype=np.int64), np.zeros(A + 1), np.zeros(3), np.zeros(4),
         np.zeros((N, 10)), np.zeros((N, 6)), np.zeros((N, 9)), np.zeros((n, 6)),
     )
 
@@ -315,7 +310,7 @@ def evaluate(d, q, qd, M, c, g, ws):
     """
     n = q.shape[0]
     R, r, Jw, Jv, w, alb, ab = ws.R, ws.r, ws.Jw, ws.Jv, ws.w, ws.alb, ws.ab
-    Gh, Gt, s, cols, wts = ws.Gh, ws.Gt, ws.s, ws.cols, ws.wts
+    cols, wts = ws.cols, ws.wts
     Ib, Wb, Tb, Fo = ws.Ib, ws.Wb, ws.Tb, ws.Fo
     gv = d.gvec
     _midx = d.midx
@@ -369,7 +364,6 @@ def evaluate(d, q, qd, M, c, g, ws):
             _fixed(R, r, w, alb, ab, _post_R[i], _post_p[i])
         # ---- distributed + point masses of body i (link, hub, counterweight, payload)
         nm = _nm[i]
-        Kb = nm + 2
         # bias accelerations a~ = (ab, alb x n_m + w x (w x n_m)), n_m = R e_m
         # (in registers: stores to the work arrays would force reloads of w, alb, R)
         w0, w1, w2 = w[0], w[1], w[2]
@@ -378,48 +372,97 @@ def evaluate(d, q, qd, M, c, g, ws):
         a10, a11, a12 = _bias_axis(l0, l1, l2, w0, w1, w2, R[0, 0], R[1, 0], R[2, 0])
         a20, a21, a22 = _bias_axis(l0, l1, l2, w0, w1, w2, R[0, 1], R[1, 1], R[2, 1])
         a30, a31, a32 = _bias_axis(l0, l1, l2, w0, w1, w2, R[0, 2], R[1, 2], R[2, 2])
-        # Gh = G T, Gt = T^T G T  (T maps the K basis vectors onto (r, e1, e2, e3))
-        for k in range(Kb):
-            gy = 0.0
-            gz = 0.0
-            for a in range(nm):
-                v = _G[i, k, 2 + a] * q[_midx[i, a]]
-                if _mdir[i, a] == 0:
-                    gy += v
-                else:
-                    gz += v
-            Gh[k, 0] = _G[i, k, 0]
-            Gh[k, 1] = _G[i, k, 1]
-            Gh[k, 2] = gy
-            Gh[k, 3] = gz
-        for m in range(4):
-            gy = 0.0
-            gz = 0.0
-            for a in range(nm):
-                v = q[_midx[i, a]] * Gh[2 + a, m]
-                if _mdir[i, a] == 0:
-                    gy += v
-                else:
-                    gz += v
-            Gt[0, m] = Gh[0, m]
-            Gt[1, m] = Gh[1, m]
-            Gt[2, m] = gy
-            Gt[3, m] = gz
-        # spatial inertia of the deformed body about its base: mass, first moment S,
-        # inertia tensor Theta = tr(Gamma) I - Gamma (+ hub), Gamma = int rho u u^T
-        mass = Gt[0, 0]
-        trg = Gt[1, 1] + Gt[2, 2] + Gt[3, 3]
-        # h = R X R^T with X = Theta (body frame, symmetric: upper triangle), in registers
-        H = _hubI[i]
-        x00 = trg - Gt[1, 1] + H[0, 0]
-        x01 = -Gt[1, 2] + H[0, 1]
-        x02 = -Gt[1, 3] + H[0, 2]
-        x11 = trg - Gt[2, 2] + H[1, 1]
-        x12 = -Gt[2, 3] + H[1, 2]
-        x22 = trg - Gt[3, 3] + H[2, 2]
         R00, R01, R02 = R[0, 0], R[0, 1], R[0, 2]
         R10, R11, R12 = R[1, 0], R[1, 1], R[1, 2]
         R20, R21, R22 = R[2, 0], R[2, 1], R[2, 2]
+        r0, r1, r2 = r[0], r[1], r[2]
+        # ---- modal sums, one pass over the modes with everything in registers. With T
+        # mapping the K basis vectors onto (r, e1, e2, e3), Gh = G T has the rows
+        # (G_k0, G_k1, gy_k, gz_k), gy_k = sum_{b in-plane} G_k,2+b eta_b (gz_k: out-of-plane),
+        # Gt = T^T G T; the same sums of etadot (dy_k, dz_k) give the bias
+        # s_k = sum_m Gh_km a~_m + 2 dy_k (w x n_2) + 2 dz_k (w x n_3)
+        fy0, fy1, fy2 = _cross(w0, w1, w2, 2.0 * R01, 2.0 * R11, 2.0 * R21)
+        fz0, fz1, fz2 = _cross(w0, w1, w2, 2.0 * R02, 2.0 * R12, 2.0 * R22)
+        gy0 = gz0 = gy1 = gz1 = dy0 = dz0 = dy1 = dz1 = 0.0  # rows 0, 1 of Gh and its rate
+        t22 = t33 = t23 = 0.0  # Gt_22, Gt_33, Gt_23
+        y0 = y1 = y2 = z0 = z1 = z2 = 0.0  # sum_a eta_a s_2+a, in-plane (y), out-of-plane (z)
+        for a in range(nm):
+            ca = _midx[i, a]
+            dd = _mdir[i, a]
+            eta = q[ca]
+            etd = qd[ca]
+            gk0 = _G[i, 2 + a, 0]
+            gk1 = _G[i, 2 + a, 1]
+            gy = gz = dy = dz = 0.0
+            for b in range(nm):
+                cb = _midx[i, b]
+                gab = _G[i, 2 + a, 2 + b]
+                if _mdir[i, b] == 0:
+                    gy += gab * q[cb]
+                    dy += gab * qd[cb]
+                else:
+                    gz += gab * q[cb]
+                    dz += gab * qd[cb]
+                if _mdir[i, b] == dd and ca <= cb:  # the modes' own inertia (constant)
+                    M[ca, cb] += gab
+            sa0 = gk0 * a00 + gk1 * a10 + gy * a20 + gz * a30 + dy * fy0 + dz * fz0
+            sa1 = gk0 * a01 + gk1 * a11 + gy * a21 + gz * a31 + dy * fy1 + dz * fz1
+            sa2 = gk0 * a02 + gk1 * a12 + gy * a22 + gz * a32 + dy * fy2 + dz * fz2
+            if dd == 0:  # e_d = e2
+                gy0 += gk0 * eta
+                gy1 += gk1 * eta
+                dy0 += gk0 * etd
+                dy1 += gk1 * etd
+                t22 += eta * gy
+                t23 += eta * gz
+                y0 += eta * sa0
+                y1 += eta * sa1
+                y2 += eta * sa2
+                e0, e1, e2 = R01, R11, R21
+                # kappa = sum_m Gh_am (e_m x e_2) = (-gz, 0, Gh_a1)
+                kw0 = gk1 * R02 - gz * R00
+                kw1 = gk1 * R12 - gz * R10
+                kw2 = gk1 * R22 - gz * R20
+            else:  # e_d = e3: kappa = (gy, -Gh_a1, 0)
+                gz0 += gk0 * eta
+                gz1 += gk1 * eta
+                dz0 += gk0 * etd
+                dz1 += gk1 * etd
+                t33 += eta * gz
+                z0 += eta * sa0
+                z1 += eta * sa1
+                z2 += eta * sa2
+                e0, e1, e2 = R02, R12, R22
+                kw0 = gy * R00 - gk1 * R01
+                kw1 = gy * R10 - gk1 * R11
+                kw2 = gy * R20 - gk1 * R21
+            c[ca] += e0 * sa0 + e1 * sa1 + e2 * sa2
+            g[ca] -= gk0 * (e0 * gv[0] + e1 * gv[1] + e2 * gv[2])
+            # own deformation against the rigid columns: the wrench (kappa_w + r x nd, nd),
+            # nd = Gh_a0 n_d, kappa_w = R kappa
+            nd0, nd1, nd2 = gk0 * e0, gk0 * e1, gk0 * e2
+            x0, x1, x2 = _cross(r0, r1, r2, nd0, nd1, nd2)
+            fo = Fo[ca]
+            fo[0] = kw0 + x0
+            fo[1] = kw1 + x1
+            fo[2] = kw2 + x2
+            fo[3] = nd0
+            fo[4] = nd1
+            fo[5] = nd2
+        # spatial inertia of the deformed body about its base: mass, first moment S,
+        # inertia tensor Theta = tr(Gamma) I - Gamma (+ hub), Gamma = int rho u u^T
+        G0 = _G[i]
+        mass = G0[0, 0]
+        g11 = G0[1, 1]
+        trg = g11 + t22 + t33
+        # h = R X R^T with X = Theta (body frame, symmetric: upper triangle), in registers
+        H = _hubI[i]
+        x00 = trg - g11 + H[0, 0]
+        x01 = -gy1 + H[0, 1]
+        x02 = -gz1 + H[0, 2]
+        x11 = trg - t22 + H[1, 1]
+        x12 = -t23 + H[1, 2]
+        x22 = trg - t33 + H[2, 2]
         p0 = R00 * x00 + R01 * x01 + R02 * x02
         p1 = R00 * x01 + R01 * x11 + R02 * x12
         p2 = R00 * x02 + R01 * x12 + R02 * x22
@@ -435,12 +478,12 @@ def evaluate(d, q, qd, M, c, g, ws):
         p1 = R20 * x01 + R21 * x11 + R22 * x12
         p2 = R20 * x02 + R21 * x12 + R22 * x22
         h22 = p0 * R20 + p1 * R21 + p2 * R22
-        S0 = R[0, 0] * Gt[0, 1] + R[0, 1] * Gt[0, 2] + R[0, 2] * Gt[0, 3]
-        S1 = R[1, 0] * Gt[0, 1] + R[1, 1] * Gt[0, 2] + R[1, 2] * Gt[0, 3]
-        S2 = R[2, 0] * Gt[0, 1] + R[2, 1] * Gt[0, 2] + R[2, 2] * Gt[0, 3]
+        g01 = G0[0, 1]
+        S0 = R00 * g01 + R01 * gy0 + R02 * gz0
+        S1 = R10 * g01 + R11 * gy0 + R12 * gz0
+        S2 = R20 * g01 + R21 * gy0 + R22 * gz0
         # spatial inertia about the world origin (composite accumulation after the chain):
         # S_O = S + m r, Theta_O = Theta + 2 (r . v) 1 - (r v^T + v r^T), v = S + m r / 2
-        r0, r1, r2 = r[0], r[1], r[2]
         v0 = S0 + 0.5 * mass * r0
         v1 = S1 + 0.5 * mass * r1
         v2 = S2 + 0.5 * mass * r2
@@ -456,74 +499,20 @@ def evaluate(d, q, qd, M, c, g, ws):
         ib[7] = h01 - (r0 * v1 + v0 * r1)
         ib[8] = h02 - (r0 * v2 + v0 * r2)
         ib[9] = h12 - (r1 * v2 + v1 * r2)
-        # own deformation of each mode against the rigid columns: the wrench
-        # (kappa_w + r x nd, nd) with nd = Gh_a0 n_d, kappa_w = R kappa_a,
-        # kappa_a = sum_m Gh_am (e_m x e_d); the mode-mode terms are constant
-        for a in range(nm):
-            ca = _midx[i, a]
-            dd = _mdir[i, a]
-            e = 1 + dd
-            g1, g2, g3 = Gh[2 + a, 1], Gh[2 + a, 2], Gh[2 + a, 3]
-            if dd == 0:  # e_d = e2: e1 x e2 = e3, e3 x e2 = -e1
-                k0, k1, k2 = -g3, 0.0, g1
-            else:  # e_d = e3: e1 x e3 = -e2, e2 x e3 = e1
-                k0, k1, k2 = g2, -g1, 0.0
-            kw0 = R[0, 0] * k0 + R[0, 1] * k1 + R[0, 2] * k2
-            kw1 = R[1, 0] * k0 + R[1, 1] * k1 + R[1, 2] * k2
-            kw2 = R[2, 0] * k0 + R[2, 1] * k1 + R[2, 2] * k2
-            g0 = Gh[2 + a, 0]
-            nd0, nd1, nd2 = g0 * R[0, e], g0 * R[1, e], g0 * R[2, e]
-            x0, x1, x2 = _cross(r0, r1, r2, nd0, nd1, nd2)
-            fo = Fo[ca]
-            fo[0] = kw0 + x0
-            fo[1] = kw1 + x1
-            fo[2] = kw2 + x2
-            fo[3] = nd0
-            fo[4] = nd1
-            fo[5] = nd2
-            for b in range(nm):
-                if _mdir[i, b] == dd:
-                    cb = _midx[i, b]
-                    if ca <= cb:
-                        M[ca, cb] += _G[i, 2 + a, 2 + b]
-        # bias: s_k = sum_m Gh_km a~_m + sum_b G_k,2+b 2 etadot_b (w x n_d(b))
-        for k in range(Kb):
-            gk0, gk1, gk2, gk3 = Gh[k, 0], Gh[k, 1], Gh[k, 2], Gh[k, 3]
-            s[k, 0] = gk0 * a00 + gk1 * a10 + gk2 * a20 + gk3 * a30
-            s[k, 1] = gk0 * a01 + gk1 * a11 + gk2 * a21 + gk3 * a31
-            s[k, 2] = gk0 * a02 + gk1 * a12 + gk2 * a22 + gk3 * a32
-        for b in range(nm):
-            dd = _mdir[i, b]
-            ed = 2.0 * qd[_midx[i, b]]
-            f0, f1, f2 = _cross(w0, w1, w2, R[0, 1 + dd], R[1, 1 + dd], R[2, 1 + dd])
-            for k in range(Kb):
-                gk = _G[i, k, 2 + b] * ed
-                s[k, 0] += gk * f0
-                s[k, 1] += gk * f1
-                s[k, 2] += gk * f2
-        # sigma_m = sum_k T_km s_k; force sigma_0 at r, moment about r: sum_m n_m x sigma_m
-        y0 = 0.0
-        y1 = 0.0
-        y2 = 0.0
-        z0 = 0.0
-        z1 = 0.0
-        z2 = 0.0
-        for a in range(nm):
-            eta = q[_midx[i, a]]
-            if _mdir[i, a] == 0:
-                y0 += eta * s[2 + a, 0]
-                y1 += eta * s[2 + a, 1]
-                y2 += eta * s[2 + a, 2]
-            else:
-                z0 += eta * s[2 + a, 0]
-                z1 += eta * s[2 + a, 1]
-                z2 += eta * s[2 + a, 2]
-        t0, t1, t2 = _cross(R[0, 0], R[1, 0], R[2, 0], s[1, 0], s[1, 1], s[1, 2])
-        x0, x1, x2 = _cross(R[0, 1], R[1, 1], R[2, 1], y0, y1, y2)
+        # bias force s_0 at r and moment about r: n_1 x s_1 + n_2 x y + n_3 x z
+        g00 = G0[0, 0]
+        s00 = g00 * a00 + g01 * a10 + gy0 * a20 + gz0 * a30 + dy0 * fy0 + dz0 * fz0
+        s01 = g00 * a01 + g01 * a11 + gy0 * a21 + gz0 * a31 + dy0 * fy1 + dz0 * fz1
+        s02 = g00 * a02 + g01 * a12 + gy0 * a22 + gz0 * a32 + dy0 * fy2 + dz0 * fz2
+        s10 = g01 * a00 + g11 * a10 + gy1 * a20 + gz1 * a30 + dy1 * fy0 + dz1 * fz0
+        s11 = g01 * a01 + g11 * a11 + gy1 * a21 + gz1 * a31 + dy1 * fy1 + dz1 * fz1
+        s12 = g01 * a02 + g11 * a12 + gy1 * a22 + gz1 * a32 + dy1 * fy2 + dz1 * fz2
+        t0, t1, t2 = _cross(R00, R10, R20, s10, s11, s12)
+        x0, x1, x2 = _cross(R01, R11, R21, y0, y1, y2)
         t0 += x0
         t1 += x1
         t2 += x2
-        x0, x1, x2 = _cross(R[0, 2], R[1, 2], R[2, 2], z0, z1, z2)
+        x0, x1, x2 = _cross(R02, R12, R22, z0, z1, z2)
         t0 += x0
         t1 += x1
         t2 += x2
@@ -548,7 +537,6 @@ def evaluate(d, q, qd, M, c, g, ws):
             t2 += R[2, 0] * x0 + R[2, 1] * x1 + R[2, 2] * x2
         # bias wrench about the origin (force s_0, moment t + r x s_0); gravity acts on the
         # composite mass and first moment
-        s00, s01, s02 = s[0, 0], s[0, 1], s[0, 2]
         x0, x1, x2 = _cross(r0, r1, r2, s00, s01, s02)
         wb = Wb[i]
         wb[0] = t0 + x0
@@ -557,11 +545,6 @@ def evaluate(d, q, qd, M, c, g, ws):
         wb[3] = s00
         wb[4] = s01
         wb[5] = s02
-        for a in range(nm):
-            ca = _midx[i, a]
-            e = 1 + _mdir[i, a]
-            c[ca] += R[0, e] * s[2 + a, 0] + R[1, e] * s[2 + a, 1] + R[2, e] * s[2 + a, 2]
-            g[ca] -= _G[i, 0, 2 + a] * (R[0, e] * gv[0] + R[1, e] * gv[1] + R[2, e] * gv[2])
         # gravity potential U = -g . (m r + S)
         Ug -= gv[0] * (mass * r[0] + S0) + gv[1] * (mass * r[1] + S1) + gv[2] * (mass * r[2] + S2)
         # ---- torsion: T = 1/2 ∫ρI_p (n1·ω + Σφ_b η̇_b)² dx (sections rotate about the axis)
