@@ -101,8 +101,8 @@ def _bias_axis(l0, l1, l2, w0, w1, w2, n0, n1, n2):
 
 
 @njit(cache=True, inline="always")
-def _mul_rot(R, e, s):
-    """R ← R · Rot(e, s): Rodrigues rotation about the unit axis e by the angle s, in
+def _mul_rot(R, x, y, z, s):
+    """R ← R · Rot(e, s): Rodrigues rotation about the unit axis e = (x, y, z) by the angle s, in
     registers (no scratch matrices, whose stores the compiler cannot keep apart from R).
 
     Small angles (|s| < 0.05, e.g. tip slopes) use the Taylor series of sin and cos to
@@ -116,7 +116,6 @@ def _mul_rot(R, e, s):
         c = math.cos(s)
         sn = math.sin(s)
     v = 1.0 - c
-    x, y, z = e[0], e[1], e[2]
     a00 = c + x * x * v
     a01 = x * y * v - z * sn
     a02 = x * z * v + y * sn
@@ -161,23 +160,20 @@ def _fixed(R, r, w, alb, ab, Rf, pf):
 
 
 @njit(cache=True, inline="always")
-def _rotate(R, r, Jw, Jv, w, alb, e, s, sdot, cols, weights, ncols):
-    """Frame ← frame · Rot(e, s) with s = Σ weights_k q[cols_k] (exact angular velocity map):
-    column cols_k gains the twist weights_k (n, r × n) of the rotation about the axis
-    n = R e through the frame origin r."""
-    n0 = R[0, 0] * e[0] + R[0, 1] * e[1] + R[0, 2] * e[2]
-    n1 = R[1, 0] * e[0] + R[1, 1] * e[1] + R[1, 2] * e[2]
-    n2 = R[2, 0] * e[0] + R[2, 1] * e[1] + R[2, 2] * e[2]
+def _twist(R, r, e0, e1, e2):
+    """World axis n = R e of the local unit axis e and its moment r × n about the origin:
+    the spatial twist (n, r × n) of a unit-rate rotation about e through the frame origin r."""
+    n0 = R[0, 0] * e0 + R[0, 1] * e1 + R[0, 2] * e2
+    n1 = R[1, 0] * e0 + R[1, 1] * e1 + R[1, 2] * e2
+    n2 = R[2, 0] * e0 + R[2, 1] * e1 + R[2, 2] * e2
     m0, m1, m2 = _cross(r[0], r[1], r[2], n0, n1, n2)
-    for k in range(ncols):
-        j = cols[k]
-        wk = weights[k]
-        Jw[j, 0] += n0 * wk
-        Jw[j, 1] += n1 * wk
-        Jw[j, 2] += n2 * wk
-        Jv[j, 0] += m0 * wk
-        Jv[j, 1] += m1 * wk
-        Jv[j, 2] += m2 * wk
+    return n0, n1, n2, m0, m1, m2
+
+
+@njit(cache=True, inline="always")
+def _rotate(R, w, alb, e0, e1, e2, n0, n1, n2, s, sdot):
+    """Frame ← frame · Rot(e, s) at the rate ṡ, n = R e (from :func:`_twist`; the callers
+    add the twist to the columns of s = Σ w_k q_k, an exact angular velocity map)."""
     c0, c1, c2 = _cross(w[0], w[1], w[2], n0, n1, n2)
     alb[0] += c0 * sdot
     alb[1] += c1 * sdot
@@ -185,7 +181,7 @@ def _rotate(R, r, Jw, Jv, w, alb, e, s, sdot, cols, weights, ncols):
     w[0] += n0 * sdot
     w[1] += n1 * sdot
     w[2] += n2 * sdot
-    _mul_rot(R, e, s)
+    _mul_rot(R, e0, e1, e2, s)
 
 
 @njit(cache=True, inline="always")
@@ -232,7 +228,7 @@ def _rotary(R, w, alb, Iloc, out):
 
 @njit(cache=True, inline="always")
 def _torsion(tidx, P, nt, R, Jw, w, alb, nc, qd, M, c):
-    """Distributed torsional inertia of one link (upper triangle of M, and c).
+    """Distributed torsional inertia of one link (lower triangle of M, and c).
 
     With a_j = n1·Jω_j (n1 = R e1) and the moments P of χ = (1, φ_1..φ_T):
     M += P00 a aᵀ + Σ_b P0b (a e_bᵀ + e_b aᵀ) + Σ_bc Pbc e_b e_cᵀ,
@@ -249,14 +245,14 @@ def _torsion(tidx, P, nt, R, Jw, w, alb, nc, qd, M, c):
         c[j] += P[0, 0] * aj * beta - Om * (Jw[j, 0] * x0 + Jw[j, 1] * x1 + Jw[j, 2] * x2)
         for ii in range(j + 1):
             ai = Jw[ii, 0] * n0 + Jw[ii, 1] * n1_ + Jw[ii, 2] * n2
-            M[ii, j] += P[0, 0] * ai * aj
+            M[j, ii] += P[0, 0] * ai * aj
         for b in range(nt):
             cb = tidx[b]
             v = P[0, 1 + b] * aj
             if j < cb:
-                M[j, cb] += v
-            elif j > cb:
                 M[cb, j] += v
+            elif j > cb:
+                M[j, cb] += v
             else:
                 M[cb, cb] += 2.0 * v
     for b in range(nt):
@@ -265,7 +261,7 @@ def _torsion(tidx, P, nt, R, Jw, w, alb, nc, qd, M, c):
         for e in range(nt):
             ce = tidx[e]
             if cb <= ce:
-                M[cb, ce] += P[1 + b, 1 + e]
+                M[ce, cb] += P[1 + b, 1 + e]
 
 
 class Workspace(NamedTuple):
@@ -278,9 +274,6 @@ class Workspace(NamedTuple):
     w: np.ndarray
     alb: np.ndarray
     ab: np.ndarray
-    cols: np.ndarray  # int (A+1,)
-    wts: np.ndarray  # (A+1,)
-    ev: np.ndarray  # (3,)
     out: np.ndarray  # (4,) tip position + gravity potential
     Ib: np.ndarray  # (N,10) body spatial inertia about the origin: m, S (3), Θ (6)
     Wb: np.ndarray  # (N,6) body bias wrench about the origin: moment, force
@@ -292,10 +285,9 @@ def make_workspace(data: KernelData) -> Workspace:
     """Allocate the buffers for ``data``."""
     n = data.K.shape[0]
     N = data.jidx.shape[0]
-    A = max(data.mdir.shape[1], data.tidx.shape[1])
     return Workspace(
         np.eye(3), np.zeros(3), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(3), np.zeros(3),
-        np.zeros(3), np.zeros(A + 1, dtype=np.int64), np.zeros(A + 1), np.zeros(3), np.zeros(4),
+        np.zeros(3), np.zeros(4),
         np.zeros((N, 10)), np.zeros((N, 6)), np.zeros((N, 9)), np.zeros((n, 6)),
     )
 
@@ -308,9 +300,19 @@ def evaluate(d, q, qd, M, c, g, ws):
     :func:`accel`). Also leaves the tip position in ``out[:3]`` and the gravitational
     potential energy U_g [J] in ``out[3]``.
     """
+    _evaluate_lower(d, q, qd, M, c, g, ws)
+    n = q.shape[0]
+    for j in range(n):
+        for i in range(j):
+            M[i, j] = M[j, i]
+
+
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
+def _evaluate_lower(d, q, qd, M, c, g, ws):
+    """:func:`evaluate` with only the lower triangle of M filled (all the Cholesky solve
+    reads); the upper triangle is left untouched."""
     n = q.shape[0]
     R, r, Jw, Jv, w, alb, ab = ws.R, ws.r, ws.Jw, ws.Jv, ws.w, ws.alb, ws.ab
-    cols, wts = ws.cols, ws.wts
     Ib, Wb, Tb, Fo = ws.Ib, ws.Wb, ws.Tb, ws.Fo
     gv = d.gvec
     _midx = d.midx
@@ -333,12 +335,11 @@ def evaluate(d, q, qd, M, c, g, ws):
     _axis = d.axis
     _G = d.G
     _jidx = d.jidx
-    ev = ws.ev
     out = ws.out
     for i in range(n):
         c[i] = 0.0
         g[i] = 0.0
-        for j in range(n):
+        for j in range(i + 1):
             M[i, j] = 0.0
         for j in range(3):
             Jw[i, j] = 0.0
@@ -357,9 +358,15 @@ def evaluate(d, q, qd, M, c, g, ws):
         if _flags[i, 0]:
             _fixed(R, r, w, alb, ab, _pre_R[i], _pre_p[i])
         ji = _jidx[i]
-        cols[0] = ji
-        wts[0] = 1.0
-        _rotate(R, r, Jw, Jv, w, alb, _axis[i], q[ji] + _offset[i], qd[ji], cols, wts, 1)
+        e0, e1, e2 = _axis[i, 0], _axis[i, 1], _axis[i, 2]
+        n0, n1, n2, m0, m1, m2 = _twist(R, r, e0, e1, e2)
+        Jw[ji, 0] = n0
+        Jw[ji, 1] = n1
+        Jw[ji, 2] = n2
+        Jv[ji, 0] = m0
+        Jv[ji, 1] = m1
+        Jv[ji, 2] = m2
+        _rotate(R, w, alb, e0, e1, e2, n0, n1, n2, q[ji] + _offset[i], qd[ji])
         if _flags[i, 1]:
             _fixed(R, r, w, alb, ab, _post_R[i], _post_p[i])
         # ---- distributed + point masses of body i (link, hub, counterweight, payload)
@@ -404,7 +411,7 @@ def evaluate(d, q, qd, M, c, g, ws):
                     gz += gab * q[cb]
                     dz += gab * qd[cb]
                 if _mdir[i, b] == dd and ca <= cb:  # the modes' own inertia (constant)
-                    M[ca, cb] += gab
+                    M[cb, ca] += gab
             sa0 = gk0 * a00 + gk1 * a10 + gy * a20 + gz * a30 + dy * fy0 + dz * fz0
             sa1 = gk0 * a01 + gk1 * a11 + gy * a21 + gz * a31 + dy * fy1 + dz * fz1
             sa2 = gk0 * a02 + gk1 * a12 + gy * a22 + gz * a32 + dy * fy2 + dz * fz2
@@ -590,43 +597,53 @@ def evaluate(d, q, qd, M, c, g, ws):
             ab[0] += e0 + h0 + 2.0 * k0
             ab[1] += e1 + h1 + 2.0 * k1
             ab[2] += e2 + h2 + 2.0 * k2
+        # slopes: in-plane about local z (angle w_y'), out-of-plane about local y (-w_z')
         for dd in range(2):
-            ncols = 0
+            e1 = 1.0 if dd == 1 else 0.0
+            e2 = 1.0 - e1
+            sign = 1.0 if dd == 0 else -1.0
+            n0, n1, n2, m0, m1, m2 = _twist(R, r, 0.0, e1, e2)
             sang = 0.0
             sdot = 0.0
-            sign = 1.0 if dd == 0 else -1.0
+            moved = False
             for a in range(nm):
                 if _mdir[i, a] == dd:
-                    cols[ncols] = _midx[i, a]
-                    wts[ncols] = sign * _dpsiL[i, a]
-                    sang += wts[ncols] * q[cols[ncols]]
-                    sdot += wts[ncols] * qd[cols[ncols]]
-                    ncols += 1
-            if ncols > 0:
-                ev[0] = 0.0
-                ev[1] = 0.0
-                ev[2] = 0.0
-                ev[2 - dd] = 1.0  # in-plane slope about local z, out-of-plane about local y
-                _rotate(R, r, Jw, Jv, w, alb, ev, sang, sdot, cols, wts, ncols)
+                    ca = _midx[i, a]
+                    wk = sign * _dpsiL[i, a]
+                    sang += wk * q[ca]
+                    sdot += wk * qd[ca]
+                    Jw[ca, 0] += n0 * wk
+                    Jw[ca, 1] += n1 * wk
+                    Jw[ca, 2] += n2 * wk
+                    Jv[ca, 0] += m0 * wk
+                    Jv[ca, 1] += m1 * wk
+                    Jv[ca, 2] += m2 * wk
+                    moved = True
+            if moved:
+                _rotate(R, w, alb, 0.0, e1, e2, n0, n1, n2, sang, sdot)
         if ntb > 0:  # tip twist about the local link axis
+            n0, n1, n2, m0, m1, m2 = _twist(R, r, 1.0, 0.0, 0.0)
             sang = 0.0
             sdot = 0.0
             for b in range(ntb):
-                cols[b] = d.tidx[i, b]
-                wts[b] = d.tL[i, b]
-                sang += wts[b] * q[cols[b]]
-                sdot += wts[b] * qd[cols[b]]
-            ev[0] = 1.0
-            ev[1] = 0.0
-            ev[2] = 0.0
-            _rotate(R, r, Jw, Jv, w, alb, ev, sang, sdot, cols, wts, ntb)
+                cb = d.tidx[i, b]
+                wk = d.tL[i, b]
+                sang += wk * q[cb]
+                sdot += wk * qd[cb]
+                Jw[cb, 0] = n0 * wk
+                Jw[cb, 1] = n1 * wk
+                Jw[cb, 2] = n2 * wk
+                Jv[cb, 0] = m0 * wk
+                Jv[cb, 1] = m1 * wk
+                Jv[cb, 2] = m2 * wk
+            _rotate(R, w, alb, 1.0, 0.0, 0.0, n0, n1, n2, sang, sdot)
         if _flags[i, 4]:
             _rotary(R, w, alb, _tipI[i], Tb[i])
         if _flags[i, 2]:
             _fixed(R, r, w, alb, ab, _tip_R[i], _tip_p[i])
     # ---- composite-rigid-body projection, from the last body back to the first: column k
     # (spatial twist S_k = (Jw_k, Jv_k)) moves every body from its first one on, so
-    # M[j, k] = S_j . (I_c S_k) for j <= k and c_k = S_k . W_c, g_k = -S_k . W_g with the
+    # M[k, j] = S_j . (I_c S_k) for j <= k and c_k = S_k . W_c, g_k = -S_k . W_g with the
     # composite inertia I_c, bias wrench W_c and gravity wrench W_g of those bodies
     cm = 0.0
     cs0 = cs1 = cs2 = 0.0
@@ -681,7 +698,7 @@ def evaluate(d, q, qd, M, c, g, ws):
             g[k] -= (o0 * gm0 + o1 * gm1 + o2 * gm2
                      + cm * (v0 * gv[0] + v1 * gv[1] + v2 * gv[2]))
             for j in range(ji + 1, k + 1):  # later columns of body i: its modes
-                M[j, k] += (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
+                M[k, j] += (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
                             + Jv[j, 0] * ff0 + Jv[j, 1] * ff1 + Jv[j, 2] * ff2)
             if k > ji:  # a mode also deforms body i against the columns that move it
                 fo = Fo[k]
@@ -692,11 +709,8 @@ def evaluate(d, q, qd, M, c, g, ws):
                 ff1 += fo[4]
                 ff2 += fo[5]
             for j in range(ji + 1):
-                M[j, k] += (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
+                M[k, j] += (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
                             + Jv[j, 0] * ff0 + Jv[j, 1] * ff1 + Jv[j, 2] * ff2)
-    for j in range(n):
-        for ii in range(j):
-            M[j, ii] = M[ii, j]
     out[0] = r[0]
     out[1] = r[1]
     out[2] = r[2]
@@ -705,8 +719,9 @@ def evaluate(d, q, qd, M, c, g, ws):
 
 @njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False, inline="always")
 def _cholesky_solve(M, b, n):
-    """Solve M x = b in place (b ← x) by Cholesky; M is overwritten (its diagonal keeps
-    1/L_jj). Returns False if M is not positive definite."""
+    """Solve M x = b in place (b ← x) by Cholesky; only the lower triangle of M is read, and
+    overwritten by L (its diagonal keeps 1/L_jj). Returns False if M is not positive
+    definite."""
     for j in range(n):
         s = M[j, j]
         for k in range(j):
@@ -795,7 +810,7 @@ def accel(d, q, qd, u, s, qdd, M, c, g, tau, ws):
 
     ``u`` and ``s`` as in :func:`joint_torque`."""
     n = q.shape[0]
-    evaluate(d, q, qd, M, c, g, ws)
+    _evaluate_lower(d, q, qd, M, c, g, ws)
     joint_torque(d, q, qd, u, s, tau)
     visc = d.visc
     Kk = d.K
