@@ -385,12 +385,23 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
             flags[i, k] = int(not (np.array_equal(Rf, eye) and not np.any(pf)))
         flags[i, 3] = int(np.any(hubI[i]))
         flags[i, 4] = int(np.any(tipI[i]))
+    # constant part of M: the inertia between a link's modes of one plane (the planes are
+    # orthogonal) and between its torsion modes
+    M0 = np.zeros((nq, nq))
+    for i in range(N):
+        for a in range(nm[i]):
+            for b in range(nm[i]):
+                if mdir[i, a] == mdir[i, b]:
+                    M0[midx[i, a], midx[i, b]] = G[i, 2 + a, 2 + b]
+        for a in range(nt[i]):
+            for b in range(nt[i]):
+                M0[tidx[i, a], tidx[i, b]] = Pt[i, 1 + a, 1 + b]
     data = KernelData(
         pre_R, pre_p, axis, offset, post_R, post_p, tip_R, tip_p, length, nm, mdir, midx, jidx,
         ncol, psiL, dpsiL, G, hubI, tipI, Kk, Dk, Jm, visc,
         np.asarray(desc.gravity_vector, dtype=float),
         np.array([1 if act == "servo" else 0], dtype=np.int64), Kv, tau_max, flags,
-        nt, tidx, Pt, tL, Ki,
+        nt, tidx, Pt, tL, Ki, M0,
     )
     K_pub = Kk[np.ix_(perm, perm)][N:, N:].copy()
     D_pub = Dk[np.ix_(perm, perm)][N:, N:].copy()

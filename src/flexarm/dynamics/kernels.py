@@ -84,6 +84,7 @@ class KernelData(NamedTuple):
     P: np.ndarray  # (N,T+1,T+1) torsional inertia moments ∫ρI_p χ_k χ_l, χ = (1, φ_1..φ_T)
     tL: np.ndarray  # (N,T) torsion mode values at the tip φ_b(ℓ)
     Ki: np.ndarray  # (N,) servo velocity-loop integral gains [N m/rad] (0: P loop)
+    M0: np.ndarray  # (n,n) constant part of M: G, P between a link's modes of one plane
 
 
 @njit(cache=True, inline="always")
@@ -227,41 +228,43 @@ def _rotary(R, w, alb, Iloc, out):
 
 
 @njit(cache=True, inline="always")
-def _torsion(tidx, P, nt, R, Jw, w, alb, nc, qd, M, c):
-    """Distributed torsional inertia of one link (lower triangle of M, and c).
+def _torsion(tidx, P, nt, R, w, alb, qd, ib, wb, Fo, c):
+    """Distributed torsional inertia of one link, added to its body (``ib``, ``wb`` as in
+    :class:`Workspace`).
 
-    With a_j = n1·Jω_j (n1 = R e1) and the moments P of χ = (1, φ_1..φ_T):
-    M += P00 a aᵀ + Σ_b P0b (a e_bᵀ + e_b aᵀ) + Σ_bc Pbc e_b e_cᵀ,
-    c += (P00 a + Σ_b P0b e_b)(n1·α) - Ω Jωᵀ (n1 × ω),  Ω = P00 n1·ω + Σ_b P0b η̇_b
-    (Euler's equations of the thin sections, whose inertia is only about the axis)."""
+    The sections rotate only about the axis n1 = R e1, at the rate n1·ω + Σ_b φ_b η̇_b; with
+    the moments P of χ = (1, φ_1..φ_T), the body's inertia tensor gains P00 n1 n1ᵀ and its
+    bias moment P00 (n1·α) n1 - Ω n1 × ω, Ω = P00 n1·ω + Σ_b P0b η̇_b (Euler's equations
+    of the thin sections); torsion mode b has the own-deformation wrench (P0b n1, 0) and
+    the bias P0b n1·α (the terms P_bc between the modes are constant: ``KernelData.M0``)."""
     n0, n1_, n2 = R[0, 0], R[1, 0], R[2, 0]
     beta = n0 * alb[0] + n1_ * alb[1] + n2 * alb[2]
-    Om = P[0, 0] * (n0 * w[0] + n1_ * w[1] + n2 * w[2])
+    p00 = P[0, 0]
+    Om = p00 * (n0 * w[0] + n1_ * w[1] + n2 * w[2])
     for b in range(nt):
         Om += P[0, 1 + b] * qd[tidx[b]]
     x0, x1, x2 = _cross(n0, n1_, n2, w[0], w[1], w[2])
-    for j in range(nc):
-        aj = Jw[j, 0] * n0 + Jw[j, 1] * n1_ + Jw[j, 2] * n2
-        c[j] += P[0, 0] * aj * beta - Om * (Jw[j, 0] * x0 + Jw[j, 1] * x1 + Jw[j, 2] * x2)
-        for ii in range(j + 1):
-            ai = Jw[ii, 0] * n0 + Jw[ii, 1] * n1_ + Jw[ii, 2] * n2
-            M[j, ii] += P[0, 0] * ai * aj
-        for b in range(nt):
-            cb = tidx[b]
-            v = P[0, 1 + b] * aj
-            if j < cb:
-                M[cb, j] += v
-            elif j > cb:
-                M[j, cb] += v
-            else:
-                M[cb, cb] += 2.0 * v
+    ib[4] += p00 * n0 * n0
+    ib[5] += p00 * n1_ * n1_
+    ib[6] += p00 * n2 * n2
+    ib[7] += p00 * n0 * n1_
+    ib[8] += p00 * n0 * n2
+    ib[9] += p00 * n1_ * n2
+    pb = p00 * beta
+    wb[0] += pb * n0 - Om * x0
+    wb[1] += pb * n1_ - Om * x1
+    wb[2] += pb * n2 - Om * x2
     for b in range(nt):
         cb = tidx[b]
-        c[cb] += P[0, 1 + b] * beta
-        for e in range(nt):
-            ce = tidx[e]
-            if cb <= ce:
-                M[ce, cb] += P[1 + b, 1 + e]
+        p0b = P[0, 1 + b]
+        c[cb] += p0b * beta
+        fo = Fo[cb]
+        fo[0] = p0b * n0
+        fo[1] = p0b * n1_
+        fo[2] = p0b * n2
+        fo[3] = 0.0
+        fo[4] = 0.0
+        fo[5] = 0.0
 
 
 class Workspace(NamedTuple):
@@ -278,7 +281,7 @@ class Workspace(NamedTuple):
     Ib: np.ndarray  # (N,10) body spatial inertia about the origin: m, S (3), Θ (6)
     Wb: np.ndarray  # (N,6) body bias wrench about the origin: moment, force
     Tb: np.ndarray  # (N,9) payload rotary inertia Θ (6) and its bias moment (3)
-    Fo: np.ndarray  # (n,6) own-deformation wrench of each bending mode: moment, force
+    Fo: np.ndarray  # (n,6) own-deformation wrench of each mode: moment, force
 
 
 def make_workspace(data: KernelData) -> Workspace:
@@ -335,12 +338,11 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
     _axis = d.axis
     _G = d.G
     _jidx = d.jidx
+    M0 = d.M0
     out = ws.out
     for i in range(n):
         c[i] = 0.0
         g[i] = 0.0
-        for j in range(i + 1):
-            M[i, j] = 0.0
         for j in range(3):
             Jw[i, j] = 0.0
             Jv[i, j] = 0.0
@@ -354,7 +356,6 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
     Ug = 0.0
     N = _length.shape[0]
     for i in range(N):
-        nc = _ncol[i]
         if _flags[i, 0]:
             _fixed(R, r, w, alb, ab, _pre_R[i], _pre_p[i])
         ji = _jidx[i]
@@ -410,8 +411,6 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
                 else:
                     gz += gab * q[cb]
                     dz += gab * qd[cb]
-                if _mdir[i, b] == dd and ca <= cb:  # the modes' own inertia (constant)
-                    M[cb, ca] += gab
             sa0 = gk0 * a00 + gk1 * a10 + gy * a20 + gz * a30 + dy * fy0 + dz * fz0
             sa1 = gk0 * a01 + gk1 * a11 + gy * a21 + gz * a31 + dy * fy1 + dz * fz1
             sa2 = gk0 * a02 + gk1 * a12 + gy * a22 + gz * a32 + dy * fy2 + dz * fz2
@@ -557,7 +556,7 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
         # ---- torsion: T = 1/2 ∫ρI_p (n1·ω + Σφ_b η̇_b)² dx (sections rotate about the axis)
         ntb = d.nt[i]
         if ntb > 0:
-            _torsion(d.tidx[i], d.P[i], ntb, R, Jw, w, alb, nc, qd, M, c)
+            _torsion(d.tidx[i], d.P[i], ntb, R, w, alb, qd, Ib[i], Wb[i], Fo, c)
         # ---- tip of the link: position, then slope rotations
         L = _length[i]
         u0 = L
@@ -698,7 +697,7 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
             g[k] -= (o0 * gm0 + o1 * gm1 + o2 * gm2
                      + cm * (v0 * gv[0] + v1 * gv[1] + v2 * gv[2]))
             for j in range(ji + 1, k + 1):  # later columns of body i: its modes
-                M[k, j] += (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
+                M[k, j] = M0[k, j] + (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
                             + Jv[j, 0] * ff0 + Jv[j, 1] * ff1 + Jv[j, 2] * ff2)
             if k > ji:  # a mode also deforms body i against the columns that move it
                 fo = Fo[k]
@@ -709,7 +708,7 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
                 ff1 += fo[4]
                 ff2 += fo[5]
             for j in range(ji + 1):
-                M[k, j] += (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
+                M[k, j] = M0[k, j] + (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
                             + Jv[j, 0] * ff0 + Jv[j, 1] * ff1 + Jv[j, 2] * ff2)
     out[0] = r[0]
     out[1] = r[1]
