@@ -27,7 +27,9 @@ translation along the chain changes nothing), and the products are accumulated
 composite-rigid-body style from the last body back to the first,
 ``M_jk = S_jᵀ I_c(k) S_k`` (j ≤ k), ``c_k = S_kᵀ W_c(k)``, with I_c(k), W_c(k) the sums
 of the spatial inertias about the origin and bias wrenches of all bodies column k moves
-(plus the own-deformation wrench of mode k against the columns of its link's base).
+(plus the own-deformation wrench of mode k against the columns of its link's base; the
+inertia between a link's own modes is constant, ``KernelData.M0``). The torsional inertia
+of the sections joins its body's inertia tensor the same way.
 
 The next link's base frame is the tip frame rotated by ``Rz(w_y'(ℓ)) Ry(-w_z'(ℓ))``; each
 rotation is about a fixed local axis by an angle linear in q, so its angular-velocity map
@@ -189,7 +191,7 @@ def _rotate(R, w, alb, e0, e1, e2, n0, n1, n2, s, sdot):
 def _rotary(R, w, alb, Iloc, out):
     """A rigid rotary inertia Iloc (in frame R) as world-frame inertia I = R Iloc Rᵀ and
     moment I α + ω × I ω; out = (I_00, I_11, I_22, I_01, I_02, I_12, moment)."""
-    # I = R Iloc R^T, in registers (stores to M would otherwise force reloads of scratch)
+    # I = R Iloc R^T, in registers
     l00, l01, l02 = Iloc[0, 0], Iloc[0, 1], Iloc[0, 2]
     l10, l11, l12 = Iloc[1, 0], Iloc[1, 1], Iloc[1, 2]
     l20, l21, l22 = Iloc[2, 0], Iloc[2, 1], Iloc[2, 2]
