@@ -723,24 +723,22 @@ def _cholesky_solve(M, b, n):
     """Solve M x = b in place (b ← x) by Cholesky; only the lower triangle of M is read, and
     overwritten by L (its diagonal keeps 1/L_jj). Returns False if M is not positive
     definite."""
-    for j in range(n):
+    for j in range(n):  # column j of L, and row j of the forward substitution L y = b
         s = M[j, j]
+        t = b[j]
         for k in range(j):
             s -= M[j, k] * M[j, k]
+            t -= M[j, k] * b[k]
         if not s > 0.0:
             return False
         inv = 1.0 / math.sqrt(s)
         M[j, j] = inv
+        b[j] = t * inv
         for i in range(j + 1, n):
             t = M[i, j]
             for k in range(j):
                 t -= M[i, k] * M[j, k]
             M[i, j] = t * inv
-    for i in range(n):
-        t = b[i]
-        for k in range(i):
-            t -= M[i, k] * b[k]
-        b[i] = t * M[i, i]
     for i in range(n - 1, -1, -1):
         t = b[i]
         for k in range(i + 1, n):
