@@ -17,8 +17,19 @@ masses) and the Jacobians ``J_k`` / bias accelerations ``a_k = J̇_k q̇`` of ``
 (d'Alembert, exact for any q), plus ``Jωᵀ I Jω`` and ``Jωᵀ (I α + ω × I ω)`` for the rigid
 rotary inertias of hubs and payloads. Since ``J_{1+a} = η_a A_d + n_d e_idxᵀ`` with
 ``A_d = -[n_d]× Jω`` shared by all modes of a plane, the sums are contracted to four 3×n
-Jacobians ``J̃ = (J_r, A_1, A_y, A_z)`` before the products, which keeps one evaluation of
-the 3-joint, 8-mode arm at about a microsecond.
+Jacobians ``J̃ = (J_r, A_1, A_y, A_z)`` before the products: each body reduces to its
+6 x 6 spatial inertia (mass, first moment, inertia tensor of the deformed body), its bias
+wrench, and per mode the wrench of its own deformation against the rigid motion of its base.
+
+The Jacobian columns are spatial twists ``S_j = (ω_j, v_j)``, v_j being the velocity of
+the point at the world origin: then a column is the same for every body it moves (a
+translation along the chain changes nothing), and the products are accumulated
+composite-rigid-body style from the last body back to the first,
+``M_jk = S_jᵀ I_c(k) S_k`` (j ≤ k), ``c_k = S_kᵀ W_c(k)``, with I_c(k), W_c(k) the sums
+of the spatial inertias about the origin and bias wrenches of all bodies column k moves
+(plus the own-deformation wrench of mode k against the columns of its link's base; the
+inertia between a link's own modes is constant, ``KernelData.M0``). The torsional inertia
+of the sections joins its body's inertia tensor the same way.
 
 The next link's base frame is the tip frame rotated by ``Rz(w_y'(ℓ)) Ry(-w_z'(ℓ))``; each
 rotation is about a fixed local axis by an angle linear in q, so its angular-velocity map
@@ -75,6 +86,7 @@ class KernelData(NamedTuple):
     P: np.ndarray  # (N,T+1,T+1) torsional inertia moments ∫ρI_p χ_k χ_l, χ = (1, φ_1..φ_T)
     tL: np.ndarray  # (N,T) torsion mode values at the tip φ_b(ℓ)
     Ki: np.ndarray  # (N,) servo velocity-loop integral gains [N m/rad] (0: P loop)
+    M0: np.ndarray  # (n,n) constant part of M: G, P between a link's modes of one plane
 
 
 @njit(cache=True, inline="always")
@@ -92,8 +104,8 @@ def _bias_axis(l0, l1, l2, w0, w1, w2, n0, n1, n2):
 
 
 @njit(cache=True, inline="always")
-def _mul_rot(R, e, s):
-    """R ← R · Rot(e, s): Rodrigues rotation about the unit axis e by the angle s, in
+def _mul_rot(R, x, y, z, s):
+    """R ← R · Rot(e, s): Rodrigues rotation about the unit axis e = (x, y, z) by the angle s, in
     registers (no scratch matrices, whose stores the compiler cannot keep apart from R).
 
     Small angles (|s| < 0.05, e.g. tip slopes) use the Taylor series of sin and cos to
@@ -107,7 +119,6 @@ def _mul_rot(R, e, s):
         c = math.cos(s)
         sn = math.sin(s)
     v = 1.0 - c
-    x, y, z = e[0], e[1], e[2]
     a00 = c + x * x * v
     a01 = x * y * v - z * sn
     a02 = x * z * v + y * sn
@@ -125,8 +136,9 @@ def _mul_rot(R, e, s):
 
 
 @njit(cache=True, inline="always")
-def _fixed(R, r, Jw, Jr, w, alb, ab, n, Rf, pf, tmp):
-    """Frame ← frame · (Rf, pf): translation then rotation, Jacobians and bias accelerations."""
+def _fixed(R, r, w, alb, ab, Rf, pf):
+    """Frame ← frame · (Rf, pf): translation then rotation, and the bias acceleration of
+    the new origin (the spatial Jacobian columns do not change)."""
     d0 = R[0, 0] * pf[0] + R[0, 1] * pf[1] + R[0, 2] * pf[2]
     d1 = R[1, 0] * pf[0] + R[1, 1] * pf[1] + R[1, 2] * pf[2]
     d2 = R[2, 0] * pf[0] + R[2, 1] * pf[1] + R[2, 2] * pf[2]
@@ -134,11 +146,6 @@ def _fixed(R, r, Jw, Jr, w, alb, ab, n, Rf, pf, tmp):
         r[0] += d0
         r[1] += d1
         r[2] += d2
-        for j in range(n):
-            c0, c1, c2 = _cross(Jw[j, 0], Jw[j, 1], Jw[j, 2], d0, d1, d2)
-            Jr[j, 0] += c0
-            Jr[j, 1] += c1
-            Jr[j, 2] += c2
         e0, e1, e2 = _cross(alb[0], alb[1], alb[2], d0, d1, d2)
         f0, f1, f2 = _cross(w[0], w[1], w[2], d0, d1, d2)
         g0, g1, g2 = _cross(w[0], w[1], w[2], f0, f1, f2)
@@ -156,17 +163,20 @@ def _fixed(R, r, Jw, Jr, w, alb, ab, n, Rf, pf, tmp):
 
 
 @njit(cache=True, inline="always")
-def _rotate(R, Jw, w, alb, e, s, sdot, cols, weights, ncols, tmp, tmp2):
-    """Frame ← frame · Rot(e, s) with s = Σ weights_k q[cols_k] (exact angular velocity map)."""
-    n0 = R[0, 0] * e[0] + R[0, 1] * e[1] + R[0, 2] * e[2]
-    n1 = R[1, 0] * e[0] + R[1, 1] * e[1] + R[1, 2] * e[2]
-    n2 = R[2, 0] * e[0] + R[2, 1] * e[1] + R[2, 2] * e[2]
-    for k in range(ncols):
-        j = cols[k]
-        wk = weights[k]
-        Jw[j, 0] += n0 * wk
-        Jw[j, 1] += n1 * wk
-        Jw[j, 2] += n2 * wk
+def _twist(R, r, e0, e1, e2):
+    """World axis n = R e of the local unit axis e and its moment r × n about the origin:
+    the spatial twist (n, r × n) of a unit-rate rotation about e through the frame origin r."""
+    n0 = R[0, 0] * e0 + R[0, 1] * e1 + R[0, 2] * e2
+    n1 = R[1, 0] * e0 + R[1, 1] * e1 + R[1, 2] * e2
+    n2 = R[2, 0] * e0 + R[2, 1] * e1 + R[2, 2] * e2
+    m0, m1, m2 = _cross(r[0], r[1], r[2], n0, n1, n2)
+    return n0, n1, n2, m0, m1, m2
+
+
+@njit(cache=True, inline="always")
+def _rotate(R, w, alb, e0, e1, e2, n0, n1, n2, s, sdot):
+    """Frame ← frame · Rot(e, s) at the rate ṡ, n = R e (from :func:`_twist`; the callers
+    add the twist to the columns of s = Σ w_k q_k, an exact angular velocity map)."""
     c0, c1, c2 = _cross(w[0], w[1], w[2], n0, n1, n2)
     alb[0] += c0 * sdot
     alb[1] += c1 * sdot
@@ -174,13 +184,14 @@ def _rotate(R, Jw, w, alb, e, s, sdot, cols, weights, ncols, tmp, tmp2):
     w[0] += n0 * sdot
     w[1] += n1 * sdot
     w[2] += n2 * sdot
-    _mul_rot(R, e, s)
+    _mul_rot(R, e0, e1, e2, s)
 
 
 @njit(cache=True, inline="always")
-def _rotary(R, Jw, w, alb, Iloc, n, M, c, tmp, tmp2):
-    """Add a rigid rotary inertia Iloc (in frame R) to M and c (upper triangle of M)."""
-    # I = R Iloc R^T, in registers (stores to M would otherwise force reloads of scratch)
+def _rotary(R, w, alb, Iloc, out):
+    """A rigid rotary inertia Iloc (in frame R) as world-frame inertia I = R Iloc Rᵀ and
+    moment I α + ω × I ω; out = (I_00, I_11, I_22, I_01, I_02, I_12, moment)."""
+    # I = R Iloc R^T, in registers
     l00, l01, l02 = Iloc[0, 0], Iloc[0, 1], Iloc[0, 2]
     l10, l11, l12 = Iloc[1, 0], Iloc[1, 1], Iloc[1, 2]
     l20, l21, l22 = Iloc[2, 0], Iloc[2, 1], Iloc[2, 2]
@@ -199,66 +210,63 @@ def _rotary(R, Jw, w, alb, Iloc, n, M, c, tmp, tmp2):
     i00 = p00 * R00 + p01 * R01 + p02 * R02
     i01 = p00 * R10 + p01 * R11 + p02 * R12
     i02 = p00 * R20 + p01 * R21 + p02 * R22
-    i10 = p10 * R00 + p11 * R01 + p12 * R02
     i11 = p10 * R10 + p11 * R11 + p12 * R12
     i12 = p10 * R20 + p11 * R21 + p12 * R22
-    i20 = p20 * R00 + p21 * R01 + p22 * R02
-    i21 = p20 * R10 + p21 * R11 + p22 * R12
     i22 = p20 * R20 + p21 * R21 + p22 * R22
     w0, w1, w2 = w[0], w[1], w[2]
     Iw0 = i00 * w0 + i01 * w1 + i02 * w2
-    Iw1 = i10 * w0 + i11 * w1 + i12 * w2
-    Iw2 = i20 * w0 + i21 * w1 + i22 * w2
+    Iw1 = i01 * w0 + i11 * w1 + i12 * w2
+    Iw2 = i02 * w0 + i12 * w1 + i22 * w2
     g0, g1, g2 = _cross(w0, w1, w2, Iw0, Iw1, Iw2)
-    f0 = i00 * alb[0] + i01 * alb[1] + i02 * alb[2] + g0
-    f1 = i10 * alb[0] + i11 * alb[1] + i12 * alb[2] + g1
-    f2 = i20 * alb[0] + i21 * alb[1] + i22 * alb[2] + g2
-    for j in range(n):
-        o0, o1, o2 = Jw[j, 0], Jw[j, 1], Jw[j, 2]
-        c[j] += o0 * f0 + o1 * f1 + o2 * f2
-        a0 = i00 * o0 + i01 * o1 + i02 * o2
-        a1 = i10 * o0 + i11 * o1 + i12 * o2
-        a2 = i20 * o0 + i21 * o1 + i22 * o2
-        for ii in range(j + 1):
-            M[ii, j] += Jw[ii, 0] * a0 + Jw[ii, 1] * a1 + Jw[ii, 2] * a2
+    out[0] = i00
+    out[1] = i11
+    out[2] = i22
+    out[3] = i01
+    out[4] = i02
+    out[5] = i12
+    out[6] = i00 * alb[0] + i01 * alb[1] + i02 * alb[2] + g0
+    out[7] = i01 * alb[0] + i11 * alb[1] + i12 * alb[2] + g1
+    out[8] = i02 * alb[0] + i12 * alb[1] + i22 * alb[2] + g2
 
 
 @njit(cache=True, inline="always")
-def _torsion(tidx, P, nt, R, Jw, w, alb, nc, qd, M, c):
-    """Distributed torsional inertia of one link (upper triangle of M, and c).
+def _torsion(tidx, P, nt, R, w, alb, qd, ib, wb, Fo, c):
+    """Distributed torsional inertia of one link, added to its body (``ib``, ``wb`` as in
+    :class:`Workspace`).
 
-    With a_j = n1·Jω_j (n1 = R e1) and the moments P of χ = (1, φ_1..φ_T):
-    M += P00 a aᵀ + Σ_b P0b (a e_bᵀ + e_b aᵀ) + Σ_bc Pbc e_b e_cᵀ,
-    c += (P00 a + Σ_b P0b e_b)(n1·α) - Ω Jωᵀ (n1 × ω),  Ω = P00 n1·ω + Σ_b P0b η̇_b
-    (Euler's equations of the thin sections, whose inertia is only about the axis)."""
+    The sections rotate only about the axis n1 = R e1, at the rate n1·ω + Σ_b φ_b η̇_b; with
+    the moments P of χ = (1, φ_1..φ_T), the body's inertia tensor gains P00 n1 n1ᵀ and its
+    bias moment P00 (n1·α) n1 - Ω n1 × ω, Ω = P00 n1·ω + Σ_b P0b η̇_b (Euler's equations
+    of the thin sections); torsion mode b has the own-deformation wrench (P0b n1, 0) and
+    the bias P0b n1·α (the terms P_bc between the modes are constant: ``KernelData.M0``)."""
     n0, n1_, n2 = R[0, 0], R[1, 0], R[2, 0]
     beta = n0 * alb[0] + n1_ * alb[1] + n2 * alb[2]
-    Om = P[0, 0] * (n0 * w[0] + n1_ * w[1] + n2 * w[2])
+    p00 = P[0, 0]
+    Om = p00 * (n0 * w[0] + n1_ * w[1] + n2 * w[2])
     for b in range(nt):
         Om += P[0, 1 + b] * qd[tidx[b]]
     x0, x1, x2 = _cross(n0, n1_, n2, w[0], w[1], w[2])
-    for j in range(nc):
-        aj = Jw[j, 0] * n0 + Jw[j, 1] * n1_ + Jw[j, 2] * n2
-        c[j] += P[0, 0] * aj * beta - Om * (Jw[j, 0] * x0 + Jw[j, 1] * x1 + Jw[j, 2] * x2)
-        for ii in range(j + 1):
-            ai = Jw[ii, 0] * n0 + Jw[ii, 1] * n1_ + Jw[ii, 2] * n2
-            M[ii, j] += P[0, 0] * ai * aj
-        for b in range(nt):
-            cb = tidx[b]
-            v = P[0, 1 + b] * aj
-            if j < cb:
-                M[j, cb] += v
-            elif j > cb:
-                M[cb, j] += v
-            else:
-                M[cb, cb] += 2.0 * v
+    ib[4] += p00 * n0 * n0
+    ib[5] += p00 * n1_ * n1_
+    ib[6] += p00 * n2 * n2
+    ib[7] += p00 * n0 * n1_
+    ib[8] += p00 * n0 * n2
+    ib[9] += p00 * n1_ * n2
+    pb = p00 * beta
+    wb[0] += pb * n0 - Om * x0
+    wb[1] += pb * n1_ - Om * x1
+    wb[2] += pb * n2 - Om * x2
     for b in range(nt):
         cb = tidx[b]
-        c[cb] += P[0, 1 + b] * beta
-        for e in range(nt):
-            ce = tidx[e]
-            if cb <= ce:
-                M[cb, ce] += P[1 + b, 1 + e]
+        p0b = P[0, 1 + b]
+        c[cb] += p0b * beta
+        fo = Fo[cb]
+        fo[0] = p0b * n0
+        fo[1] = p0b * n1_
+        fo[2] = p0b * n2
+        fo[3] = 0.0
+        fo[4] = 0.0
+        fo[5] = 0.0
 
 
 class Workspace(NamedTuple):
@@ -266,36 +274,26 @@ class Workspace(NamedTuple):
 
     R: np.ndarray
     r: np.ndarray
-    Jw: np.ndarray
-    Jr: np.ndarray
+    Jw: np.ndarray  # (n,3) angular part of the spatial Jacobian columns
+    Jv: np.ndarray  # (n,3) linear part: velocity of the point at the world origin
     w: np.ndarray
     alb: np.ndarray
     ab: np.ndarray
-    Y: np.ndarray  # (n,6) spatial inertia times the body Jacobian
-    Th: np.ndarray  # (3,3) body inertia tensor (world)
-    at: np.ndarray  # (4,3)
-    Gh: np.ndarray  # (K,4)
-    Gt: np.ndarray  # (4,4)
-    s: np.ndarray  # (K,3)
-    tmp: np.ndarray
-    tmp2: np.ndarray
-    cols: np.ndarray  # int (A+1,)
-    wts: np.ndarray  # (A+1,)
-    ev: np.ndarray  # (3,)
     out: np.ndarray  # (4,) tip position + gravity potential
+    Ib: np.ndarray  # (N,10) body spatial inertia about the origin: m, S (3), Θ (6)
+    Wb: np.ndarray  # (N,6) body bias wrench about the origin: moment, force
+    Tb: np.ndarray  # (N,9) payload rotary inertia Θ (6) and its bias moment (3)
+    Fo: np.ndarray  # (n,6) own-deformation wrench of each mode: moment, force
 
 
 def make_workspace(data: KernelData) -> Workspace:
     """Allocate the buffers for ``data``."""
     n = data.K.shape[0]
-    A = max(data.mdir.shape[1], data.tidx.shape[1])
-    Kb = data.mdir.shape[1] + 2
+    N = data.jidx.shape[0]
     return Workspace(
         np.eye(3), np.zeros(3), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(3), np.zeros(3),
-        np.zeros(3), np.zeros((n, 6)), np.zeros((3, 3)), np.zeros((4, 3)),
-        np.zeros((Kb, 4)), np.zeros((4, 4)), np.zeros((Kb, 3)),
-        np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(A + 1, dtype=np.int64), np.zeros(A + 1),
         np.zeros(3), np.zeros(4),
+        np.zeros((N, 10)), np.zeros((N, 6)), np.zeros((N, 9)), np.zeros((n, 6)),
     )
 
 
@@ -307,10 +305,20 @@ def evaluate(d, q, qd, M, c, g, ws):
     :func:`accel`). Also leaves the tip position in ``out[:3]`` and the gravitational
     potential energy U_g [J] in ``out[3]``.
     """
+    _evaluate_lower(d, q, qd, M, c, g, ws)
     n = q.shape[0]
-    R, r, Jw, Jr, w, alb, ab = ws.R, ws.r, ws.Jw, ws.Jr, ws.w, ws.alb, ws.ab
-    Y, Gh, Gt, s = ws.Y, ws.Gh, ws.Gt, ws.s
-    tmp, tmp2, cols, wts = ws.tmp, ws.tmp2, ws.cols, ws.wts
+    for j in range(n):
+        for i in range(j):
+            M[i, j] = M[j, i]
+
+
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
+def _evaluate_lower(d, q, qd, M, c, g, ws):
+    """:func:`evaluate` with only the lower triangle of M filled (all the Cholesky solve
+    reads); the upper triangle is left untouched."""
+    n = q.shape[0]
+    R, r, Jw, Jv, w, alb, ab = ws.R, ws.r, ws.Jw, ws.Jv, ws.w, ws.alb, ws.ab
+    Ib, Wb, Tb, Fo = ws.Ib, ws.Wb, ws.Tb, ws.Fo
     gv = d.gvec
     _midx = d.midx
     _mdir = d.mdir
@@ -332,16 +340,14 @@ def evaluate(d, q, qd, M, c, g, ws):
     _axis = d.axis
     _G = d.G
     _jidx = d.jidx
-    ev = ws.ev
+    M0 = d.M0
     out = ws.out
     for i in range(n):
         c[i] = 0.0
         g[i] = 0.0
-        for j in range(n):
-            M[i, j] = 0.0
         for j in range(3):
             Jw[i, j] = 0.0
-            Jr[i, j] = 0.0
+            Jv[i, j] = 0.0
     for i in range(3):
         r[i] = 0.0
         w[i] = 0.0
@@ -352,18 +358,22 @@ def evaluate(d, q, qd, M, c, g, ws):
     Ug = 0.0
     N = _length.shape[0]
     for i in range(N):
-        nc = _ncol[i]
         if _flags[i, 0]:
-            _fixed(R, r, Jw, Jr, w, alb, ab, nc, _pre_R[i], _pre_p[i], tmp)
+            _fixed(R, r, w, alb, ab, _pre_R[i], _pre_p[i])
         ji = _jidx[i]
-        cols[0] = ji
-        wts[0] = 1.0
-        _rotate(R, Jw, w, alb, _axis[i], q[ji] + _offset[i], qd[ji], cols, wts, 1, tmp, tmp2)
+        e0, e1, e2 = _axis[i, 0], _axis[i, 1], _axis[i, 2]
+        n0, n1, n2, m0, m1, m2 = _twist(R, r, e0, e1, e2)
+        Jw[ji, 0] = n0
+        Jw[ji, 1] = n1
+        Jw[ji, 2] = n2
+        Jv[ji, 0] = m0
+        Jv[ji, 1] = m1
+        Jv[ji, 2] = m2
+        _rotate(R, w, alb, e0, e1, e2, n0, n1, n2, q[ji] + _offset[i], qd[ji])
         if _flags[i, 1]:
-            _fixed(R, r, Jw, Jr, w, alb, ab, nc, _post_R[i], _post_p[i], tmp)
+            _fixed(R, r, w, alb, ab, _post_R[i], _post_p[i])
         # ---- distributed + point masses of body i (link, hub, counterweight, payload)
         nm = _nm[i]
-        Kb = nm + 2
         # bias accelerations a~ = (ab, alb x n_m + w x (w x n_m)), n_m = R e_m
         # (in registers: stores to the work arrays would force reloads of w, alb, R)
         w0, w1, w2 = w[0], w[1], w[2]
@@ -372,157 +382,145 @@ def evaluate(d, q, qd, M, c, g, ws):
         a10, a11, a12 = _bias_axis(l0, l1, l2, w0, w1, w2, R[0, 0], R[1, 0], R[2, 0])
         a20, a21, a22 = _bias_axis(l0, l1, l2, w0, w1, w2, R[0, 1], R[1, 1], R[2, 1])
         a30, a31, a32 = _bias_axis(l0, l1, l2, w0, w1, w2, R[0, 2], R[1, 2], R[2, 2])
-        # Gh = G T, Gt = T^T G T  (T maps the K basis vectors onto (r, e1, e2, e3))
-        for k in range(Kb):
-            gy = 0.0
-            gz = 0.0
-            for a in range(nm):
-                v = _G[i, k, 2 + a] * q[_midx[i, a]]
-                if _mdir[i, a] == 0:
-                    gy += v
-                else:
-                    gz += v
-            Gh[k, 0] = _G[i, k, 0]
-            Gh[k, 1] = _G[i, k, 1]
-            Gh[k, 2] = gy
-            Gh[k, 3] = gz
-        for m in range(4):
-            gy = 0.0
-            gz = 0.0
-            for a in range(nm):
-                v = q[_midx[i, a]] * Gh[2 + a, m]
-                if _mdir[i, a] == 0:
-                    gy += v
-                else:
-                    gz += v
-            Gt[0, m] = Gh[0, m]
-            Gt[1, m] = Gh[1, m]
-            Gt[2, m] = gy
-            Gt[3, m] = gz
-        # spatial inertia of the deformed body about its base: mass, first moment S,
-        # inertia tensor Theta = tr(Gamma) I - Gamma (+ hub), Gamma = int rho u u^T
-        mass = Gt[0, 0]
-        trg = Gt[1, 1] + Gt[2, 2] + Gt[3, 3]
-        # Th = R X R^T with X = Theta (body frame), in registers
-        H = _hubI[i]
-        x00 = trg - Gt[1, 1] + H[0, 0]
-        x01 = -Gt[1, 2] + H[0, 1]
-        x02 = -Gt[1, 3] + H[0, 2]
-        x10 = -Gt[2, 1] + H[1, 0]
-        x11 = trg - Gt[2, 2] + H[1, 1]
-        x12 = -Gt[2, 3] + H[1, 2]
-        x20 = -Gt[3, 1] + H[2, 0]
-        x21 = -Gt[3, 2] + H[2, 1]
-        x22 = trg - Gt[3, 3] + H[2, 2]
         R00, R01, R02 = R[0, 0], R[0, 1], R[0, 2]
         R10, R11, R12 = R[1, 0], R[1, 1], R[1, 2]
         R20, R21, R22 = R[2, 0], R[2, 1], R[2, 2]
-        p0 = R00 * x00 + R01 * x10 + R02 * x20
-        p1 = R00 * x01 + R01 * x11 + R02 * x21
+        r0, r1, r2 = r[0], r[1], r[2]
+        # ---- modal sums, one pass over the modes with everything in registers. With T
+        # mapping the K basis vectors onto (r, e1, e2, e3), Gh = G T has the rows
+        # (G_k0, G_k1, gy_k, gz_k), gy_k = sum_{b in-plane} G_k,2+b eta_b (gz_k: out-of-plane),
+        # Gt = T^T G T; the same sums of etadot (dy_k, dz_k) give the bias
+        # s_k = sum_m Gh_km a~_m + 2 dy_k (w x n_2) + 2 dz_k (w x n_3)
+        fy0, fy1, fy2 = _cross(w0, w1, w2, 2.0 * R01, 2.0 * R11, 2.0 * R21)
+        fz0, fz1, fz2 = _cross(w0, w1, w2, 2.0 * R02, 2.0 * R12, 2.0 * R22)
+        gy0 = gz0 = gy1 = gz1 = dy0 = dz0 = dy1 = dz1 = 0.0  # rows 0, 1 of Gh and its rate
+        t22 = t33 = t23 = 0.0  # Gt_22, Gt_33, Gt_23
+        y0 = y1 = y2 = z0 = z1 = z2 = 0.0  # sum_a eta_a s_2+a, in-plane (y), out-of-plane (z)
+        for a in range(nm):
+            ca = _midx[i, a]
+            dd = _mdir[i, a]
+            eta = q[ca]
+            etd = qd[ca]
+            gk0 = _G[i, 2 + a, 0]
+            gk1 = _G[i, 2 + a, 1]
+            gy = gz = dy = dz = 0.0
+            for b in range(nm):
+                cb = _midx[i, b]
+                gab = _G[i, 2 + a, 2 + b]
+                if _mdir[i, b] == 0:
+                    gy += gab * q[cb]
+                    dy += gab * qd[cb]
+                else:
+                    gz += gab * q[cb]
+                    dz += gab * qd[cb]
+            sa0 = gk0 * a00 + gk1 * a10 + gy * a20 + gz * a30 + dy * fy0 + dz * fz0
+            sa1 = gk0 * a01 + gk1 * a11 + gy * a21 + gz * a31 + dy * fy1 + dz * fz1
+            sa2 = gk0 * a02 + gk1 * a12 + gy * a22 + gz * a32 + dy * fy2 + dz * fz2
+            if dd == 0:  # e_d = e2
+                gy0 += gk0 * eta
+                gy1 += gk1 * eta
+                dy0 += gk0 * etd
+                dy1 += gk1 * etd
+                t22 += eta * gy
+                t23 += eta * gz
+                y0 += eta * sa0
+                y1 += eta * sa1
+                y2 += eta * sa2
+                e0, e1, e2 = R01, R11, R21
+                # kappa = sum_m Gh_am (e_m x e_2) = (-gz, 0, Gh_a1)
+                kw0 = gk1 * R02 - gz * R00
+                kw1 = gk1 * R12 - gz * R10
+                kw2 = gk1 * R22 - gz * R20
+            else:  # e_d = e3: kappa = (gy, -Gh_a1, 0)
+                gz0 += gk0 * eta
+                gz1 += gk1 * eta
+                dz0 += gk0 * etd
+                dz1 += gk1 * etd
+                t33 += eta * gz
+                z0 += eta * sa0
+                z1 += eta * sa1
+                z2 += eta * sa2
+                e0, e1, e2 = R02, R12, R22
+                kw0 = gy * R00 - gk1 * R01
+                kw1 = gy * R10 - gk1 * R11
+                kw2 = gy * R20 - gk1 * R21
+            c[ca] += e0 * sa0 + e1 * sa1 + e2 * sa2
+            g[ca] -= gk0 * (e0 * gv[0] + e1 * gv[1] + e2 * gv[2])
+            # own deformation against the rigid columns: the wrench (kappa_w + r x nd, nd),
+            # nd = Gh_a0 n_d, kappa_w = R kappa
+            nd0, nd1, nd2 = gk0 * e0, gk0 * e1, gk0 * e2
+            x0, x1, x2 = _cross(r0, r1, r2, nd0, nd1, nd2)
+            fo = Fo[ca]
+            fo[0] = kw0 + x0
+            fo[1] = kw1 + x1
+            fo[2] = kw2 + x2
+            fo[3] = nd0
+            fo[4] = nd1
+            fo[5] = nd2
+        # spatial inertia of the deformed body about its base: mass, first moment S,
+        # inertia tensor Theta = tr(Gamma) I - Gamma (+ hub), Gamma = int rho u u^T
+        G0 = _G[i]
+        mass = G0[0, 0]
+        g11 = G0[1, 1]
+        trg = g11 + t22 + t33
+        # h = R X R^T with X = Theta (body frame, symmetric: upper triangle), in registers
+        H = _hubI[i]
+        x00 = trg - g11 + H[0, 0]
+        x01 = -gy1 + H[0, 1]
+        x02 = -gz1 + H[0, 2]
+        x11 = trg - t22 + H[1, 1]
+        x12 = -t23 + H[1, 2]
+        x22 = trg - t33 + H[2, 2]
+        p0 = R00 * x00 + R01 * x01 + R02 * x02
+        p1 = R00 * x01 + R01 * x11 + R02 * x12
         p2 = R00 * x02 + R01 * x12 + R02 * x22
         h00 = p0 * R00 + p1 * R01 + p2 * R02
         h01 = p0 * R10 + p1 * R11 + p2 * R12
         h02 = p0 * R20 + p1 * R21 + p2 * R22
-        p0 = R10 * x00 + R11 * x10 + R12 * x20
-        p1 = R10 * x01 + R11 * x11 + R12 * x21
+        p0 = R10 * x00 + R11 * x01 + R12 * x02
+        p1 = R10 * x01 + R11 * x11 + R12 * x12
         p2 = R10 * x02 + R11 * x12 + R12 * x22
-        h10 = p0 * R00 + p1 * R01 + p2 * R02
         h11 = p0 * R10 + p1 * R11 + p2 * R12
         h12 = p0 * R20 + p1 * R21 + p2 * R22
-        p0 = R20 * x00 + R21 * x10 + R22 * x20
-        p1 = R20 * x01 + R21 * x11 + R22 * x21
+        p0 = R20 * x00 + R21 * x01 + R22 * x02
+        p1 = R20 * x01 + R21 * x11 + R22 * x12
         p2 = R20 * x02 + R21 * x12 + R22 * x22
-        h20 = p0 * R00 + p1 * R01 + p2 * R02
-        h21 = p0 * R10 + p1 * R11 + p2 * R12
         h22 = p0 * R20 + p1 * R21 + p2 * R22
-        S0 = R[0, 0] * Gt[0, 1] + R[0, 1] * Gt[0, 2] + R[0, 2] * Gt[0, 3]
-        S1 = R[1, 0] * Gt[0, 1] + R[1, 1] * Gt[0, 2] + R[1, 2] * Gt[0, 3]
-        S2 = R[2, 0] * Gt[0, 1] + R[2, 1] * Gt[0, 2] + R[2, 2] * Gt[0, 3]
-        # M += [Jr; Jw]^T I6 [Jr; Jw]  via Y_j = I6 [Jr_j; Jw_j]
-        for j in range(nc):
-            r0, r1, r2 = Jr[j, 0], Jr[j, 1], Jr[j, 2]
-            o0, o1, o2 = Jw[j, 0], Jw[j, 1], Jw[j, 2]
-            x0, x1, x2 = _cross(o0, o1, o2, S0, S1, S2)
-            y0, y1, y2 = _cross(S0, S1, S2, r0, r1, r2)
-            Y[j, 0] = mass * r0 + x0
-            Y[j, 1] = mass * r1 + x1
-            Y[j, 2] = mass * r2 + x2
-            Y[j, 3] = h00 * o0 + h01 * o1 + h02 * o2 + y0
-            Y[j, 4] = h10 * o0 + h11 * o1 + h12 * o2 + y1
-            Y[j, 5] = h20 * o0 + h21 * o1 + h22 * o2 + y2
-        for j in range(nc):
-            y0, y1, y2, y3, y4, y5 = Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4], Y[j, 5]
-            for ii in range(j + 1):
-                M[ii, j] += (Jr[ii, 0] * y0 + Jr[ii, 1] * y1 + Jr[ii, 2] * y2
-                             + Jw[ii, 0] * y3 + Jw[ii, 1] * y4 + Jw[ii, 2] * y5)
-        # cross terms with the mode columns: v_a[j] = Gh_a0 (Jr_j . n_d) + Jw_j . R kappa_a,
-        # kappa_a = sum_m Gh_am (e_m x e_d)
-        for a in range(nm):
-            ca = _midx[i, a]
-            dd = _mdir[i, a]
-            e = 1 + dd
-            g1, g2, g3 = Gh[2 + a, 1], Gh[2 + a, 2], Gh[2 + a, 3]
-            if dd == 0:  # e_d = e2: e1 x e2 = e3, e3 x e2 = -e1
-                k0, k1, k2 = -g3, 0.0, g1
-            else:  # e_d = e3: e1 x e3 = -e2, e2 x e3 = e1
-                k0, k1, k2 = g2, -g1, 0.0
-            kw0 = R[0, 0] * k0 + R[0, 1] * k1 + R[0, 2] * k2
-            kw1 = R[1, 0] * k0 + R[1, 1] * k1 + R[1, 2] * k2
-            kw2 = R[2, 0] * k0 + R[2, 1] * k1 + R[2, 2] * k2
-            g0 = Gh[2 + a, 0]
-            nd0, nd1, nd2 = g0 * R[0, e], g0 * R[1, e], g0 * R[2, e]
-            for j in range(nc):
-                v = (Jr[j, 0] * nd0 + Jr[j, 1] * nd1 + Jr[j, 2] * nd2
-                     + Jw[j, 0] * kw0 + Jw[j, 1] * kw1 + Jw[j, 2] * kw2)
-                if j < ca:
-                    M[j, ca] += v
-                elif j > ca:
-                    M[ca, j] += v
-                else:
-                    M[ca, ca] += 2.0 * v
-            for b in range(nm):
-                if _mdir[i, b] == dd:
-                    cb = _midx[i, b]
-                    if ca <= cb:
-                        M[ca, cb] += _G[i, 2 + a, 2 + b]
-        # bias: s_k = sum_m Gh_km a~_m + sum_b G_k,2+b 2 etadot_b (w x n_d(b))
-        for k in range(Kb):
-            gk0, gk1, gk2, gk3 = Gh[k, 0], Gh[k, 1], Gh[k, 2], Gh[k, 3]
-            s[k, 0] = gk0 * a00 + gk1 * a10 + gk2 * a20 + gk3 * a30
-            s[k, 1] = gk0 * a01 + gk1 * a11 + gk2 * a21 + gk3 * a31
-            s[k, 2] = gk0 * a02 + gk1 * a12 + gk2 * a22 + gk3 * a32
-        for b in range(nm):
-            dd = _mdir[i, b]
-            ed = 2.0 * qd[_midx[i, b]]
-            f0, f1, f2 = _cross(w0, w1, w2, R[0, 1 + dd], R[1, 1 + dd], R[2, 1 + dd])
-            for k in range(Kb):
-                gk = _G[i, k, 2 + b] * ed
-                s[k, 0] += gk * f0
-                s[k, 1] += gk * f1
-                s[k, 2] += gk * f2
-        # sigma_m = sum_k T_km s_k; force on Jr: sigma_0, moment on Jw: sum_m n_m x sigma_m
-        y0 = 0.0
-        y1 = 0.0
-        y2 = 0.0
-        z0 = 0.0
-        z1 = 0.0
-        z2 = 0.0
-        for a in range(nm):
-            eta = q[_midx[i, a]]
-            if _mdir[i, a] == 0:
-                y0 += eta * s[2 + a, 0]
-                y1 += eta * s[2 + a, 1]
-                y2 += eta * s[2 + a, 2]
-            else:
-                z0 += eta * s[2 + a, 0]
-                z1 += eta * s[2 + a, 1]
-                z2 += eta * s[2 + a, 2]
-        t0, t1, t2 = _cross(R[0, 0], R[1, 0], R[2, 0], s[1, 0], s[1, 1], s[1, 2])
-        x0, x1, x2 = _cross(R[0, 1], R[1, 1], R[2, 1], y0, y1, y2)
+        g01 = G0[0, 1]
+        S0 = R00 * g01 + R01 * gy0 + R02 * gz0
+        S1 = R10 * g01 + R11 * gy0 + R12 * gz0
+        S2 = R20 * g01 + R21 * gy0 + R22 * gz0
+        # spatial inertia about the world origin (composite accumulation after the chain):
+        # S_O = S + m r, Theta_O = Theta + 2 (r . v) 1 - (r v^T + v r^T), v = S + m r / 2
+        v0 = S0 + 0.5 * mass * r0
+        v1 = S1 + 0.5 * mass * r1
+        v2 = S2 + 0.5 * mass * r2
+        rv2 = 2.0 * (r0 * v0 + r1 * v1 + r2 * v2)
+        ib = Ib[i]
+        ib[0] = mass
+        ib[1] = S0 + mass * r0
+        ib[2] = S1 + mass * r1
+        ib[3] = S2 + mass * r2
+        ib[4] = h00 + rv2 - 2.0 * r0 * v0
+        ib[5] = h11 + rv2 - 2.0 * r1 * v1
+        ib[6] = h22 + rv2 - 2.0 * r2 * v2
+        ib[7] = h01 - (r0 * v1 + v0 * r1)
+        ib[8] = h02 - (r0 * v2 + v0 * r2)
+        ib[9] = h12 - (r1 * v2 + v1 * r2)
+        # bias force s_0 at r and moment about r: n_1 x s_1 + n_2 x y + n_3 x z
+        g00 = G0[0, 0]
+        s00 = g00 * a00 + g01 * a10 + gy0 * a20 + gz0 * a30 + dy0 * fy0 + dz0 * fz0
+        s01 = g00 * a01 + g01 * a11 + gy0 * a21 + gz0 * a31 + dy0 * fy1 + dz0 * fz1
+        s02 = g00 * a02 + g01 * a12 + gy0 * a22 + gz0 * a32 + dy0 * fy2 + dz0 * fz2
+        s10 = g01 * a00 + g11 * a10 + gy1 * a20 + gz1 * a30 + dy1 * fy0 + dz1 * fz0
+        s11 = g01 * a01 + g11 * a11 + gy1 * a21 + gz1 * a31 + dy1 * fy1 + dz1 * fz1
+        s12 = g01 * a02 + g11 * a12 + gy1 * a22 + gz1 * a32 + dy1 * fy2 + dz1 * fz2
+        t0, t1, t2 = _cross(R00, R10, R20, s10, s11, s12)
+        x0, x1, x2 = _cross(R01, R11, R21, y0, y1, y2)
         t0 += x0
         t1 += x1
         t2 += x2
-        x0, x1, x2 = _cross(R[0, 2], R[1, 2], R[2, 2], z0, z1, z2)
+        x0, x1, x2 = _cross(R02, R12, R22, z0, z1, z2)
         t0 += x0
         t1 += x1
         t2 += x2
@@ -545,28 +543,22 @@ def evaluate(d, q, qd, M, c, g, ws):
             t0 += R[0, 0] * x0 + R[0, 1] * x1 + R[0, 2] * x2
             t1 += R[1, 0] * x0 + R[1, 1] * x1 + R[1, 2] * x2
             t2 += R[2, 0] * x0 + R[2, 1] * x1 + R[2, 2] * x2
-        # gravity: force m g on Jr, moment S x g on Jw
-        fg0 = mass * gv[0]
-        fg1 = mass * gv[1]
-        fg2 = mass * gv[2]
-        mg0, mg1, mg2 = _cross(S0, S1, S2, gv[0], gv[1], gv[2])
-        s00, s01, s02 = s[0, 0], s[0, 1], s[0, 2]
-        for j in range(nc):
-            c[j] += (Jr[j, 0] * s00 + Jr[j, 1] * s01 + Jr[j, 2] * s02
-                     + Jw[j, 0] * t0 + Jw[j, 1] * t1 + Jw[j, 2] * t2)
-            g[j] -= (Jr[j, 0] * fg0 + Jr[j, 1] * fg1 + Jr[j, 2] * fg2
-                     + Jw[j, 0] * mg0 + Jw[j, 1] * mg1 + Jw[j, 2] * mg2)
-        for a in range(nm):
-            ca = _midx[i, a]
-            e = 1 + _mdir[i, a]
-            c[ca] += R[0, e] * s[2 + a, 0] + R[1, e] * s[2 + a, 1] + R[2, e] * s[2 + a, 2]
-            g[ca] -= _G[i, 0, 2 + a] * (R[0, e] * gv[0] + R[1, e] * gv[1] + R[2, e] * gv[2])
+        # bias wrench about the origin (force s_0, moment t + r x s_0); gravity acts on the
+        # composite mass and first moment
+        x0, x1, x2 = _cross(r0, r1, r2, s00, s01, s02)
+        wb = Wb[i]
+        wb[0] = t0 + x0
+        wb[1] = t1 + x1
+        wb[2] = t2 + x2
+        wb[3] = s00
+        wb[4] = s01
+        wb[5] = s02
         # gravity potential U = -g . (m r + S)
         Ug -= gv[0] * (mass * r[0] + S0) + gv[1] * (mass * r[1] + S1) + gv[2] * (mass * r[2] + S2)
         # ---- torsion: T = 1/2 ∫ρI_p (n1·ω + Σφ_b η̇_b)² dx (sections rotate about the axis)
         ntb = d.nt[i]
         if ntb > 0:
-            _torsion(d.tidx[i], d.P[i], ntb, R, Jw, w, alb, nc, qd, M, c)
+            _torsion(d.tidx[i], d.P[i], ntb, R, w, alb, qd, Ib[i], Wb[i], Fo, c)
         # ---- tip of the link: position, then slope rotations
         L = _length[i]
         u0 = L
@@ -592,18 +584,13 @@ def evaluate(d, q, qd, M, c, g, ws):
             r[0] += Ru0
             r[1] += Ru1
             r[2] += Ru2
-            for j in range(nc):
-                c0, c1, c2 = _cross(Jw[j, 0], Jw[j, 1], Jw[j, 2], Ru0, Ru1, Ru2)
-                Jr[j, 0] += c0
-                Jr[j, 1] += c1
-                Jr[j, 2] += c2
-            for a in range(nm):
+            for a in range(nm):  # tip translation psi_a(l) n_d of everything downstream
                 ca = _midx[i, a]
                 dd = 1 + _mdir[i, a]
                 pa = _psiL[i, a]
-                Jr[ca, 0] += pa * R[0, dd]
-                Jr[ca, 1] += pa * R[1, dd]
-                Jr[ca, 2] += pa * R[2, dd]
+                Jv[ca, 0] += pa * R[0, dd]
+                Jv[ca, 1] += pa * R[1, dd]
+                Jv[ca, 2] += pa * R[2, dd]
             e0, e1, e2 = _cross(alb[0], alb[1], alb[2], Ru0, Ru1, Ru2)
             f0, f1, f2 = _cross(w[0], w[1], w[2], Ru0, Ru1, Ru2)
             h0, h1, h2 = _cross(w[0], w[1], w[2], f0, f1, f2)
@@ -611,43 +598,120 @@ def evaluate(d, q, qd, M, c, g, ws):
             ab[0] += e0 + h0 + 2.0 * k0
             ab[1] += e1 + h1 + 2.0 * k1
             ab[2] += e2 + h2 + 2.0 * k2
+        # slopes: in-plane about local z (angle w_y'), out-of-plane about local y (-w_z')
         for dd in range(2):
-            ncols = 0
+            e1 = 1.0 if dd == 1 else 0.0
+            e2 = 1.0 - e1
+            sign = 1.0 if dd == 0 else -1.0
+            n0, n1, n2, m0, m1, m2 = _twist(R, r, 0.0, e1, e2)
             sang = 0.0
             sdot = 0.0
-            sign = 1.0 if dd == 0 else -1.0
+            moved = False
             for a in range(nm):
                 if _mdir[i, a] == dd:
-                    cols[ncols] = _midx[i, a]
-                    wts[ncols] = sign * _dpsiL[i, a]
-                    sang += wts[ncols] * q[cols[ncols]]
-                    sdot += wts[ncols] * qd[cols[ncols]]
-                    ncols += 1
-            if ncols > 0:
-                ev[0] = 0.0
-                ev[1] = 0.0
-                ev[2] = 0.0
-                ev[2 - dd] = 1.0  # in-plane slope about local z, out-of-plane about local y
-                _rotate(R, Jw, w, alb, ev, sang, sdot, cols, wts, ncols, tmp, tmp2)
+                    ca = _midx[i, a]
+                    wk = sign * _dpsiL[i, a]
+                    sang += wk * q[ca]
+                    sdot += wk * qd[ca]
+                    Jw[ca, 0] += n0 * wk
+                    Jw[ca, 1] += n1 * wk
+                    Jw[ca, 2] += n2 * wk
+                    Jv[ca, 0] += m0 * wk
+                    Jv[ca, 1] += m1 * wk
+                    Jv[ca, 2] += m2 * wk
+                    moved = True
+            if moved:
+                _rotate(R, w, alb, 0.0, e1, e2, n0, n1, n2, sang, sdot)
         if ntb > 0:  # tip twist about the local link axis
+            n0, n1, n2, m0, m1, m2 = _twist(R, r, 1.0, 0.0, 0.0)
             sang = 0.0
             sdot = 0.0
             for b in range(ntb):
-                cols[b] = d.tidx[i, b]
-                wts[b] = d.tL[i, b]
-                sang += wts[b] * q[cols[b]]
-                sdot += wts[b] * qd[cols[b]]
-            ev[0] = 1.0
-            ev[1] = 0.0
-            ev[2] = 0.0
-            _rotate(R, Jw, w, alb, ev, sang, sdot, cols, wts, ntb, tmp, tmp2)
+                cb = d.tidx[i, b]
+                wk = d.tL[i, b]
+                sang += wk * q[cb]
+                sdot += wk * qd[cb]
+                Jw[cb, 0] = n0 * wk
+                Jw[cb, 1] = n1 * wk
+                Jw[cb, 2] = n2 * wk
+                Jv[cb, 0] = m0 * wk
+                Jv[cb, 1] = m1 * wk
+                Jv[cb, 2] = m2 * wk
+            _rotate(R, w, alb, 1.0, 0.0, 0.0, n0, n1, n2, sang, sdot)
         if _flags[i, 4]:
-            _rotary(R, Jw, w, alb, _tipI[i], nc, M, c, tmp, tmp2)
+            _rotary(R, w, alb, _tipI[i], Tb[i])
         if _flags[i, 2]:
-            _fixed(R, r, Jw, Jr, w, alb, ab, nc, _tip_R[i], _tip_p[i], tmp)
-    for j in range(n):
-        for ii in range(j):
-            M[j, ii] = M[ii, j]
+            _fixed(R, r, w, alb, ab, _tip_R[i], _tip_p[i])
+    # ---- composite-rigid-body projection, from the last body back to the first: column k
+    # (spatial twist S_k = (Jw_k, Jv_k)) moves every body from its first one on, so
+    # M[k, j] = S_j . (I_c S_k) for j <= k and c_k = S_k . W_c, g_k = -S_k . W_g with the
+    # composite inertia I_c, bias wrench W_c and gravity wrench W_g of those bodies
+    cm = 0.0
+    cs0 = cs1 = cs2 = 0.0
+    t00 = t11 = t22 = t01 = t02 = t12 = 0.0
+    wm0 = wm1 = wm2 = wf0 = wf1 = wf2 = 0.0
+    for i in range(N - 1, -1, -1):
+        ji = _jidx[i]
+        if _flags[i, 4]:  # the payload moves with the link's modes but not with joint i+1
+            tb = Tb[i]
+            t00 += tb[0]
+            t11 += tb[1]
+            t22 += tb[2]
+            t01 += tb[3]
+            t02 += tb[4]
+            t12 += tb[5]
+            wm0 += tb[6]
+            wm1 += tb[7]
+            wm2 += tb[8]
+        for k in range(_ncol[i] - 1, ji - 1, -1):
+            if k == ji:  # the joint moves body i itself
+                ib = Ib[i]
+                cm += ib[0]
+                cs0 += ib[1]
+                cs1 += ib[2]
+                cs2 += ib[3]
+                t00 += ib[4]
+                t11 += ib[5]
+                t22 += ib[6]
+                t01 += ib[7]
+                t02 += ib[8]
+                t12 += ib[9]
+                wb = Wb[i]
+                wm0 += wb[0]
+                wm1 += wb[1]
+                wm2 += wb[2]
+                wf0 += wb[3]
+                wf1 += wb[4]
+                wf2 += wb[5]
+            o0, o1, o2 = Jw[k, 0], Jw[k, 1], Jw[k, 2]
+            v0, v1, v2 = Jv[k, 0], Jv[k, 1], Jv[k, 2]
+            # F = I_c S_k: moment Theta o + S x v, force m v + o x S
+            x0, x1, x2 = _cross(cs0, cs1, cs2, v0, v1, v2)
+            y0, y1, y2 = _cross(o0, o1, o2, cs0, cs1, cs2)
+            fm0 = t00 * o0 + t01 * o1 + t02 * o2 + x0
+            fm1 = t01 * o0 + t11 * o1 + t12 * o2 + x1
+            fm2 = t02 * o0 + t12 * o1 + t22 * o2 + x2
+            ff0 = cm * v0 + y0
+            ff1 = cm * v1 + y1
+            ff2 = cm * v2 + y2
+            gm0, gm1, gm2 = _cross(cs0, cs1, cs2, gv[0], gv[1], gv[2])
+            c[k] += o0 * wm0 + o1 * wm1 + o2 * wm2 + v0 * wf0 + v1 * wf1 + v2 * wf2
+            g[k] -= (o0 * gm0 + o1 * gm1 + o2 * gm2
+                     + cm * (v0 * gv[0] + v1 * gv[1] + v2 * gv[2]))
+            for j in range(ji + 1, k + 1):  # later columns of body i: its modes
+                M[k, j] = M0[k, j] + (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
+                            + Jv[j, 0] * ff0 + Jv[j, 1] * ff1 + Jv[j, 2] * ff2)
+            if k > ji:  # a mode also deforms body i against the columns that move it
+                fo = Fo[k]
+                fm0 += fo[0]
+                fm1 += fo[1]
+                fm2 += fo[2]
+                ff0 += fo[3]
+                ff1 += fo[4]
+                ff2 += fo[5]
+            for j in range(ji + 1):
+                M[k, j] = M0[k, j] + (Jw[j, 0] * fm0 + Jw[j, 1] * fm1 + Jw[j, 2] * fm2
+                            + Jv[j, 0] * ff0 + Jv[j, 1] * ff1 + Jv[j, 2] * ff2)
     out[0] = r[0]
     out[1] = r[1]
     out[2] = r[2]
@@ -656,26 +720,25 @@ def evaluate(d, q, qd, M, c, g, ws):
 
 @njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False, inline="always")
 def _cholesky_solve(M, b, n):
-    """Solve M x = b in place (b ← x) by Cholesky; M is overwritten (its diagonal keeps
-    1/L_jj). Returns False if M is not positive definite."""
-    for j in range(n):
+    """Solve M x = b in place (b ← x) by Cholesky; only the lower triangle of M is read, and
+    overwritten by L (its diagonal keeps 1/L_jj). Returns False if M is not positive
+    definite."""
+    for j in range(n):  # column j of L, and row j of the forward substitution L y = b
         s = M[j, j]
+        t = b[j]
         for k in range(j):
             s -= M[j, k] * M[j, k]
+            t -= M[j, k] * b[k]
         if not s > 0.0:
             return False
         inv = 1.0 / math.sqrt(s)
         M[j, j] = inv
+        b[j] = t * inv
         for i in range(j + 1, n):
             t = M[i, j]
             for k in range(j):
                 t -= M[i, k] * M[j, k]
             M[i, j] = t * inv
-    for i in range(n):
-        t = b[i]
-        for k in range(i):
-            t -= M[i, k] * b[k]
-        b[i] = t * M[i, i]
     for i in range(n - 1, -1, -1):
         t = b[i]
         for k in range(i + 1, n):
@@ -746,7 +809,7 @@ def accel(d, q, qd, u, s, qdd, M, c, g, tau, ws):
 
     ``u`` and ``s`` as in :func:`joint_torque`."""
     n = q.shape[0]
-    evaluate(d, q, qd, M, c, g, ws)
+    _evaluate_lower(d, q, qd, M, c, g, ws)
     joint_torque(d, q, qd, u, s, tau)
     visc = d.visc
     Kk = d.K
