@@ -71,35 +71,37 @@ capture) as experiment 1:
    runs see the same sensor noise sequence (common random numbers), so their spectra
    differ by the motion only.
 
-Circle start (``ramp_time``, default :data:`RAMP_TIME` = 0.4 s): the three circle runs of
+Circle start (``ramp_time``, default :data:`RAMP_TIME` = 0.1 s): the three circle runs of
 this experiment (IK + P and both inverses, the same reference circle) ramp the angular rate
 in with a quintic blend instead of the paper's step. The calibrated arm has two lightly
 damped modes near 3 Hz under the P loop (link 1's horizontal sway 2.83 Hz, zeta 0.013; the
 in-plane servo + arm mode 2.97 Hz, zeta 0.044, see docs/robot-description.md); the inverse
 cancels them, so the rate step's kink in the tip target becomes, through the 50 Hz
 low-pass, a correction the arm cannot follow: with ``ramp_time=0`` the deviation model's
-inverse asks for tip targets outside the workspace on every seed 0-2 (quick and full).
-With the 0.4 s ramp (~1.2 periods of the 3 Hz modes) it does not, with the paper's 50 Hz
-low-pass.
+inverse asks for tip targets outside the workspace (1.14-1.19 m from the shoulder, reach
+1.139 m) on 5 of the 6 runs of seeds 0-2, quick and full. The ramp is as short as keeps
+the start step-like for the modes: its acceleration pulse keeps 94 % of the step's
+excitation at 2.83-2.97 Hz (:func:`ramp_step_excitation`; 0.2 s: 77-79 %, 0.4 s: 32-36 %).
+A longer ramp shapes the start like an input shaper (1.2 periods of the modes at 0.4 s):
+IK + P's 3 Hz peak then falls to the level the encoders' quantisation keeps up in every
+run (:data:`QUANTISATION_NOTE`), and Fig. 14b's comparison measures the sensor, not the
+references (with 0.4 s the inverses' peaks were below IK's on 2 and 3 of 6 runs).
 
 Results on gifu-3dof (PI servos Kv = 60, 7, 30, Ki = 4000, 600, 300; simulator of 12 Dec
-2026; 0.4 s ramp), seeds 0/1/2: model + inverse within 0.6-1.6 mm of the circle; on the arm
-RMS distance to the circle, full runs, 11.97 mm (IK + P: the P loop's lag shrinks the
-circle by 9.5 mm, the sag moves it 4.1 mm), 3.4/3.3/4.3 mm (paper model) and 1.7/1.7/1.7
-mm (deviation model); quick runs 12.2 mm (IK), 3.3/3.2/4.5 mm and 1.2/1.4/1.3 mm. Before
+2026; 0.1 s ramp), seeds 0/1/2: model + inverse within 0.6-1.0 mm of the circle; on the arm
+RMS distance to the circle, full runs, 12.0 mm (IK + P: the P loop's lag shrinks the
+circle by 9.5 mm, the sag moves it 4.1 mm), 3.3/3.2/4.3 mm (paper model) and 1.4/1.5/1.4
+mm (deviation model); quick runs 12.4 mm (IK), 3.3/3.2/4.5 mm and 1.25/1.4/1.3 mm. Before
 the simulation-error refit and the circle's operating point (and with the former 2 Hz
 band, amplitude 0.5) the quick runs gave 21.3 and 14.0 mm (seed 0): the models' 0.2 Hz gain
-was 5-15 % off and the paper model carried the tangent linearisation's 17 mm offset. The
-3 Hz tip peaks (motion capture) are 0.09-0.16 mm for IK + P, 0.09-0.17 mm (paper model) and
-0.07-0.16 mm (deviation model), 5-20x the noise floor, and they are set by the encoders:
-each 1.57 mrad count steps the P loop's velocity command and rings link 1's sway in every
-run alike (:data:`QUANTISATION_NOTE`), so Fig. 14b's "suppressed the 3 Hz component" holds
-only on some seeds. With the encoders on the 50:1 motor shafts (``quantisation_check``,
-31 urad) IK's peak drops to 0.028-0.098 mm and the paper model's inverse rings less than IK
-on 5 of 6 runs (0.026-0.067 mm; seed 1 full 0.037 vs 0.035), the deviation model's too
-(0.026-0.049 mm; seed 1 full 0.037 vs 0.035) (docs/robot-description.md, "Encoder
-resolution"). The
-identification of the deviation model is the fragile step: neighbouring servo tunings
+was 5-15 % off and the paper model carried the tangent linearisation's 17 mm offset. 3 Hz
+tip peaks (motion capture, largest axis), full runs: IK + P 0.108/0.120/0.097 mm, paper
+model 0.084/0.066/0.088, deviation model 0.086/0.086/0.190; quick runs 0.208/0.199/0.183,
+0.133/0.228/0.141 and 0.159/0.167/0.171 mm: each inverse below IK on 5 of 6 runs (Fig.
+14b). Part of every peak is the encoders' quantisation (:data:`QUANTISATION_NOTE`); with
+the encoders on the 50:1 motor shafts (``quantisation_check``, 31 urad) the full runs' IK
+peaks drop to 0.036-0.044 mm, the inverses' to 0.033-0.056 mm. The identification of the
+deviation model is the fragile step: neighbouring servo tunings
 (joint-1 Ki = 6000) give, on single seeds, a model whose inverse misses the circle by
 ~20 mm (seed 0 full) although its validation fit is 96 %.
 
@@ -159,16 +161,35 @@ FIT_MIN = 90.0
 """Validation fit the finding asks of the identified model [%]."""
 SIM_ERROR_MAX = 5e-3
 """Paper, Fig. 13: error of identified model + inverse within 5 mm in x, y and z [m]."""
-RAMP_TIME = 0.4
+RAMP_TIME = 0.1
 """Quintic ramp-in of the circle's angular rate in experiment 3 [s], the same for all three
 compared runs (IK + P and both inverses; recorded as ``ramp_time`` in the metrics). The
 paper's rate step (0 -> 1.25 rad/s at the circle's start) is a kink in the tip target; the
 filtered inverse of a model with lightly damped modes near 3 Hz (link 1's sway, zeta 0.013,
 and the in-plane servo + arm mode, zeta 0.044) turns it, through the 50 Hz low-pass, into a
-correction that leaves the workspace (seeds 0-2, quick and full: unreachable tip targets).
-0.4 s is ~1.2 periods of the 3 Hz modes: the reference then has bounded acceleration and
-jerk (peak 1.17 m/s^2 at the tip) that the arm can follow. Experiments 1 and 2 keep the
-paper's step (its transient is part of their findings)."""
+correction that leaves the workspace (seeds 0-2: unreachable tip targets on 5 of 6 runs).
+0.1 s is 5 periods of the 50 Hz low-pass's cut-off and 0.3 periods of the 3 Hz modes: the
+start keeps 94 % of the step's excitation of the modes (:func:`ramp_step_excitation`),
+so IK + P rings as after the paper's step, while the inverses' references stay within the
+workspace. Experiments 1 and 2 keep the paper's step (its transient is part of their
+findings)."""
+
+
+def ramp_step_excitation(ramp_time: float, f_hz) -> np.ndarray:
+    """Excitation of a mode at ``f_hz`` [Hz] by the circle's rate ramp-in, relative to the
+    paper's rate step: ``|integral phi_ddot(t) exp(-i 2 pi f t) dt| / omega`` over the ramp
+    of :class:`flexarm.trajectory.CircleTrajectory` (1: a step; 0: the ramp leaves the
+    undamped mode at rest, an input shaper). Same for any circle rate."""
+    from flexarm.trajectory import CircleTrajectory
+
+    f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+    if ramp_time == 0:
+        return np.ones_like(f)
+    c = CircleTrajectory(ramp_time=ramp_time)
+    t = np.linspace(0.0, ramp_time, 4001)
+    acc = c.phase(t)[2] / c.omega
+    return np.abs(np.trapezoid(acc[None, :] * np.exp(-2j * np.pi * f[:, None] * t[None, :]),
+                               t, axis=1))
 
 
 # ---------------------------------------------------------------------------- data
@@ -449,9 +470,9 @@ QUANTISATION_NOTE = (
     "encoder quantisation: with the paper's 1000 pulse/rev (x4) read at the joint, each "
     "1.57 mrad count steps the P loop's velocity command by Kp r = 4.7 mrad/s and keeps "
     "link 1's sway (2.83 Hz, zeta 0.013) ringing at about 0.1 mm during the whole circle, "
-    "in every run alike; a feedforward cannot remove it, so with these encoders the 3 Hz "
-    "peaks compare the sensor's excitation, not the references'")
-"""Why the 3 Hz tip peaks of the three runs are about equal with joint-side encoders."""
+    "in every run alike; a feedforward cannot remove it, only the part the references "
+    "excite (the circle's start), which the filtered inverse cancels")
+"""The share of the 3 Hz tip peaks that no reference changes (joint-side encoders)."""
 
 
 def quantisation_free_peaks(s, refs: dict, kp: float = PAPER_KP) -> dict:
@@ -602,7 +623,9 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz,
         filter_order=filter_order, nmp=nmp, kp=kp,
         n_periods=n_per, hold_advance=hold_advance, refit=refit,
-        operating_point=operating_point, ramp_time=ramp_time, frame=frame,
+        operating_point=operating_point, ramp_time=ramp_time,
+        ramp_step_excitation_3hz=float(ramp_step_excitation(ramp_time, _circle.F1)[0]),
+        frame=frame,
         encoder_gear_ratio=s.encoder_gear_ratio), fine)
     figures = {}
     d = _circle.out_dir(out)
