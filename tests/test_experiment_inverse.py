@@ -96,6 +96,9 @@ def test_three_hz_finding_is_the_metric_comparison(result):
     for kind in inverse.MODELS:
         (f,) = _finding(res, f"{inverse.LABELS[kind]} on the arm: 3 Hz")
         assert f.match == (c[inverse.LABELS[kind]]["peak_3hz"] < ik)
+        # Fig. 14b on this run (seed 0, quick; 5 of 6 runs over seeds 0-2, quick and full):
+        # the filtered inverse cancels what IK's start excites in the 3 Hz modes
+        assert c[inverse.LABELS[kind]]["peak_3hz"] < 0.9 * ik
 
 
 def test_inverse_poles_are_model_zeros(result):
