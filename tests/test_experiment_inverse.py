@@ -306,15 +306,17 @@ def test_ramp_in_keeps_the_start_step_like_for_the_3hz_modes(result):
     """The default ramp keeps >= 90 % of the paper's rate step's excitation of the 2.83 and
     2.97 Hz modes; a 0.4 s ramp (1.2 mode periods) would shape it away like an input
     shaper. The measure is 1 for a step and falls with the ramp's length."""
-    r = inverse.ramp_step_excitation(inverse.RAMP_TIME, [2.83, 2.97])
+    def excitation(T, f):
+        return CircleTrajectory(ramp_time=T).start_excitation(f)
+
+    r = excitation(inverse.RAMP_TIME, [2.83, 2.97])
     assert np.all(r >= 0.9) and np.all(r < 1.0)
-    assert np.all(inverse.ramp_step_excitation(0.4, [2.83, 2.97]) < 0.4)
-    assert inverse.ramp_step_excitation(0.0, 3.0) == pytest.approx([1.0])
-    x = [inverse.ramp_step_excitation(T, 3.0)[0] for T in (0.05, 0.1, 0.2, 0.3)]
+    assert np.all(excitation(0.4, [2.83, 2.97]) < 0.4)
+    assert excitation(0.0, 3.0) == pytest.approx([1.0])
+    x = [excitation(T, 3.0)[0] for T in (0.05, 0.1, 0.2, 0.3)]
     assert np.all(np.diff(x) < 0)
     # far below 1/T the ramp is a step
-    assert inverse.ramp_step_excitation(0.1, 0.01)[0] == pytest.approx(1.0, abs=1e-4)
+    assert excitation(0.1, 0.01)[0] == pytest.approx(1.0, abs=1e-4)
     m = result[0].metrics
     assert m["ramp_time"] == inverse.RAMP_TIME
-    assert m["ramp_step_excitation_3hz"] == pytest.approx(
-        inverse.ramp_step_excitation(inverse.RAMP_TIME, 3.0)[0])
+    assert m["ramp_step_excitation_3hz"] == pytest.approx(excitation(inverse.RAMP_TIME, 3.0)[0])

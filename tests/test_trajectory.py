@@ -138,3 +138,23 @@ def test_delayed_trajectory_rests_then_follows():
     assert np.allclose(p[3], c.sample(1.0)[0]) and np.allclose(v[3], c.sample(1.0)[1])
     with pytest.raises(FlexarmError, match="t_start"):
         DelayedTrajectory(c, -1)
+
+
+@pytest.mark.parametrize("ramp", [0.1, 0.25, 0.4])
+def test_start_excitation_is_the_residual_vibration_of_an_undamped_mode(ramp):
+    """Drive x'' + w^2 x = phi''(t) (an undamped mode forced by the circle's angular
+    acceleration): after the ramp its free-vibration amplitude, relative to a rate step's
+    (omega / w), is what start_excitation returns."""
+    from scipy.integrate import solve_ivp
+
+    c = CircleTrajectory(ramp_time=ramp)
+    f = 2.9
+    w = 2 * np.pi * f
+
+    def rhs(t, x):
+        return [x[1], c.phase(t)[2] - w**2 * x[0]]
+
+    sol = solve_ivp(rhs, (0.0, ramp), [0.0, 0.0], rtol=1e-10, atol=1e-13, max_step=ramp / 200)
+    x, v = sol.y[:, -1]
+    amp = np.hypot(x, v / w)
+    assert amp / (c.omega / w) == pytest.approx(c.start_excitation(f)[0], rel=1e-4)

@@ -81,7 +81,8 @@ low-pass, a correction the arm cannot follow: with ``ramp_time=0`` the deviation
 inverse asks for tip targets outside the workspace (1.14-1.19 m from the shoulder, reach
 1.139 m) on 5 of the 6 runs of seeds 0-2, quick and full. The ramp is as short as keeps
 the start step-like for the modes: its acceleration pulse keeps 94 % of the step's
-excitation at 2.83-2.97 Hz (:func:`ramp_step_excitation`; 0.2 s: 77-79 %, 0.4 s: 32-36 %).
+excitation at 2.83-2.97 Hz (0.2 s: 77-79 %, 0.4 s: 32-36 %;
+:meth:`~flexarm.trajectory.CircleTrajectory.start_excitation`).
 A longer ramp shapes the start like an input shaper (1.2 periods of the modes at 0.4 s):
 IK + P's 3 Hz peak then falls to the level the encoders' quantisation keeps up in every
 run (:data:`QUANTISATION_NOTE`), and Fig. 14b's comparison measures the sensor, not the
@@ -169,27 +170,11 @@ filtered inverse of a model with lightly damped modes near 3 Hz (link 1's sway, 
 and the in-plane servo + arm mode, zeta 0.044) turns it, through the 50 Hz low-pass, into a
 correction that leaves the workspace (seeds 0-2: unreachable tip targets on 5 of 6 runs).
 0.1 s is 5 periods of the 50 Hz low-pass's cut-off and 0.3 periods of the 3 Hz modes: the
-start keeps 94 % of the step's excitation of the modes (:func:`ramp_step_excitation`),
-so IK + P rings as after the paper's step, while the inverses' references stay within the
-workspace. Experiments 1 and 2 keep the paper's step (its transient is part of their
-findings)."""
+start keeps 94 % of the step's excitation of the modes
+(:meth:`~flexarm.trajectory.CircleTrajectory.start_excitation`), so IK + P rings as
+after the paper's step, while the inverses' references stay within the workspace.
+Experiments 1 and 2 keep the paper's step (its transient is part of their findings)."""
 
-
-def ramp_step_excitation(ramp_time: float, f_hz) -> np.ndarray:
-    """Excitation of a mode at ``f_hz`` [Hz] by the circle's rate ramp-in, relative to the
-    paper's rate step: ``|integral phi_ddot(t) exp(-i 2 pi f t) dt| / omega`` over the ramp
-    of :class:`flexarm.trajectory.CircleTrajectory` (1: a step; 0: the ramp leaves the
-    undamped mode at rest, an input shaper). Same for any circle rate."""
-    from flexarm.trajectory import CircleTrajectory
-
-    f = np.atleast_1d(np.asarray(f_hz, dtype=float))
-    if ramp_time == 0:
-        return np.ones_like(f)
-    c = CircleTrajectory(ramp_time=ramp_time)
-    t = np.linspace(0.0, ramp_time, 4001)
-    acc = c.phase(t)[2] / c.omega
-    return np.abs(np.trapezoid(acc[None, :] * np.exp(-2j * np.pi * f[:, None] * t[None, :]),
-                               t, axis=1))
 
 
 # ---------------------------------------------------------------------------- data
@@ -624,7 +609,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         filter_order=filter_order, nmp=nmp, kp=kp,
         n_periods=n_per, hold_advance=hold_advance, refit=refit,
         operating_point=operating_point, ramp_time=ramp_time,
-        ramp_step_excitation_3hz=float(ramp_step_excitation(ramp_time, _circle.F1)[0]),
+        ramp_step_excitation_3hz=float(s.circle.start_excitation(_circle.F1)[0]),
         frame=frame,
         encoder_gear_ratio=s.encoder_gear_ratio), fine)
     figures = {}
