@@ -96,8 +96,9 @@ def test_three_hz_finding_is_the_metric_comparison(result):
     for kind in inverse.MODELS:
         (f,) = _finding(res, f"{inverse.LABELS[kind]} on the arm: 3 Hz")
         assert f.match == (c[inverse.LABELS[kind]]["peak_3hz"] < ik)
-        # Fig. 14b on this run (seed 0, quick; 5 of 6 runs over seeds 0-2, quick and full):
-        # the filtered inverse cancels what IK's start excites in the 3 Hz modes
+        # Fig. 14b on this run (seed 0, quick: ratios 0.64 and 0.76). It depends on the
+        # seed: over seeds 0-2, quick and full, it holds on 5 of 6 runs for each model
+        # (docs/robot-description.md); the inverse cancels what IK's start excites
         assert c[inverse.LABELS[kind]]["peak_3hz"] < 0.9 * ik
 
 
@@ -289,15 +290,22 @@ def test_cylindrical_frame_round_trip_and_azimuth():
     assert c[:, 0] == pytest.approx(inverse.ARC_RADIUS * q[:, 0], abs=1e-12)
     assert c[:, 1] == pytest.approx(np.hypot(p[:, 0], p[:, 1]), abs=1e-12)
     assert inverse.from_frame(c) == pytest.approx(p, abs=1e-12)
-    assert inverse.to_frame(p, "cartesian") is not None
+    assert inverse.to_frame(p, "cartesian") == pytest.approx(p)
     assert inverse.from_frame(p, "cartesian") == pytest.approx(p)
     # one point, and a path crossing phi = pi stays continuous (unwrapped)
     assert inverse.to_frame(p[0]) == pytest.approx(c[0])
     phi = np.linspace(3.0, 3.3, 7)
     ring = np.stack([np.cos(phi), np.sin(phi), np.zeros(7)], axis=1)
     assert np.all(np.diff(inverse.to_frame(ring)[:, 0]) > 0)
-    with pytest.raises(FlexarmError, match="frame"):
-        inverse.to_frame(p, "polar")
+    for bad in (inverse.to_frame, inverse.from_frame):
+        with pytest.raises(FlexarmError, match="frame"):
+            bad(p, "polar")
+    with pytest.raises(FlexarmError, match="shape"):
+        inverse.to_frame(np.zeros((2, 2, 3)))
+    # the azimuth branch is fixed, not taken from the first point of each call
+    assert inverse.to_frame(p[:1])[0, 0] == pytest.approx(inverse.to_frame(p)[0, 0])
+    behind = inverse.to_frame([[-1.0, -0.1, 0.0], [-1.0, 0.1, 0.0]])[:, 0] / inverse.ARC_RADIUS
+    assert behind == pytest.approx([np.pi + 0.0997, np.pi - 0.0997], abs=1e-4)
     with pytest.raises(FlexarmError, match="frame"):
         inverse.run(quick=True, frame="polar")
 
@@ -312,11 +320,12 @@ def test_ramp_in_keeps_the_start_step_like_for_the_3hz_modes(result):
     r = excitation(inverse.RAMP_TIME, [2.83, 2.97])
     assert np.all(r >= 0.9) and np.all(r < 1.0)
     assert np.all(excitation(0.4, [2.83, 2.97]) < 0.4)
-    assert excitation(0.0, 3.0) == pytest.approx([1.0])
-    x = [excitation(T, 3.0)[0] for T in (0.05, 0.1, 0.2, 0.3)]
+    assert excitation(0.0, 3.0) == 1.0 and np.shape(excitation(0.1, 3.0)) == ()
+    assert excitation(0.1, [[2.0, 3.0]]).shape == (1, 2)
+    x = [excitation(T, 3.0) for T in (0.05, 0.1, 0.2, 0.3)]
     assert np.all(np.diff(x) < 0)
     # far below 1/T the ramp is a step
-    assert excitation(0.1, 0.01)[0] == pytest.approx(1.0, abs=1e-4)
+    assert excitation(0.1, 0.01) == pytest.approx(1.0, abs=1e-4)
     m = result[0].metrics
     assert m["ramp_time"] == inverse.RAMP_TIME
-    assert m["ramp_step_excitation_3hz"] == pytest.approx(excitation(inverse.RAMP_TIME, 3.0)[0])
+    assert m["ramp_step_excitation_3hz"] == pytest.approx(excitation(inverse.RAMP_TIME, 3.0))

@@ -157,4 +157,4 @@ def test_start_excitation_is_the_residual_vibration_of_an_undamped_mode(ramp):
     sol = solve_ivp(rhs, (0.0, ramp), [0.0, 0.0], rtol=1e-10, atol=1e-13, max_step=ramp / 200)
     x, v = sol.y[:, -1]
     amp = np.hypot(x, v / w)
-    assert amp / (c.omega / w) == pytest.approx(c.start_excitation(f)[0], rel=1e-4)
+    assert amp / (c.omega / w) == pytest.approx(c.start_excitation(f), rel=1e-4)

@@ -249,23 +249,34 @@ three coordinates in metres (0.8 m: the circle centre's distance from joint 1's 
 constant gives the same linear model up to the scaling of one input and one output."""
 
 
-def to_frame(p, frame: str = "cylindrical") -> np.ndarray:
-    """Points p (N, 3) [m] in the deviation model's frame: ``"cartesian"`` (x, y, z) or
-    ``"cylindrical"`` about joint 1's (vertical) axis: (ARC_RADIUS * phi, rho, z) with
-    phi = atan2(y, x) [rad] (= theta_1 of the rigid arm, unwrapped along the rows) and
-    rho = hypot(x, y) [m]."""
-    p = np.asarray(p, dtype=float)
-    if frame == "cartesian":
-        return p
+AZIMUTH_REF = np.pi / 2
+"""Middle of the azimuth branch of the cylindrical frame [rad]: phi in (AZIMUTH_REF - pi,
+AZIMUTH_REF + pi], the same in every call (the circle's centre lies at 90 deg, +y)."""
+
+
+def _check_frame(frame: str) -> None:
     if frame not in FRAMES:
         raise FlexarmError(f"frame must be one of {', '.join(FRAMES)}, got {frame!r}")
-    phi = np.unwrap(np.arctan2(p[..., 1], p[..., 0]), axis=0) if p.ndim > 1 else \
-        np.arctan2(p[1], p[0])
+
+
+def to_frame(p, frame: str = "cylindrical") -> np.ndarray:
+    """Points p (3,) or (N, 3) [m] in the deviation model's frame: ``"cartesian"``
+    (x, y, z) or ``"cylindrical"`` about joint 1's (vertical) axis: (ARC_RADIUS * phi, rho,
+    z) with phi = atan2(y, x) [rad] on the branch around :data:`AZIMUTH_REF` (= theta_1 of
+    the rigid arm) and rho = hypot(x, y) [m]."""
+    _check_frame(frame)
+    p = np.asarray(p, dtype=float)
+    if p.shape[-1:] != (3,) or p.ndim > 2:
+        raise FlexarmError(f"points must have shape (3,) or (N, 3), got {p.shape}")
+    if frame == "cartesian":
+        return p
+    phi = AZIMUTH_REF + np.angle(np.exp(1j * (np.arctan2(p[..., 1], p[..., 0]) - AZIMUTH_REF)))
     return np.stack([ARC_RADIUS * phi, np.hypot(p[..., 0], p[..., 1]), p[..., 2]], axis=-1)
 
 
 def from_frame(c, frame: str = "cylindrical") -> np.ndarray:
-    """Inverse of :func:`to_frame`: Cartesian points (N, 3) [m]."""
+    """Inverse of :func:`to_frame`: Cartesian points (3,) or (N, 3) [m]."""
+    _check_frame(frame)
     c = np.asarray(c, dtype=float)
     if frame == "cartesian":
         return c
@@ -460,6 +471,15 @@ QUANTISATION_NOTE = (
 """The share of the 3 Hz tip peaks that no reference changes (joint-side encoders)."""
 
 
+def true_tip_peaks(s, log) -> tuple[float, float]:
+    """Largest 3 Hz and 7 Hz peaks [m] over x, y, z of the simulated (noise-free) tip's
+    spectrum after the settling phase (the motion-capture peaks come from
+    :func:`flexarm.experiments._circle.analyse`)."""
+    f, A = amplitude_spectrum(log.after(s.settle).tip, log.fs)
+    return tuple(max(peak_amplitude(f, A[:, k], f0, band) for k in range(3))
+                 for f0, band in ((_circle.F1, _circle.BAND1), (_circle.F2, _circle.BAND2)))
+
+
 def quantisation_free_peaks(s, refs: dict, kp: float = PAPER_KP) -> dict:
     """The three circle runs (IK + P, both inverses' ``refs``) once more with the encoders
     on the motor shafts (:func:`motor_encoder_gear_ratio`), same sensor noise sequence.
@@ -480,13 +500,10 @@ def quantisation_free_peaks(s, refs: dict, kp: float = PAPER_KP) -> dict:
         sens = _circle.sensors(si, seed_offset=0)
         log = _circle.simulate(si, JointPController(ref, kp=kp), sens)
         r = _circle.analyse(si, log, _circle.gauge_of(sens))
-        f, A = amplitude_spectrum(log.after(s.settle).tip, log.fs)
         out[kind] = {"encoder_gear_ratio": g,
                      "encoder_resolution_rad": float(sens[0].resolution),
                      "tip_peak_3hz_m": max(r["tip_peak_3hz_m"].values()),
-                     "true_tip_peak_3hz_m": max(peak_amplitude(f, A[:, k], _circle.F1,
-                                                               _circle.BAND1)
-                                                for k in range(3)),
+                     "true_tip_peak_3hz_m": true_tip_peaks(s, log)[0],
                      "rms_error_m": r["rms_error_m"]}
     return out
 
@@ -546,8 +563,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     if input_kind not in INPUT_KINDS:
         raise FlexarmError(f"input_kind must be one of {', '.join(INPUT_KINDS)}, "
                            f"got {input_kind!r}")
-    if frame not in FRAMES:
-        raise FlexarmError(f"frame must be one of {', '.join(FRAMES)}, got {frame!r}")
+    _check_frame(frame)
     if operating_point not in OPERATING_POINTS:
         raise FlexarmError(f"operating_point must be one of {', '.join(OPERATING_POINTS)}, "
                            f"got {operating_point!r}")
@@ -597,19 +613,15 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
 
     fine = quantisation_free_peaks(s, refs, kp) if quantisation_check else {}
     for kind in RUNS:
-        tail = logs[kind].after(s.settle)
-        f, A = amplitude_spectrum(tail.tip, logs[kind].fs)
-        res[kind]["true_tip_peak_3hz_m"] = max(peak_amplitude(f, A[:, k], _circle.F1,
-                                                              _circle.BAND1) for k in range(3))
-        res[kind]["true_tip_peak_7hz_m"] = max(peak_amplitude(f, A[:, k], _circle.F2,
-                                                              _circle.BAND2) for k in range(3))
+        res[kind]["true_tip_peak_3hz_m"], res[kind]["true_tip_peak_7hz_m"] = true_tip_peaks(
+            s, logs[kind])
     metrics = _metrics(s, data, ident, inv_info, track, res, dict(
         order=order, method=method, horizon=horizon, input_kind=input_kind,
         excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz,
         filter_order=filter_order, nmp=nmp, kp=kp,
         n_periods=n_per, hold_advance=hold_advance, refit=refit,
         operating_point=operating_point, ramp_time=ramp_time,
-        ramp_step_excitation_3hz=float(s.circle.start_excitation(_circle.F1)[0]),
+        ramp_step_excitation_3hz=float(s.circle.start_excitation(_circle.F1)),
         frame=frame,
         encoder_gear_ratio=s.encoder_gear_ratio), fine)
     figures = {}

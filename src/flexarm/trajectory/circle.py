@@ -95,19 +95,20 @@ class CircleTrajectory:
         return phi, phid, phidd, phiddd
 
     def start_excitation(self, f_hz) -> np.ndarray:
-        """How strongly the start of the circle excites an undamped mode at ``f_hz`` [Hz],
-        relative to the paper's rate step: ``|integral phi_ddot(t) exp(-2 pi i f t) dt| /
-        omega`` over the ramp-in (the mode's residual amplitude after the ramp is this
-        factor times the step's). 1 for ``ramp_time = 0`` and for f << 1 / ramp_time; it
-        falls with f ramp_time (0.94 at 0.3, 0.31 at 1.2): a ramp of about a mode period
-        works as an input shaper on that mode."""
-        f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+        """How strongly the start of the circle excites an undamped mode at ``f_hz`` [Hz]
+        (scalar or array; the result has its shape), relative to the paper's rate step:
+        ``|integral phi_ddot(t) exp(-2 pi i f t) dt| / omega`` over the ramp-in (the mode's
+        residual amplitude after the ramp is this factor times the step's). 1 for
+        ``ramp_time = 0`` and for f << 1 / ramp_time; it falls with f ramp_time (0.94 at
+        0.3, 0.31 at 1.2): a ramp of about a mode period works as an input shaper on that
+        mode."""
+        f = np.asarray(f_hz, dtype=float)
         if self.ramp_time == 0.0:
             return np.ones_like(f)
         t = np.linspace(0.0, self.ramp_time, 4001)
         acc = self.phase(t)[2] / self.omega
-        return np.abs(np.trapezoid(acc[None, :] * np.exp(-2j * np.pi * f[:, None] * t[None, :]),
-                                   t, axis=1))
+        x = np.trapezoid(acc * np.exp(-2j * np.pi * f[..., None] * t), t, axis=-1)
+        return np.abs(x)
 
     def _derivs(self, t):
         phi, pd, pdd, pddd = self.phase(t)
