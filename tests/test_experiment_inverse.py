@@ -258,8 +258,8 @@ def test_quantisation_check_reruns_the_circles_with_motor_shaft_encoders(result)
     qf = {k: runs[k]["quantisation_free"] for k in inverse.RUNS}
     assert res.metrics["encoder_gear_ratio"] == 1.0
     for v in qf.values():
-        assert v["encoder_gear_ratio"] == 50.0
-        assert v["encoder_resolution_rad"] == pytest.approx(2 * np.pi / 4000 / 50)
+        assert v["encoder_gear_ratio"] == [50.0, 50.0, 50.0]
+        assert v["encoder_resolution_rad"] == pytest.approx([2 * np.pi / 4000 / 50] * 3)
         assert v["tip_peak_3hz_m"] > 0
     assert qf["paper"]["tip_peak_3hz_m"] < qf["ik"]["tip_peak_3hz_m"]
     # in the cylindrical frame the deviation model's inverse does not ring the sway either
@@ -276,8 +276,13 @@ def test_no_quantisation_check_when_the_encoders_already_sit_on_the_motors():
     s = _circle.setup("gifu-3dof", quick=True, encoder_gear_ratio=50.0)
     assert s.encoder_gear_ratio == 50.0
     assert inverse.quantisation_free_peaks(s, {}) == {}
-    with pytest.raises(FlexarmError, match="encoder_gear_ratio"):
-        _circle.setup("gifu-3dof", quick=True, encoder_gear_ratio=0.0)
+    s = _circle.setup("gifu-3dof", quick=True, encoder_gear_ratio=[50, 50, 50])
+    assert inverse.quantisation_free_peaks(s, {}) == {}
+    assert inverse._ratio_text([50.0, 50.0]) == "50:1"
+    assert inverse._ratio_text([50.0, 100.0]) == "(50, 100):1"
+    for bad in (0.0, [50.0, -1.0, 50.0], [[50.0]], []):
+        with pytest.raises(FlexarmError, match="encoder_gear_ratio"):
+            _circle.setup("gifu-3dof", quick=True, encoder_gear_ratio=bad)
 
 
 def test_cylindrical_frame_round_trip_and_azimuth():

@@ -76,3 +76,20 @@ def test_strain_noise_scales_with_the_amplifier_range():
     assert StrainGauge().noise_std == pytest.approx(0.002)
     assert StrainGauge(volts_per_microstrain=0.0005).noise_std == pytest.approx(0.0002)
     assert StrainGauge(noise_std=0.01).noise_std == 0.01
+
+
+def test_encoder_gear_ratio_per_joint():
+    """Encoders on motor shafts with different gears: the joint resolution of each is
+    2 pi / (4000 n_i), and a mismatch with the number of joints is a clear error."""
+    enc = Encoder(gear_ratio=[1.0, 50.0, 100.0])
+    r = 2 * np.pi / 4000 / np.array([1.0, 50.0, 100.0])
+    assert enc.resolution == pytest.approx(r)
+    q = np.array([0.123456, 0.123456, 0.123456])
+    y = enc.measure(0.0, {"q": q})
+    assert np.all(np.abs(y - q) <= r / 2 + 1e-15)
+    assert abs(y[2] - q[2]) < abs(y[0] - q[0])
+    with pytest.raises(FlexarmError, match="3 gear ratios for 2 joints"):
+        enc.measure(0.0, {"q": q[:2]})
+    for bad in (0.0, [1.0, -2.0], [[1.0]], float("nan")):
+        with pytest.raises(FlexarmError, match="gear_ratio"):
+            Encoder(gear_ratio=bad)

@@ -25,7 +25,7 @@ from flexarm.analysis import (
     peak_amplitude,
     peak_frequency,
 )
-from flexarm.errors import FlexarmError, require_positive
+from flexarm.errors import FlexarmError
 from flexarm.sim.loop import DEFAULT_PERIOD, LoopLog, run_loop
 from flexarm.sim.sensors import Encoder, MotionCapture, StrainGauge
 from flexarm.trajectory import CircleTrajectory, DelayedTrajectory, IKJointTrajectory
@@ -57,7 +57,7 @@ class CircleSetup:
     strain_range: dict = field(default_factory=dict)
     plant_factory: object = None
     opts: dict = field(default_factory=dict)
-    encoder_gear_ratio: float = 1.0
+    encoder_gear_ratio: float | np.ndarray = 1.0
 
 
 def load(robot):
@@ -87,14 +87,15 @@ def make_plant(model, factory=None):
 def setup(robot="gifu-3dof", seed: int = 0, quick: bool = False, periods: float | None = None,
           settle: float = 1.0, ramp_time: float = 0.0, period: float = DEFAULT_PERIOD,
           plant_factory=None, elbow: str = ELBOW, strain_range="auto",
-          encoder_gear_ratio: float = 1.0, **opts) -> CircleSetup:
+          encoder_gear_ratio=1.0, **opts) -> CircleSetup:
     """Build model, circle and joint reference. ``periods``: circle revolutions (full: 3,
     quick: 1.5).
 
     ``encoder_gear_ratio``: motor turns per joint turn seen by the 1000 pulse/rev encoders
-    (:class:`flexarm.sim.sensors.Encoder`). Default 1: the paper's resolution referred to
-    the joint, 2 pi / 4000 = 1.57 mrad, whose count steps through the P loop keep the
-    lightly damped 3 Hz modes ringing during the circle (the resonance of Fig. 4b). The
+    (:class:`flexarm.sim.sensors.Encoder`; one number or one per joint). Default 1: the
+    paper's resolution referred to the joint, 2 pi / 4000 = 1.57 mrad, whose count steps
+    through the P loop keep the lightly damped 3 Hz modes ringing during the circle (the
+    resonance of Fig. 4b). The
     preset's gear ratio (50) puts the encoder on the motor shaft: 31 urad, quantisation
     then negligible.
 
@@ -145,7 +146,16 @@ def setup(robot="gifu-3dof", seed: int = 0, quick: bool = False, periods: float 
         info.update(range_ue=R, volts_per_microstrain=5.0 / R)
     return CircleSetup(model, circle, ref, settle, duration, period, seed, pol, info,
                        plant_factory, opts,
-                       require_positive("encoder_gear_ratio", encoder_gear_ratio))
+                       _encoder_gear_ratio(encoder_gear_ratio))
+
+
+def _encoder_gear_ratio(value):
+    from flexarm.sim.sensors import gear_ratios
+
+    try:
+        return gear_ratios(value)
+    except FlexarmError as exc:
+        raise FlexarmError(f"encoder_{exc}") from None
 
 
 def sensors(s: CircleSetup, seed_offset: int = 0):

@@ -455,11 +455,16 @@ def pole_zero_check(gmp, inv) -> dict:
             "zeros_vs_poles": max(_set_distance(iz, poles), _set_distance(poles, iz))}
 
 
-def motor_encoder_gear_ratio(model) -> float:
-    """Gear ratio between the motors and the joints of ``model`` (the smallest one, i.e. the
-    coarsest joint resolution, if they differ): the paper's encoders sit on the motor shafts
-    (section 2: "the motor shaft encoder"), so each count is 1/n of a pulse at the joint."""
-    return float(min(j.motor.gear_ratio for j in model.description.joints))
+def motor_encoder_gear_ratio(model) -> np.ndarray:
+    """Gear ratio between each motor and its joint of ``model`` (N,): the paper's encoders
+    sit on the motor shafts (section 2: "the motor shaft encoder"), so each count is 1/n of
+    a pulse at the joint."""
+    return np.array([float(j.motor.gear_ratio) for j in model.description.joints])
+
+
+def _ratio_text(g) -> str:
+    g = np.atleast_1d(g)
+    return f"{g[0]:g}:1" if np.all(g == g[0]) else "(" + ", ".join(f"{v:g}" for v in g) + "):1"
 
 
 QUANTISATION_NOTE = (
@@ -490,7 +495,7 @@ def quantisation_free_peaks(s, refs: dict, kp: float = PAPER_KP) -> dict:
     already are on the motor shafts.
     """
     g = motor_encoder_gear_ratio(s.model)
-    if g == s.encoder_gear_ratio:
+    if np.array_equal(np.broadcast_to(s.encoder_gear_ratio, g.shape), g):
         return {}
     sq = replace(s, encoder_gear_ratio=g)
     out = {}
@@ -500,8 +505,9 @@ def quantisation_free_peaks(s, refs: dict, kp: float = PAPER_KP) -> dict:
         sens = _circle.sensors(si, seed_offset=0)
         log = _circle.simulate(si, JointPController(ref, kp=kp), sens)
         r = _circle.analyse(si, log, _circle.gauge_of(sens))
-        out[kind] = {"encoder_gear_ratio": g,
-                     "encoder_resolution_rad": float(sens[0].resolution),
+        out[kind] = {"encoder_gear_ratio": g.tolist(),
+                     "encoder_resolution_rad": np.broadcast_to(sens[0].resolution,
+                                                               g.shape).tolist(),
                      "tip_peak_3hz_m": max(r["tip_peak_3hz_m"].values()),
                      "true_tip_peak_3hz_m": true_tip_peaks(s, log)[0],
                      "rms_error_m": r["rms_error_m"]}
@@ -623,7 +629,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         operating_point=operating_point, ramp_time=ramp_time,
         ramp_step_excitation_3hz=float(s.circle.start_excitation(_circle.F1)),
         frame=frame,
-        encoder_gear_ratio=s.encoder_gear_ratio), fine)
+        encoder_gear_ratio=np.asarray(s.encoder_gear_ratio).tolist()), fine)
     figures = {}
     d = _circle.out_dir(out)
     if d is not None:
@@ -740,9 +746,9 @@ def findings_inverse(m: dict) -> list[Finding]:
                 f"{m['runs']['ik']['true_tip_peak_3hz_m'] * 1e3:.3f} mm)")
         if "quantisation_free" in run:
             qf, qi = run["quantisation_free"], m["runs"]["ik"]["quantisation_free"]
-            ours += (f"; encoders on the {qf['encoder_gear_ratio']:g}:1 motor shafts "
-                     f"({qf['encoder_resolution_rad'] * 1e6:.0f} urad, quantisation "
-                     f"negligible): {qf['tip_peak_3hz_m'] * 1e3:.3f} vs "
+            ours += (f"; encoders on the {_ratio_text(qf['encoder_gear_ratio'])} motor "
+                     f"shafts ({max(qf['encoder_resolution_rad']) * 1e6:.0f} urad or finer, "
+                     f"quantisation negligible): {qf['tip_peak_3hz_m'] * 1e3:.3f} vs "
                      f"{qi['tip_peak_3hz_m'] * 1e3:.3f} mm")
         out.append(Finding(f"{LABELS[kind]} on the arm: 3 Hz tip peak below IK's", ours,
                            r["peak_3hz"] < ik["peak_3hz"], SOURCE + ", Fig. 14b"))

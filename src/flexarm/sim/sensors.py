@@ -50,6 +50,18 @@ class Sensor:
         return np.asarray(outputs[key], dtype=float)
 
 
+def gear_ratios(value) -> float | np.ndarray:
+    """A gear ratio (float) or one per joint (1-D array), each positive and finite;
+    :class:`FlexarmError` naming ``gear_ratio`` otherwise."""
+    if np.ndim(value) == 0:
+        return require_positive("gear_ratio", value)
+    v = np.asarray(value, dtype=float)
+    if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v) & (v > 0)):
+        raise FlexarmError(f"gear_ratio must be a positive number or one positive number per "
+                           f"joint, got {value!r}")
+    return v
+
+
 class Encoder(Sensor):
     """Incremental optical encoders on the joints, quantised joint angles [rad].
 
@@ -61,9 +73,10 @@ class Encoder(Sensor):
         Edge decoding. Default 4 (x4 quadrature decoding of the A/B channels, the usual
         dSPACE encoder interface setting; the paper does not state it): 4000 counts/rev,
         resolution 2 pi / 4000 = 1.57e-3 rad.
-    gear_ratio : float
-        Motor turns per joint turn (encoder on the motor shaft). The paper gives no gear
-        ratio; default 1 (encoder resolution referred to the joint as stated).
+    gear_ratio : float or sequence of float
+        Motor turns per joint turn (encoder on the motor shaft), one for all joints or one
+        per joint. The paper gives no gear ratio; default 1 (encoder resolution referred
+        to the joint as stated).
     name : str
         Key of the reading (default ``"encoder"``).
 
@@ -81,18 +94,23 @@ class Encoder(Sensor):
             raise FlexarmError(f"quadrature must be 1, 2 or 4, got {quadrature!r}")
         self.pulses_per_rev = int(require_positive("pulses_per_rev", pulses_per_rev))
         self.quadrature = quadrature
-        self.gear_ratio = require_positive("gear_ratio", gear_ratio)
+        self.gear_ratio = gear_ratios(gear_ratio)
         self.name = name
         self.key = key
 
     @property
-    def resolution(self) -> float:
-        """Joint angle per count [rad]."""
+    def resolution(self) -> float | np.ndarray:
+        """Joint angle per count [rad] (an array if the gear ratios are per joint)."""
         return 2 * np.pi / (self.pulses_per_rev * self.quadrature * self.gear_ratio)
 
     def counts(self, q) -> np.ndarray:
         """Counter value for joint angles ``q`` [rad]."""
-        return np.round(np.asarray(q, dtype=float) / self.resolution)
+        q = np.asarray(q, dtype=float)
+        r = self.resolution
+        if np.ndim(r) and q.shape[-1:] != np.shape(r):
+            raise FlexarmError(f"the encoder has {np.size(r)} gear ratios for {q.shape[-1]} "
+                               "joints")
+        return np.round(q / r)
 
     def measure(self, t, outputs):
         return self.counts(self._output(outputs, self.key)) * self.resolution
