@@ -27,7 +27,7 @@ from flexarm.analysis import (
 )
 from flexarm.errors import FlexarmError
 from flexarm.sim.loop import DEFAULT_PERIOD, LoopLog, run_loop
-from flexarm.sim.sensors import Encoder, MotionCapture, StrainGauge
+from flexarm.sim.sensors import Encoder, MotionCapture, StrainGauge, gear_ratios
 from flexarm.trajectory import CircleTrajectory, DelayedTrajectory, IKJointTrajectory
 
 ELBOW = "down"
@@ -146,16 +146,7 @@ def setup(robot="gifu-3dof", seed: int = 0, quick: bool = False, periods: float 
         info.update(range_ue=R, volts_per_microstrain=5.0 / R)
     return CircleSetup(model, circle, ref, settle, duration, period, seed, pol, info,
                        plant_factory, opts,
-                       _encoder_gear_ratio(encoder_gear_ratio))
-
-
-def _encoder_gear_ratio(value):
-    from flexarm.sim.sensors import gear_ratios
-
-    try:
-        return gear_ratios(value)
-    except FlexarmError as exc:
-        raise FlexarmError(f"encoder_{exc}") from None
+                       gear_ratios(encoder_gear_ratio, "encoder_gear_ratio"))
 
 
 def sensors(s: CircleSetup, seed_offset: int = 0):
@@ -195,6 +186,10 @@ def analyse(s: CircleSetup, log: LoopLog, gauge: StrainGauge) -> dict:
     ft, At = amplitude_spectrum(tail.tip, log.fs)
     m["resonance_true_tip_hz"] = {ax: dominant_resonance(ft, At[:, k], *RESONANCE_BAND)
                                   for k, ax in enumerate("xyz")}
+    m["true_tip_peak_3hz_axes_m"] = {ax: peak_amplitude(ft, At[:, k], F1, BAND1)
+                                     for k, ax in enumerate("xyz")}
+    m["true_tip_peak_7hz_axes_m"] = {ax: peak_amplitude(ft, At[:, k], F2, BAND2)
+                                     for k, ax in enumerate("xyz")}
     m["tip_peak_3hz_m"] = {ax: peak_amplitude(f, A[:, k], F1, BAND1) for k, ax in enumerate("xyz")}
     m["tip_peak_7hz_m"] = {ax: peak_amplitude(f, A[:, k], F2, BAND2) for k, ax in enumerate("xyz")}
     band = (f >= RESONANCE_BAND[0]) & (f <= RESONANCE_BAND[1])

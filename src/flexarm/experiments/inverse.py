@@ -134,7 +134,6 @@ from pathlib import Path
 
 import numpy as np
 
-from flexarm.analysis import amplitude_spectrum, peak_amplitude
 from flexarm.control import PAPER_KP, JointPController
 from flexarm.errors import FlexarmError
 from flexarm.experiments import _circle
@@ -476,15 +475,6 @@ QUANTISATION_NOTE = (
 """The share of the 3 Hz tip peaks that no reference changes (joint-side encoders)."""
 
 
-def true_tip_peaks(s, log) -> tuple[float, float]:
-    """Largest 3 Hz and 7 Hz peaks [m] over x, y, z of the simulated (noise-free) tip's
-    spectrum after the settling phase (the motion-capture peaks come from
-    :func:`flexarm.experiments._circle.analyse`)."""
-    f, A = amplitude_spectrum(log.after(s.settle).tip, log.fs)
-    return tuple(max(peak_amplitude(f, A[:, k], f0, band) for k in range(3))
-                 for f0, band in ((_circle.F1, _circle.BAND1), (_circle.F2, _circle.BAND2)))
-
-
 def quantisation_free_peaks(s, refs: dict, kp: float = PAPER_KP) -> dict:
     """The three circle runs (IK + P, both inverses' ``refs``) once more with the encoders
     on the motor shafts (:func:`motor_encoder_gear_ratio`), same sensor noise sequence.
@@ -509,7 +499,7 @@ def quantisation_free_peaks(s, refs: dict, kp: float = PAPER_KP) -> dict:
                      "encoder_resolution_rad": np.broadcast_to(sens[0].resolution,
                                                                g.shape).tolist(),
                      "tip_peak_3hz_m": max(r["tip_peak_3hz_m"].values()),
-                     "true_tip_peak_3hz_m": true_tip_peaks(s, log)[0],
+                     "true_tip_peak_3hz_m": max(r["true_tip_peak_3hz_axes_m"].values()),
                      "rms_error_m": r["rms_error_m"]}
     return out
 
@@ -618,9 +608,6 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         res[kind] = _circle.analyse(si, logs[kind], _circle.gauge_of(sens))
 
     fine = quantisation_free_peaks(s, refs, kp) if quantisation_check else {}
-    for kind in RUNS:
-        res[kind]["true_tip_peak_3hz_m"], res[kind]["true_tip_peak_7hz_m"] = true_tip_peaks(
-            s, logs[kind])
     metrics = _metrics(s, data, ident, inv_info, track, res, dict(
         order=order, method=method, horizon=horizon, input_kind=input_kind,
         excitation=excitation, amplitude=amplitude, cutoff_hz=cutoff_hz,
@@ -700,8 +687,8 @@ def _metrics(s, data, ident, inv_info, track, res, settings, fine) -> dict:
         runs[kind] = {**_circle.trajectory_keys(r), "tip_peak_3hz_m": r["tip_peak_3hz_m"],
                       "tip_peak_7hz_m": r["tip_peak_7hz_m"], "resonance_hz": r["resonance_hz"],
                       "true_tip": r["true_tip"],
-                      "true_tip_peak_3hz_m": r["true_tip_peak_3hz_m"],
-                      "true_tip_peak_7hz_m": r["true_tip_peak_7hz_m"]}
+                      "true_tip_peak_3hz_m": max(r["true_tip_peak_3hz_axes_m"].values()),
+                      "true_tip_peak_7hz_m": max(r["true_tip_peak_7hz_axes_m"].values())}
         if "tip_noise_floor_m" in r:
             runs[kind]["tip_noise_floor_max_m"] = max(r["tip_noise_floor_m"].values())
         if kind in fine:

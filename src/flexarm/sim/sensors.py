@@ -50,14 +50,14 @@ class Sensor:
         return np.asarray(outputs[key], dtype=float)
 
 
-def gear_ratios(value) -> float | np.ndarray:
+def gear_ratios(value, name: str = "gear_ratio") -> float | np.ndarray:
     """A gear ratio (float) or one per joint (1-D array), each positive and finite;
-    :class:`FlexarmError` naming ``gear_ratio`` otherwise."""
+    :class:`FlexarmError` naming ``name`` otherwise."""
     if np.ndim(value) == 0:
-        return require_positive("gear_ratio", value)
+        return require_positive(name, value)
     v = np.asarray(value, dtype=float)
     if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v) & (v > 0)):
-        raise FlexarmError(f"gear_ratio must be a positive number or one positive number per "
+        raise FlexarmError(f"{name} must be a positive number or one positive number per "
                            f"joint, got {value!r}")
     return v
 
