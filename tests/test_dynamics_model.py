@@ -84,7 +84,7 @@ def test_gravity_forces_are_the_gradient_of_the_potential(gifu):
 
 
 def test_rigid_tip_matches_paper_fk(gifu):
-    from flexarm.trajectory.kinematics import forward_kinematics
+    from flexarm.trajectory.rigid_kinematics import forward_kinematics
 
     rng = np.random.default_rng(4)
     for _ in range(10):

@@ -271,18 +271,18 @@ def test_quantisation_check_reruns_the_circles_with_motor_shaft_encoders(result)
 
 
 def test_no_quantisation_check_when_the_encoders_already_sit_on_the_motors():
-    from flexarm.experiments import _circle
+    from flexarm.experiments import circle_setup
 
-    s = _circle.setup("gifu-3dof", quick=True, encoder_gear_ratio=50.0)
+    s = circle_setup.setup("gifu-3dof", quick=True, encoder_gear_ratio=50.0)
     assert s.encoder_gear_ratio == 50.0
     assert inverse.quantisation_free_peaks(s, {}) == {}
-    s = _circle.setup("gifu-3dof", quick=True, encoder_gear_ratio=[50, 50, 50])
+    s = circle_setup.setup("gifu-3dof", quick=True, encoder_gear_ratio=[50, 50, 50])
     assert inverse.quantisation_free_peaks(s, {}) == {}
     assert inverse._ratio_text([50.0, 50.0]) == "50:1"
     assert inverse._ratio_text([50.0, 100.0]) == "(50, 100):1"
     for bad in (0.0, [50.0, -1.0, 50.0], [[50.0]], []):
         with pytest.raises(FlexarmError, match="encoder_gear_ratio"):
-            _circle.setup("gifu-3dof", quick=True, encoder_gear_ratio=bad)
+            circle_setup.setup("gifu-3dof", quick=True, encoder_gear_ratio=bad)
 
 
 def test_cylindrical_frame_round_trip_and_azimuth():

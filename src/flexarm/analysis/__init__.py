@@ -1,6 +1,6 @@
 """Analysis of logged runs: tip-circle metrics, spectra and resonance peaks, paper-style figures."""
 
-from flexarm.analysis.circle import circle_metrics, distance_to_circle, fit_circle
+from flexarm.analysis.circle_fit import circle_metrics, distance_to_circle, fit_circle
 from flexarm.analysis.spectra import (
     amplitude_spectrum,
     dominant_resonance,

@@ -9,19 +9,19 @@
 """
 
 from flexarm.control.base import Controller, ControllerBase, VelocityEstimator
+from flexarm.control.gravity_pd import (
+    GravityBound,
+    PDGravityRegulator,
+    check_regulation_gains,
+    desired_deflection,
+    gravity_gradient_bound,
+)
 from flexarm.control.joint import (
     PAPER_KP,
     PAPER_KS,
     DSFBController,
     JointPController,
     dsfb_polarity,
-)
-from flexarm.control.regulation import (
-    GravityBound,
-    PDGravityRegulator,
-    check_regulation_gains,
-    desired_deflection,
-    gravity_gradient_bound,
 )
 from flexarm.control.shaping import (
     ShapedTrajectory,

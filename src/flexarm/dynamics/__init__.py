@@ -9,8 +9,8 @@ One file per algorithm: ``build`` (modal integrals), ``kernels`` (compiled M, c,
 RK4), ``model`` (the :class:`ArmModel` API), ``kinematics``, ``statics``, ``linearize``.
 """
 
+from flexarm.dynamics.arm import ArmModel, circle_centre_pose, load_model, tip_pose
 from flexarm.dynamics.linearize import ModalResult, linearize, modal_analysis, static_tip_deflection
-from flexarm.dynamics.model import ArmModel, circle_centre_pose, load_model, tip_pose
 
 __all__ = [
     "ArmModel",

@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from flexarm.dynamics import kernels as kn
-from flexarm.dynamics.model import ArmModel, load_model
+from flexarm.dynamics.arm import ArmModel, load_model
 
 
 def _profile(model: ArmModel, K: int, dt: float, seed: int = 0) -> np.ndarray:

@@ -60,7 +60,7 @@ class LinkInfo:
 
 @dataclass(frozen=True)
 class BuiltArm:
-    """Everything :class:`flexarm.dynamics.model.ArmModel` needs."""
+    """Everything :class:`flexarm.dynamics.arm.ArmModel` needs."""
 
     data: KernelData
     perm: np.ndarray  # perm[public index] = kinematic index

@@ -3,7 +3,7 @@
 All kernels work in the *kinematic* coordinate order
 ``[θ_1, δ(link 1), θ_2, δ(link 2), ...]`` so that body i only touches the first
 ``ncol[i]`` columns (its own joint, its own modes and everything upstream). The model
-object (:mod:`flexarm.dynamics.model`) permutes to the public order ``[θ, δ]``.
+object (:mod:`flexarm.dynamics.arm`) permutes to the public order ``[θ, δ]``.
 
 Formulation (lecture seed, "Planar robots with multiple flexible links": kinematics,
 kinetic/potential energy, Euler-Lagrange equations; extended to space). For body i, a

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from flexarm.control import PAPER_KP, PAPER_KS, DSFBController, JointPController
-from flexarm.experiments import _circle
+from flexarm.experiments import circle_setup
 from flexarm.experiments.result import ExperimentResult, Finding
 from flexarm.experiments.summary import controller_summary
 from flexarm.io import write_json
@@ -62,29 +62,30 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     robot, out, seed, quick : as :func:`flexarm.experiments.ik.run`.
     kp : joint P gain [(rad/s)/rad] (paper: 3).
     ks : strain feedback gain [(rad/s)/V] on joints 2 and 3 (paper: 0.4).
-    opts : passed to :func:`flexarm.experiments._circle.setup` (``periods``, ``settle``,
+    opts : passed to :func:`flexarm.experiments.circle_setup.setup` (``periods``, ``settle``,
         ``ramp_time``, ``period``, ``plant_factory``, ``elbow``, ``strain_range``).
     """
-    s = _circle.setup(robot, seed=seed, quick=quick, **opts)
+    s = circle_setup.setup(robot, seed=seed, quick=quick, **opts)
     logs, res = {}, {}
     for i, name in enumerate(RUNS):
-        sens = _circle.sensors(s, seed_offset=i)
-        gauge = _circle.gauge_of(sens)
+        sens = circle_setup.sensors(s, seed_offset=i)
+        gauge = circle_setup.gauge_of(sens)
         if name == "p":
             ctrl = JointPController(s.reference, kp=kp)
         else:
             model_fn = steady_strain_model(s.model, gauge) if name == "dsfb_comp" else None
             ctrl = DSFBController(s.reference, kp=kp, ks=ks, joints=(1, 2),
-                                  channels=tuple(_circle.STRAIN_CHANNELS.values()),
+                                  channels=tuple(circle_setup.STRAIN_CHANNELS.values()),
                                   strain_model=model_fn)
-        logs[name] = _circle.simulate(s, ctrl, sens)
-        res[name] = _circle.analyse(s, logs[name], gauge)
+        logs[name] = circle_setup.simulate(s, ctrl, sens)
+        res[name] = circle_setup.analyse(s, logs[name], gauge)
     metrics = {"experiment": "dsfb", "kp": kp, "ks": ks,
                "controllers": {LABELS[n]: controller_summary(res[n]) for n in RUNS if n != "p"},
                "periods": (s.duration - s.settle) / s.circle.period,
                "gauge_polarity": s.gauge_polarity.tolist(), "strain_amplifier": s.strain_range,
-               **_circle.trajectory_keys(res["dsfb"]), "resonance_hz": res["dsfb"]["resonance_hz"],
-               "runs": {n: {**_circle.trajectory_keys(res[n]),
+               **circle_setup.trajectory_keys(res["dsfb"]),
+               "resonance_hz": res["dsfb"]["resonance_hz"],
+               "runs": {n: {**circle_setup.trajectory_keys(res[n]),
                             "resonance_hz": res[n]["resonance_hz"],
                             "tip_peak_3hz_m": res[n]["tip_peak_3hz_m"],
                             "tip_peak_7hz_m": res[n]["tip_peak_7hz_m"],
@@ -92,7 +93,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
                             "strain_noise_floor_v": res[n]["strain_noise_floor_v"],
                             "tip_noise_floor_m": res[n]["tip_noise_floor_m"],
                             "strain_mean_ue": res[n]["strain_mean_ue"]} for n in RUNS}}
-    for link in _circle.STRAIN_CHANNELS:
+    for link in circle_setup.STRAIN_CHANNELS:
         for fk, key in (("3hz", "strain_peak_3hz_v"), ("7hz", "strain_peak_7hz_v")):
             for n in RUNS:
                 metrics[f"strain_{fk}_{link}_{n}_v"] = res[n][key][link]
@@ -101,12 +102,12 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
             metrics[f"strain_{fk}_{link}_ratio_dsfb_comp"] = res["dsfb_comp"][key][link] / p
     findings = findings_dsfb(metrics)
     figures = {}
-    d = _circle.out_dir(out)
+    d = circle_setup.out_dir(out)
     if d is not None:
         from flexarm.analysis.plots import figure_dsfb_tip, figure_strain_spectra
 
         tails = {n: logs[n].after(s.settle) for n in RUNS}
-        chans = list(_circle.STRAIN_CHANNELS.values())
+        chans = list(circle_setup.STRAIN_CHANNELS.values())
         figure_strain_spectra({LABELS[n]: tails[n].measurements["strain"][:, chans] for n in RUNS},
                               logs["p"].fs, path=d / "fig7_strain_spectra.png")
         figure_dsfb_tip({LABELS[n]: tails[n].measurements["mocap"] for n in RUNS}, s.circle,
@@ -119,9 +120,9 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
 
 def findings_dsfb(m: dict) -> list[Finding]:
     """The paper's claims of experiment 2 beside our numbers."""
-    r3 = [m[f"strain_3hz_{k}_ratio_dsfb"] for k in _circle.STRAIN_CHANNELS]
-    r7 = [m[f"strain_7hz_{k}_ratio_dsfb"] for k in _circle.STRAIN_CHANNELS]
-    r3c = [m[f"strain_3hz_{k}_ratio_dsfb_comp"] for k in _circle.STRAIN_CHANNELS]
+    r3 = [m[f"strain_3hz_{k}_ratio_dsfb"] for k in circle_setup.STRAIN_CHANNELS]
+    r7 = [m[f"strain_7hz_{k}_ratio_dsfb"] for k in circle_setup.STRAIN_CHANNELS]
+    r3c = [m[f"strain_3hz_{k}_ratio_dsfb_comp"] for k in circle_setup.STRAIN_CHANNELS]
     runs = m["runs"]
     worse = runs["dsfb"]["rms_error_m"] > runs["p"]["rms_error_m"]
     comp_track = all(abs(runs["dsfb_comp"][k] - runs["p"][k]) <= 2e-3

@@ -17,7 +17,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from flexarm.control import PAPER_KP, JointPController
-from flexarm.experiments import _circle
+from flexarm.experiments import circle_setup
 from flexarm.experiments.result import ExperimentResult, Finding
 from flexarm.experiments.summary import controller_summary
 from flexarm.io import write_json
@@ -37,20 +37,20 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     quick : 1.5 circle periods instead of 3.
     kp : joint P gain [(rad/s)/rad] (paper: 3).
     feedforward : add the reference joint rate to the command (paper: no).
-    opts : passed to :func:`flexarm.experiments._circle.setup` (``periods``, ``settle``,
+    opts : passed to :func:`flexarm.experiments.circle_setup.setup` (``periods``, ``settle``,
         ``ramp_time``, ``period``, ``plant_factory``, ``elbow``).
     """
-    s = _circle.setup(robot, seed=seed, quick=quick, **opts)
+    s = circle_setup.setup(robot, seed=seed, quick=quick, **opts)
     ctrl = JointPController(s.reference, kp=kp, feedforward=feedforward)
-    sens = _circle.sensors(s)
-    log = _circle.simulate(s, ctrl, sens)
-    m = _circle.analyse(s, log, _circle.gauge_of(sens))
+    sens = circle_setup.sensors(s)
+    log = circle_setup.simulate(s, ctrl, sens)
+    m = circle_setup.analyse(s, log, circle_setup.gauge_of(sens))
     metrics = {"experiment": "ik", "kp": kp, "feedforward": feedforward,
                "periods": (s.duration - s.settle) / s.circle.period, **m,
                "controllers": {"IK + P": controller_summary(m)}}
     findings = findings_ik(metrics)
     figures = {}
-    d = _circle.out_dir(out)
+    d = circle_setup.out_dir(out)
     if d is not None:
         from flexarm.analysis.plots import figure_ik
 

@@ -136,7 +136,7 @@ import numpy as np
 
 from flexarm.control import PAPER_KP, JointPController
 from flexarm.errors import FlexarmError
-from flexarm.experiments import _circle
+from flexarm.experiments import circle_setup
 from flexarm.experiments._inverse_tools import (
     SampledTrajectory,
     bounded_response,
@@ -196,10 +196,10 @@ def excitation_references(s, excitation: str = "multisine", quick: bool = False,
         raise FlexarmError(f"excitation must be one of {', '.join(EXCITATIONS)}, "
                            f"got {excitation!r}")
     dt = s.period
-    ikt = IKJointTrajectory(s.circle, elbow=_circle.ELBOW)
+    ikt = IKJointTrajectory(s.circle, elbow=circle_setup.ELBOW)
     qc = ikt.sample(np.linspace(0, s.circle.period, 721))[0]
     half = 0.5 * (qc.max(axis=0) - qc.min(axis=0))
-    q0 = inverse_kinematics(s.circle.centre, elbow=_circle.ELBOW)
+    q0 = inverse_kinematics(s.circle.centre, elbow=circle_setup.ELBOW)
     if excitation == "circle":
         P = s.circle.period
         n = n_periods or (4 if quick else 8)
@@ -233,8 +233,8 @@ def collect(s, t, q_ref, kp: float = PAPER_KP, seed_offset: int = 10) -> dict:
     tt = np.r_[0.0, s.settle + t]
     ref = SampledTrajectory(tt, np.vstack([q_ref[0], q_ref]))
     sd = replace(s, reference=ref, duration=s.settle + t[-1] + s.period)
-    sens = _circle.sensors(sd, seed_offset=seed_offset)
-    log = _circle.simulate(sd, JointPController(ref, kp=kp), sens)
+    sens = circle_setup.sensors(sd, seed_offset=seed_offset)
+    log = circle_setup.simulate(sd, JointPController(ref, kp=kp), sens)
     tail = log.after(s.settle)
     return {"t": tail.t - s.settle, "commanded": ref.sample(tail.t)[0],
             "measured": tail.measurements["encoder"], "tip": tail.measurements["mocap"]}
@@ -399,7 +399,7 @@ def references(s, kind: str, model, fi, fine_dt: float = 1e-3,
         q = u
     else:
         try:
-            q = inverse_kinematics(from_frame(u, frame), elbow=_circle.ELBOW)
+            q = inverse_kinematics(from_frame(u, frame), elbow=circle_setup.ELBOW)
         except FlexarmError as exc:
             raise FlexarmError(f"the inverse of the {kind} model asks for a tip target the "
                                f"arm cannot reach ({exc}); the identified model is not "
@@ -492,9 +492,9 @@ def quantisation_free_peaks(s, refs: dict, kp: float = PAPER_KP) -> dict:
     for kind in RUNS:
         ref = s.reference if kind == "ik" else refs[kind]
         si = replace(sq, reference=ref)
-        sens = _circle.sensors(si, seed_offset=0)
-        log = _circle.simulate(si, JointPController(ref, kp=kp), sens)
-        r = _circle.analyse(si, log, _circle.gauge_of(sens))
+        sens = circle_setup.sensors(si, seed_offset=0)
+        log = circle_setup.simulate(si, JointPController(ref, kp=kp), sens)
+        r = circle_setup.analyse(si, log, circle_setup.gauge_of(sens))
         out[kind] = {"encoder_gear_ratio": g.tolist(),
                      "encoder_resolution_rad": np.broadcast_to(sens[0].resolution,
                                                                g.shape).tolist(),
@@ -550,7 +550,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         (``runs[...]["quantisation_free"]``): the share of the 3 Hz component set by the
         encoder quantisation, which no feedforward removes (see :data:`QUANTISATION_NOTE`).
         Skipped when ``encoder_gear_ratio`` already is that ratio.
-    opts : passed to :func:`flexarm.experiments._circle.setup` (e.g. ``encoder_gear_ratio``).
+    opts : passed to :func:`flexarm.experiments.circle_setup.setup` (e.g. ``encoder_gear_ratio``).
 
     Outputs in ``out``: ``fig5_validation.png``, ``fig9_pole_zero.png``,
     ``fig10_bode.png``, ``fig12_filtered_bode.png``, ``fig13_sim_error.png``,
@@ -564,13 +564,13 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         raise FlexarmError(f"operating_point must be one of {', '.join(OPERATING_POINTS)}, "
                            f"got {operating_point!r}")
     t_start = time.perf_counter()
-    s = _circle.setup(robot, seed=seed, quick=quick, ramp_time=ramp_time, **opts)
+    s = circle_setup.setup(robot, seed=seed, quick=quick, ramp_time=ramp_time, **opts)
 
     # 1. IK + P (experiment 1)
     logs, res = {}, {}
-    sens = _circle.sensors(s, seed_offset=0)
-    logs["ik"] = _circle.simulate(s, JointPController(s.reference, kp=kp), sens)
-    res["ik"] = _circle.analyse(s, logs["ik"], _circle.gauge_of(sens))
+    sens = circle_setup.sensors(s, seed_offset=0)
+    logs["ik"] = circle_setup.simulate(s, JointPController(s.reference, kp=kp), sens)
+    res["ik"] = circle_setup.analyse(s, logs["ik"], circle_setup.gauge_of(sens))
 
     # 2. identification data
     t, q, n_per = excitation_references(s, excitation, quick, amplitude, f_band, floor,
@@ -603,9 +603,9 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     # 6. the references on the nonlinear arm
     for kind in MODELS:
         si = replace(s, reference=refs[kind])
-        sens = _circle.sensors(si, seed_offset=0)  # common random numbers, see _metrics
-        logs[kind] = _circle.simulate(si, JointPController(refs[kind], kp=kp), sens)
-        res[kind] = _circle.analyse(si, logs[kind], _circle.gauge_of(sens))
+        sens = circle_setup.sensors(si, seed_offset=0)  # common random numbers, see _metrics
+        logs[kind] = circle_setup.simulate(si, JointPController(refs[kind], kp=kp), sens)
+        res[kind] = circle_setup.analyse(si, logs[kind], circle_setup.gauge_of(sens))
 
     fine = quantisation_free_peaks(s, refs, kp) if quantisation_check else {}
     metrics = _metrics(s, data, ident, inv_info, track, res, dict(
@@ -614,13 +614,13 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         filter_order=filter_order, nmp=nmp, kp=kp,
         n_periods=n_per, hold_advance=hold_advance, refit=refit,
         operating_point=operating_point, ramp_time=ramp_time,
-        ramp_step_excitation_3hz=float(s.circle.start_excitation(_circle.F1)),
+        ramp_step_excitation_3hz=float(s.circle.start_excitation(circle_setup.F1)),
         frame=frame,
         encoder_gear_ratio=np.asarray(s.encoder_gear_ratio).tolist()), fine)
     figures = {}
-    d = _circle.out_dir(out)
+    d = circle_setup.out_dir(out)
     if d is not None:
-        from flexarm.experiments import _inverse_plots as plots
+        from flexarm.experiments import inverse_plots as plots
 
         figures = plots.all_figures(d, s, ident, inv_info, track, logs, LABELS)
     metrics["runtime_s"] = time.perf_counter() - t_start
@@ -684,7 +684,7 @@ def _metrics(s, data, ident, inv_info, track, res, settings, fine) -> dict:
     runs = {}
     for kind in RUNS:
         r = res[kind]
-        runs[kind] = {**_circle.trajectory_keys(r), "tip_peak_3hz_m": r["tip_peak_3hz_m"],
+        runs[kind] = {**circle_setup.trajectory_keys(r), "tip_peak_3hz_m": r["tip_peak_3hz_m"],
                       "tip_peak_7hz_m": r["tip_peak_7hz_m"], "resonance_hz": r["resonance_hz"],
                       "true_tip": r["true_tip"],
                       "true_tip_peak_3hz_m": max(r["true_tip_peak_3hz_axes_m"].values()),

@@ -44,7 +44,7 @@ from flexarm.inversion.frequency import (
     frequency_inversion,
     multilink_frequency_inversion,
 )
-from flexarm.inversion.regulation import (
+from flexarm.inversion.output_regulation import (
     RegulatorController,
     exo_exponential,
     exo_sinusoid,
@@ -384,7 +384,7 @@ def run(
 
 def tip_angle_matrix(model) -> np.ndarray:
     """``C_e`` of the in-plane tip angles ``y_i = theta_i + sum_a phi_a(l_i)/l_i delta_a``
-    of a planar :class:`flexarm.dynamics.model.ArmModel` (from its links' mode shapes)."""
+    of a planar :class:`flexarm.dynamics.arm.ArmModel` (from its links' mode shapes)."""
     N, M = model.n_joints, model.n_modes
     C = np.zeros((N, M))
     for link in model.built.links:
@@ -423,7 +423,7 @@ def _preset_iteration(quick: bool) -> dict:
         "large_motion_converged": False, "large_motion_eom_residual": [],
     }
     try:
-        from flexarm.dynamics.model import ArmModel
+        from flexarm.dynamics.arm import ArmModel
         from flexarm.robot.description import load_robot
 
         desc = load_robot("planar-2link-horizontal")

@@ -22,7 +22,7 @@ import numpy as np
 
 from flexarm.control import PAPER_KP, JointPController
 from flexarm.control.shaping import ShapedTrajectory, residual_vibration, shaper_for_modes
-from flexarm.experiments import _circle
+from flexarm.experiments import circle_setup
 from flexarm.experiments.result import ExperimentResult, Finding
 from flexarm.experiments.summary import controller_summary
 from flexarm.io import write_json
@@ -70,8 +70,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
     """
     from flexarm.trajectory import DelayedTrajectory, inverse_kinematics
 
-    s = _circle.setup(robot, seed=seed, quick=quick, **opts)
-    pose = inverse_kinematics(s.circle.centre, elbow=_circle.ELBOW)
+    s = circle_setup.setup(robot, seed=seed, quick=quick, **opts)
+    pose = inverse_kinematics(s.circle.centre, elbow=circle_setup.ELBOW)
     freqs, zetas = design_modes(s.model, pose, kp=kp, count=modes)
     shapers = {k: shaper_for_modes(freqs, zetas, kind=k) for k in ("zv", "zvd")}
     base = s.reference.reference if isinstance(s.reference, DelayedTrajectory) else None
@@ -82,9 +82,9 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
             inner = base if base is not None else s.reference
             shaped = ShapedTrajectory(inner, shapers[name])
             ref = DelayedTrajectory(shaped, s.settle) if base is not None else shaped
-        sens = _circle.sensors(s, seed_offset=i)
-        logs[name] = _circle.simulate(s, JointPController(ref, kp=kp), sens)
-        res[name] = _circle.analyse(s, logs[name], _circle.gauge_of(sens))
+        sens = circle_setup.sensors(s, seed_offset=i)
+        logs[name] = circle_setup.simulate(s, JointPController(ref, kp=kp), sens)
+        res[name] = circle_setup.analyse(s, logs[name], circle_setup.gauge_of(sens))
     metrics = {
         "experiment": "shaping",
         "design_frequencies_hz": freqs,
@@ -93,7 +93,8 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
         "residual_vibration_design": {
             k: [residual_vibration(sh, f, z) for f, z in zip(freqs, zetas)]
             for k, sh in shapers.items()},
-        "runs": {n: {**_circle.trajectory_keys(res[n]), "tip_peak_3hz_m": res[n]["tip_peak_3hz_m"],
+        "runs": {n: {**circle_setup.trajectory_keys(res[n]),
+                     "tip_peak_3hz_m": res[n]["tip_peak_3hz_m"],
                      "tip_peak_7hz_m": res[n]["tip_peak_7hz_m"]} for n in res},
         "controllers": {LABELS[n]: controller_summary(res[n]) for n in res},
     }
@@ -108,7 +109,7 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
                 SOURCE),
     ]
     figures = {}
-    d = _circle.out_dir(out)
+    d = circle_setup.out_dir(out)
     if d is not None:
         from flexarm.analysis.plots import figure_dsfb_tip
 

@@ -12,7 +12,7 @@ SUMMARY_KEYS = ("radius_error_m", "centre_deviation_m", "rms_error_m", "max_erro
 
 
 def controller_summary(m: dict) -> dict:
-    """Summary of one circle run from :func:`flexarm.experiments._circle.analyse` metrics.
+    """Summary of one circle run from :func:`flexarm.experiments.circle_setup.analyse` metrics.
 
     ``peak_3hz`` / ``peak_7hz``: the largest, over x, y and z, of the tip-position
     amplitude-spectrum peak near 3 Hz / 7 Hz [m] (motion-capture data, after settling).

@@ -5,7 +5,7 @@
 - Stable (non-causal) inversion in the time domain, inversion in the frequency domain,
   output regulation and rest-to-rest motion by flat outputs (lecture seed, end-effector
   tracking and rest-to-rest sections): :mod:`~flexarm.inversion.stable_inversion`,
-  :mod:`~flexarm.inversion.frequency`, :mod:`~flexarm.inversion.regulation`,
+  :mod:`~flexarm.inversion.frequency`, :mod:`~flexarm.inversion.output_regulation`,
   :mod:`~flexarm.inversion.flat`.
 """
 
@@ -25,7 +25,7 @@ from flexarm.inversion.flat import (
     simulate_rest_to_rest,
 )
 from flexarm.inversion.frequency import frequency_inversion, multilink_frequency_inversion
-from flexarm.inversion.regulation import (
+from flexarm.inversion.output_regulation import (
     Exosystem,
     RegulatorController,
     exo_exponential,

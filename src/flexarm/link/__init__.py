@@ -12,7 +12,9 @@ from flexarm.link.characteristic import (
     characteristic_roots,
     lecture_characteristic,
 )
-from flexarm.link.model import (
+from flexarm.link.modes import LinkModes, link_modes
+from flexarm.link.parameters import LinkParameters
+from flexarm.link.transfer import (
     clamped_model,
     modal_model,
     output_row,
@@ -22,8 +24,6 @@ from flexarm.link.model import (
     zero_crossings,
     zero_free_point,
 )
-from flexarm.link.modes import LinkModes, link_modes
-from flexarm.link.parameters import LinkParameters
 
 __all__ = [
     "LinkModes",

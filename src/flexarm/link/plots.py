@@ -8,8 +8,8 @@ import control
 import numpy as np
 
 from flexarm.io import save_figure
-from flexarm.link.model import transfer_function, transfer_zeros
 from flexarm.link.modes import LinkModes
+from flexarm.link.transfer import transfer_function, transfer_zeros
 
 
 def _plt():

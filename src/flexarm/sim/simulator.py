@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from flexarm.dynamics import kernels as kn
-from flexarm.dynamics.model import ArmModel, load_model
+from flexarm.dynamics.arm import ArmModel, load_model
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
 from flexarm.sim.errors import SimulationDiverged
 from flexarm.sim.integrators import Dopri5State, dopri5_hold, scipy_hold

@@ -7,14 +7,13 @@ from flexarm.trajectory.base import (
     Trajectory,
     as_trajectory,
 )
-from flexarm.trajectory.circle import (
-    PAPER_CENTRE,
-    PAPER_OMEGA,
-    PAPER_RADIUS,
-    CircleTrajectory,
-    IKJointTrajectory,
+from flexarm.trajectory.polynomial import (
+    CycloidalTrajectory,
+    PolynomialTrajectory,
+    ViaPointTrajectory,
+    rest_to_rest_coefficients,
 )
-from flexarm.trajectory.kinematics import (
+from flexarm.trajectory.rigid_kinematics import (
     A1,
     A2,
     forward_kinematics,
@@ -22,11 +21,12 @@ from flexarm.trajectory.kinematics import (
     jacobian,
     joint_rates,
 )
-from flexarm.trajectory.polynomial import (
-    CycloidalTrajectory,
-    PolynomialTrajectory,
-    ViaPointTrajectory,
-    rest_to_rest_coefficients,
+from flexarm.trajectory.tip_circle import (
+    PAPER_CENTRE,
+    PAPER_OMEGA,
+    PAPER_RADIUS,
+    CircleTrajectory,
+    IKJointTrajectory,
 )
 
 __all__ = [

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from flexarm.errors import FlexarmError, require_finite_array, require_nonnegative, require_positive
-from flexarm.trajectory.kinematics import A1, A2, inverse_kinematics, jacobian
+from flexarm.trajectory.rigid_kinematics import A1, A2, inverse_kinematics, jacobian
 
 PAPER_RADIUS = 0.15
 """Circle radius [m] (paper, section 3)."""

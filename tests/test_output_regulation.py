@@ -6,7 +6,7 @@ import pytest
 import scipy.linalg as sla
 
 from flexarm.errors import FlexarmError
-from flexarm.inversion.regulation import (
+from flexarm.inversion.output_regulation import (
     Exosystem,
     RegulatorController,
     exo_exponential,

@@ -224,7 +224,7 @@ class ArmModel:
 
     def link_frames(self, q) -> list[tuple[np.ndarray, np.ndarray]]:
         """Base frames (R, r) of every joint's body and, last, the tip frame."""
-        from flexarm.dynamics.kinematics import frames
+        from flexarm.dynamics.frames import frames
 
         return frames(self, self._q(q))
 
@@ -237,7 +237,7 @@ class ArmModel:
     def point_pose(self, q, link: int, x: float) -> tuple[np.ndarray, np.ndarray]:
         """Position (3,) [m] and orientation (3, 3) of the section at abscissa ``x`` [m]
         of link ``link`` (0-based among the links), with deflection."""
-        from flexarm.dynamics.kinematics import point_pose
+        from flexarm.dynamics.frames import point_pose
 
         return point_pose(self, self._q(q), link, x)
 
@@ -320,7 +320,7 @@ def circle_centre_pose(model: ArmModel | None = None) -> np.ndarray:
 def tip_pose(p) -> np.ndarray:
     """Rigid inverse kinematics of the paper's arm (eq. 3.13, θ3 = +acos branch) [rad]."""
     try:
-        from flexarm.trajectory.kinematics import inverse_kinematics
+        from flexarm.trajectory.rigid_kinematics import inverse_kinematics
 
         return np.asarray(inverse_kinematics(np.asarray(p, dtype=float), elbow="down"), float)
     except ImportError:  # pragma: no cover - fallback while trajectory is absent
