@@ -149,3 +149,75 @@ def test_explicit_frames_equal_dh(gifu):
     p, R = gifu.tip_frame(q)
     assert np.allclose(p, gifu.tip_position(q), atol=1e-12)
     assert np.allclose(R @ R.T, np.eye(3), atol=1e-12)
+
+
+def test_model_is_immutable_and_evaluations_use_the_callers_data(gifu):
+    """Pinocchio's split: the model holds no evaluation state; each caller's ArmData does."""
+    from flexarm.dynamics import ArmData
+
+    with pytest.raises(AttributeError, match="immutable"):
+        gifu.nq = 3
+    rng = np.random.default_rng(4)
+    q1, q2 = rng.normal(0, 0.3, gifu.nq), rng.normal(0, 0.3, gifu.nq)
+    qd = rng.normal(0, 1.0, gifu.nq)
+    d1, d2 = gifu.create_data(), gifu.create_data()
+    assert isinstance(d1, ArmData) and d1 is not d2
+    M1 = gifu.mass_matrix(q1, d1)
+    gifu.mass_matrix(q2, d2)  # another caller's evaluation leaves d1 alone
+    assert d1.tip == pytest.approx(gifu.tip_position(q1))
+    assert gifu.mass_matrix(q1) == pytest.approx(M1, abs=0)  # fresh data, same numbers
+    # energy reads the potential of its own evaluation, not a previous call's
+    gifu.mass_matrix(q2, d1)
+    e = gifu.energy(q1, qd, d1)
+    assert e["gravity"] == gifu.evaluate(q1).potential
+    assert e["kinetic"] == pytest.approx(0.5 * qd @ M1 @ qd)
+    # a diverged state passes through the unchecked tip (for logs)
+    bad = q1.copy()
+    bad[0] = np.nan
+    assert np.all(np.isnan(gifu.tip_position(bad, d1, check=False)))
+
+
+def test_tip_pose_uses_the_models_link_lengths(gifu):
+    from flexarm.dynamics import circle_centre_pose, tip_pose
+    from flexarm.trajectory import arm_link_lengths, forward_kinematics
+
+    assert arm_link_lengths(gifu.description) == (0.569, 0.57)
+    th = circle_centre_pose(gifu)
+    assert gifu.tip_position(gifu.join(th)) == pytest.approx([0.0, 0.8, 0.5], abs=1e-12)
+    # an arm with longer links: the IK follows its description
+    d = load_robot("gifu-3dof").model_dump()
+    d["joints"][2]["link"]["length"] = 0.7
+    longer = load_model(parse_robot(d))
+    a1, a2 = arm_link_lengths(longer.description)
+    assert (a1, a2) == (0.569, 0.7)
+    p = np.array([0.1, 0.9, 0.4])
+    q = tip_pose(longer, p)
+    assert forward_kinematics(q, a1, a2) == pytest.approx(p, abs=1e-12)
+    assert longer.tip_position(longer.join(q)) == pytest.approx(p, abs=1e-12)
+    planar = load_model("planar-2link")
+    with pytest.raises(Exception, match="3 joints"):
+        tip_pose(planar, p)
+
+
+def test_forearm_arm_has_the_arm_model_interface():
+    """The hand-written two-link model answers what the assumed-modes model answers, and
+    its forward dynamics solve M q'' = B tau - h."""
+    from flexarm.dynamics import ForearmArm
+
+    arm = ForearmArm(zeta=0.02)
+    planar = load_model("planar-2link-horizontal")
+    for m in (arm, planar):  # the same attributes with the same shapes in N, M
+        N, M = m.n_joints, m.n_modes
+        assert m.nq == N + M and m.joint_viscous.shape == (N,)
+        assert m.stiffness.shape == m.damping.shape == (M, M)
+        assert m.input_matrix.shape == (m.nq, N) and m.tip_angle_matrix.shape == (N, M)
+    q, qd, tau = np.array([0.3, 0.8, 0.01]), np.array([0.5, -1.0, 0.2]), np.array([1.0, -0.5])
+    qdd = arm.forward_dynamics(q, qd, tau)
+    lhs = arm.mass_matrix(q) @ qdd + arm.generalized_forces(q, qd)
+    assert lhs == pytest.approx(arm.input_matrix @ tau, abs=1e-12)
+    assert arm.create_data() is None and arm.join(q[:2], q[2:]) == pytest.approx(q)
+    e = arm.energy(q, qd)
+    assert e["total"] == pytest.approx(e["kinetic"] + e["elastic"]) and e["kinetic"] > 0
+    assert planar.tip_angle_matrix.shape == (2, planar.n_modes)
+    assert np.all(planar.tip_angle_matrix[0, planar.built.links[0].public_in[0]
+                                         - planar.n_joints] != 0)

@@ -38,7 +38,7 @@ def test_nonlinear_equilibrium_agrees_with_linear_prediction_for_small_loads():
 
 
 def test_equilibrium_residual_is_zero(gifu):
-    th = circle_centre_pose()
+    th = circle_centre_pose(gifu)
     d = gifu.static_deflection(th)
     N = gifu.n_joints
     r = gifu.stiffness @ d + gifu.gravity_forces(gifu.join(th, d))[N:]
@@ -48,7 +48,7 @@ def test_equilibrium_residual_is_zero(gifu):
 def test_gifu_calibration_targets(gifu):
     """Paper, sections 3-4: resonance near 3 Hz with a second peak near 7 Hz; tip sag
     under self-weight of a few millimetres (docs/robot-description.md)."""
-    th = circle_centre_pose()
+    th = circle_centre_pose(gifu)
     assert np.allclose(gifu.tip_position(gifu.join(th)), [0, 0.8, 0.5], atol=1e-9)
     f = gifu.modal_analysis(th).frequencies_hz
     assert 2.7 <= f[0] <= 3.3
@@ -63,13 +63,13 @@ def test_gifu_targets_hold_with_more_modes():
         if j.get("link"):
             j["link"]["modes"] = {"in_plane": 4, "out_of_plane": 4, "torsion": 0}
     m = load_model(parse_robot(d))
-    th = circle_centre_pose()
+    th = circle_centre_pose(m)
     f = m.modal_analysis(th).frequencies_hz
     assert 2.7 <= f[0] <= 3.3 and np.any((f >= 6.3) & (f <= 7.7))
 
 
 def test_linearize_state_space(gifu):
-    th = circle_centre_pose()
+    th = circle_centre_pose(gifu)
     sys_v = gifu.linearize(th)  # servo model: velocity-command inputs
     assert isinstance(sys_v, control.StateSpace)
     # (Δq, Δq̇) and the three amplifier integrators Δψ of the PI velocity loops
@@ -93,7 +93,7 @@ def test_linearize_state_space(gifu):
 
 
 def test_modal_analysis_shapes_and_damping(gifu):
-    r = gifu.modal_analysis(circle_centre_pose())
+    r = gifu.modal_analysis(circle_centre_pose(gifu))
     assert r.shapes.shape == (gifu.nq, gifu.n_modes)
     assert np.all(np.diff(r.frequencies_hz) >= 0)
     assert np.all((r.damping > 0) & (r.damping < 0.2))

@@ -11,18 +11,15 @@ from types import SimpleNamespace
 import control
 import numpy as np
 import pytest
+import scipy.signal
 
 from flexarm.errors import FlexarmError
 from flexarm.experiments import inverse
-from flexarm.experiments._inverse_tools import (
-    SampledTrajectory,
-    bounded_response,
-    interval_mean,
-    offline_inverse,
-    shaped_multisine,
-)
+from flexarm.experiments.inverse import shaped_multisine
 from flexarm.ident import IdentifiedModel, refit_input_matrix
-from flexarm.trajectory import CircleTrajectory
+from flexarm.inversion.filtered import interval_mean
+from flexarm.lti import abcd, bounded_response, steady_state
+from flexarm.trajectory import CircleTrajectory, SampledTrajectory
 
 CONTROLLER_KEYS = {"radius_error_m", "centre_deviation_m", "rms_error_m", "max_error_m",
                    "peak_3hz", "peak_7hz", "peak_joint_velocity_rad_s"}
@@ -170,9 +167,10 @@ def test_bounded_response_of_an_unstable_system_is_the_periodic_solution():
     exact = np.abs(h) * np.sin(w * t + np.angle(h))
     mid = (t > 3) & (t < 17)
     assert np.abs(u - exact)[mid].max() < 1e-4
+    # without unstable poles it is the causal response from the steady state
     stable = control.ss([[-a]], [[1.0]], [[1.0]], [[0.0]])
-    assert bounded_response(stable, t, r) == pytest.approx(offline_inverse(
-        SimpleNamespace(system=stable), t, r), abs=1e-9)
+    _, causal, _ = scipy.signal.lsim(abcd(stable)[:4], r, t, X0=steady_state(stable, r[0]))
+    assert bounded_response(stable, t, r)[:, 0] == pytest.approx(causal, abs=1e-9)
 
 
 def _linear_model(dt=0.01):

@@ -128,3 +128,18 @@ def test_lowpass_filter_states_are_derivatives():
     assert control.dcgain(f) == pytest.approx(1.0)
     assert set_distance(np.linalg.eigvals(A),
                         2 * np.pi * 10 * np.exp(1j * np.pi * np.array([2 / 3, 1, 4 / 3]))) < 1e-8
+
+
+def test_simulate_from_the_steady_state_has_no_start_transient():
+    """``x0="steady"``: a reference resting at r0 gives u = H(0) r0 from the first sample;
+    from rest (x0=None) the same reference starts with the filter's transient."""
+    g = system_with_zeros([1, 2], ZEROS, seed=2, spread=0.2, stable=True)
+    fi = filtered_inverse(g, cutoff_hz=20.0)
+    t = np.arange(200) * 1e-3
+    r = np.tile([0.3, -0.2], (t.size, 1))
+    u = fi.simulate(t, r, x0="steady")
+    dc = np.real(freqresp(fi.system, 0.0)) @ r[0]
+    assert u == pytest.approx(np.tile(dc, (t.size, 1)), abs=1e-9)
+    assert np.abs(fi.simulate(t, r)[0] - dc).max() > 1e-3
+    with pytest.raises(FlexarmError, match="x0"):
+        fi.simulate(t, r, x0="warm")

@@ -5,19 +5,17 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
+from flexarm.dynamics.forearm import ForearmArm
 from flexarm.errors import FlexarmError
 from flexarm.inversion.flat import (
-    ClampedJointPD,
-    ForearmArm,
-    bang_bang_profile,
     damped_flat_output,
     flat_output_coefficients,
-    plan_forearm_rest_to_rest,
     plan_rest_to_rest,
-    polynomial_profile,
     simulate_rest_to_rest,
 )
+from flexarm.inversion.flat_two_link import plan_forearm_rest_to_rest
 from flexarm.link import LinkParameters, link_modes, zero_free_point
+from flexarm.trajectory.rest_to_rest import bang_bang_profile, rest_to_rest_bernstein
 
 P = LinkParameters(length=1.0, rho=0.5, EI=1.0, J0=0.002)
 
@@ -117,15 +115,14 @@ def test_bang_bang_profile(m3):
 
 
 def test_clamped_joint_pd_is_pure_feedforward_on_the_plan(m3):
+    # on the design model the state follows the plan, so the clamped-joint PD of
+    # simulate_rest_to_rest adds nothing: the response equals the open-loop one
     plan = plan_rest_to_rest(m3, 0.0, 1.0, 1.0)
-    pd = ClampedJointPD(plan, kp=5.0, kd=0.5)
-    pd.reset()
-    for t in (0.0, 0.3, 0.8):
-        x = plan.state(np.array([t]))[:, 0]
-        assert pd.step(t, {"x": x})[0] == pytest.approx(plan.tau(np.array([t]))[0], abs=1e-12)
-    x = plan.state(np.array([0.3]))[:, 0].copy()
-    x[0] += 0.01  # joint 0.01 rad ahead: the PD pushes back
-    assert pd.step(0.3, x)[0] == pytest.approx(plan.tau(np.array([0.3]))[0] - 0.05, abs=1e-12)
+    ff = simulate_rest_to_rest(m3, plan, t_after=0.5)
+    pd = simulate_rest_to_rest(m3, plan, t_after=0.5, kp=5.0, kd=0.5)
+    np.testing.assert_allclose(pd.x, ff.x, atol=1e-9)
+    inside = pd.t <= 1.0
+    np.testing.assert_allclose(pd.x[:, inside], plan.state(pd.t[inside]), atol=1e-6)
 
 
 def test_user_errors(m3):
@@ -137,7 +134,7 @@ def test_user_errors(m3):
         plan_rest_to_rest(m3, n_modes=4)
     with pytest.raises(FlexarmError, match="ramp"):
         bang_bang_profile(0.0, 1.0, 1.0, 3, ramp=0.4)
-    assert polynomial_profile(0.0, 1.0, 1.0, 5).c.shape[0] == 12
+    assert rest_to_rest_bernstein(0.0, 1.0, 1.0, 5).c.shape[0] == 12
 
 
 @pytest.fixture(scope="module")

@@ -3,21 +3,23 @@
 import numpy as np
 import pytest
 
+from flexarm.dynamics.forearm import ForearmArm
 from flexarm.errors import FlexarmError
-from flexarm.inversion.flat import ForearmArm, bang_bang_profile, polynomial_profile
 from flexarm.inversion.frequency import (
-    bang_bang_acceleration,
     frequency_inversion,
     multilink_frequency_inversion,
     output_transfer,
     torque_support,
 )
-from flexarm.inversion.stable_inversion import (
-    rest_to_rest_trajectory,
-    simulate_exact,
-    stable_inversion,
-)
+from flexarm.inversion.stable_inversion import stable_inversion
 from flexarm.link import LinkParameters, link_modes, modal_model, output_row, state_space
+from flexarm.lti import simulate_exact
+from flexarm.trajectory.rest_to_rest import (
+    bang_bang_acceleration,
+    bang_bang_profile,
+    rest_to_rest_bernstein,
+    rest_to_rest_derivatives,
+)
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +28,7 @@ def link3():
 
 
 def _acc(T, n_zero=4):
-    ydd = polynomial_profile(0.0, np.pi / 2, T, n_zero).derivative(2)
+    ydd = rest_to_rest_bernstein(0.0, np.pi / 2, T, n_zero).derivative(2)
     return lambda t: np.where((t >= 0) & (t <= T), ydd(np.clip(t, 0, T)), 0.0)
 
 
@@ -35,7 +37,7 @@ def test_frequency_and_time_domain_inversions_agree(link3):
     c = output_row(link3, "tip")
     T, h = 1.0, 1e-3
     t = np.arange(0.0, T + h / 2, h)
-    si = stable_inversion(state_space(link3, ("tip",)), t, rest_to_rest_trajectory(
+    si = stable_inversion(state_space(link3, ("tip",)), t, rest_to_rest_derivatives(
         0.0, np.pi / 2, T, t, 2, n_zero=4))
     fi = frequency_inversion(M, D, K, B, c, _acc(T), (0.0, T), n_samples=2**14)
     tau_si = np.interp(fi.t, si.t, si.u[0], left=0.0, right=0.0)
@@ -106,7 +108,7 @@ def test_multilink_iteration_converges_geometrically():
     T = 1.5
     prof = [bang_bang_profile(0.0, np.pi / 2, T, 2, 0.1) for _ in range(2)]
     y, yd, ydd = _profile_eval(prof, T)
-    res = multilink_frequency_inversion(arm, arm.tip_output_matrix, y, yd, ydd, (0.0, T),
+    res = multilink_frequency_inversion(arm, arm.tip_angle_matrix, y, yd, ydd, (0.0, T),
                                         n_samples=1024, max_iter=30, tol=1e-11)
     assert res.converged
     e = np.asarray(res.eom_residual)
@@ -143,9 +145,9 @@ def test_multilink_anderson_acceleration_and_divergence_report():
     T = 1.5
     prof = [bang_bang_profile(0.0, np.pi / 2, T, 2, 0.1) for _ in range(2)]
     y, yd, ydd = _profile_eval(prof, T)
-    plain = multilink_frequency_inversion(arm, arm.tip_output_matrix, y, yd, ydd, (0.0, T),
+    plain = multilink_frequency_inversion(arm, arm.tip_angle_matrix, y, yd, ydd, (0.0, T),
                                           n_samples=512, tol=1e-10)
-    acc = multilink_frequency_inversion(arm, arm.tip_output_matrix, y, yd, ydd, (0.0, T),
+    acc = multilink_frequency_inversion(arm, arm.tip_angle_matrix, y, yd, ydd, (0.0, T),
                                         n_samples=512, tol=1e-10, anderson=3)
     assert plain.converged and acc.converged
     assert len(acc.eom_residual) <= len(plain.eom_residual)
@@ -154,6 +156,6 @@ def test_multilink_anderson_acceleration_and_divergence_report():
     soft = ForearmArm(EI2=0.5)
     fast = [bang_bang_profile(0.0, np.pi / 2, 0.2, 2, 0.1) for _ in range(2)]
     y, yd, ydd = _profile_eval(fast, 0.2)
-    bad = multilink_frequency_inversion(soft, soft.tip_output_matrix, y, yd, ydd, (0.0, 0.2),
+    bad = multilink_frequency_inversion(soft, soft.tip_angle_matrix, y, yd, ydd, (0.0, 0.2),
                                         n_samples=512, max_iter=15)
     assert not bad.converged  # reported, not raised

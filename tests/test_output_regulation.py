@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
+from flexarm.control import RegulatorController
 from flexarm.errors import FlexarmError
 from flexarm.inversion.output_regulation import (
     Exosystem,
-    RegulatorController,
     exo_exponential,
     exo_polynomial,
     exo_ramp,

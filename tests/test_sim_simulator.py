@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from flexarm.errors import FlexarmError
-from flexarm.sim.actuators import ServoActuator, actuator_of
 from flexarm.sim.errors import SimulationDiverged
 from flexarm.sim.log import SimulationLog
 from flexarm.sim.plant import Plant
@@ -105,11 +104,11 @@ def test_user_errors():
 
 
 def test_servo_actuator_law():
-    a = actuator_of(ArmSimulator("gifu-3dof").model)
-    assert isinstance(a, ServoActuator)
-    tau = a.torque(np.zeros(3), np.array([1e3, 0.01, -1e3]))
-    assert tau[0] == a.tau_max[0] and tau[2] == -a.tau_max[2]
-    assert tau[1] == pytest.approx(a.Kv[1] * 0.01)
+    m = ArmSimulator("gifu-3dof").model
+    assert m.actuator == "servo"
+    tau = m.actuator_torque(np.zeros(m.nq), np.array([1e3, 0.01, -1e3]))
+    assert tau[0] == m.data.tau_max[0] and tau[2] == -m.data.tau_max[2]
+    assert tau[1] == pytest.approx(m.data.Kv[1] * 0.01)
 
 
 def test_scipy_integrator_agrees_with_rk4():

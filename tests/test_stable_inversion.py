@@ -9,12 +9,11 @@ from flexarm.inversion.stable_inversion import (
     causal_inversion,
     exponential_trajectory,
     normal_form,
-    rest_to_rest_coefficients,
-    rest_to_rest_trajectory,
-    simulate_exact,
     stable_inversion,
 )
 from flexarm.link import LinkParameters, link_modes, state_space
+from flexarm.lti import simulate_exact
+from flexarm.trajectory.rest_to_rest import rest_to_rest_derivatives, rest_to_rest_polynomial
 
 # Lecture, "Stable inversion of non-minimum phase system": P(s) = (s - 1)/(s (s + 2))
 A = [[0.0, 1.0], [0.0, -2.0]]
@@ -73,7 +72,7 @@ def test_link_tip_stable_inversion_reproduces_output(link3):
     sys = state_space(link3, ("tip",))
     T, h = 1.0, 1e-3
     t = np.arange(0.0, T + h / 2, h)
-    Y = rest_to_rest_trajectory(0.0, np.pi / 2, T, t, 2, n_zero=4)
+    Y = rest_to_rest_derivatives(0.0, np.pi / 2, T, t, 2, n_zero=4)
     res = stable_inversion(sys, t, Y)
     assert res.normal_form.r == (2,)
     assert res.zeros_antistable.size == 3 and res.zeros_stable.size == 3
@@ -98,7 +97,7 @@ def test_link_tip_causal_inverse_diverges(link3):
     sys = state_space(link3, ("tip",))
     T, h = 1.0, 1e-3
     t = np.arange(0.0, 3.0, h)
-    Y = rest_to_rest_trajectory(0.0, np.pi / 2, T, t, 2, n_zero=4)
+    Y = rest_to_rest_derivatives(0.0, np.pi / 2, T, t, 2, n_zero=4)
     X, _ = causal_inversion(sys, t, Y)
     assert np.max(np.abs(X)) > 1e6  # the real zero at +15.5 rad/s blows up
 
@@ -128,8 +127,8 @@ def test_mimo_square_system():
     sys = control.ss(Ab, Bb, Cb, np.zeros((2, 2)))
     h = 1e-3
     t = np.arange(0.0, 3.0 + h / 2, h)
-    Y1 = rest_to_rest_trajectory(0.0, 1.0, 2.0, t, 1, n_zero=3)
-    Y2 = rest_to_rest_trajectory(0.0, -0.5, 1.5, t, 1, n_zero=3)
+    Y1 = rest_to_rest_derivatives(0.0, 1.0, 2.0, t, 1, n_zero=3)
+    Y2 = rest_to_rest_derivatives(0.0, -0.5, 1.5, t, 1, n_zero=3)
     res = stable_inversion(sys, t, [Y1, Y2])
     assert res.normal_form.r == (1, 1)
     X, y = simulate_exact(sys, res.t, res.u, res.x0)
@@ -138,8 +137,8 @@ def test_mimo_square_system():
     assert np.max(np.abs(y - ref)) < 1e-6
 
 
-def test_rest_to_rest_coefficients_conditions():
-    c = rest_to_rest_coefficients(0.2, 1.4, 2.0, 3)
+def test_rest_to_rest_polynomial_conditions():
+    c = rest_to_rest_polynomial(0.2, 1.4, 2.0, 3)
     P = np.polynomial.Polynomial(c)
     assert P.degree() == 7
     assert P(0.0) == pytest.approx(0.2) and P(2.0) == pytest.approx(1.4)

@@ -10,8 +10,8 @@ from flexarm.trajectory import (
     IKJointTrajectory,
     PolynomialTrajectory,
     ViaPointTrajectory,
+    blend_coefficients,
     forward_kinematics,
-    rest_to_rest_coefficients,
 )
 
 
@@ -71,7 +71,7 @@ def test_unreachable_circle_rejected():
 
 @pytest.mark.parametrize("degree", [1, 3, 5, 7, 9])
 def test_rest_to_rest_polynomial_boundary_conditions(degree):
-    c = rest_to_rest_coefficients(degree)
+    c = blend_coefficients(degree)
     from numpy.polynomial import polynomial as P
     assert P.polyval(0, c) == pytest.approx(0) and P.polyval(1, c) == pytest.approx(1)
     k = (degree - 1) // 2
@@ -82,7 +82,7 @@ def test_rest_to_rest_polynomial_boundary_conditions(degree):
 
 
 def test_quintic_coefficients_and_trajectory():
-    assert np.allclose(rest_to_rest_coefficients(5), [0, 0, 0, 10, -15, 6])
+    assert np.allclose(blend_coefficients(5), [0, 0, 0, 10, -15, 6])
     tr = PolynomialTrajectory([0, 1], [1, -1], T=2.0, degree=7, t0=1.0)
     p, v, a = tr.sample(np.array([0.0, 1.0, 2.0, 3.0, 4.0]))
     assert np.allclose(p[0], [0, 1]) and np.allclose(p[-1], [1, -1])
@@ -95,7 +95,7 @@ def test_quintic_coefficients_and_trajectory():
 @pytest.mark.parametrize("bad", [0, 2, 4, -1, 2.5])
 def test_even_degree_rejected(bad):
     with pytest.raises(FlexarmError, match="odd"):
-        rest_to_rest_coefficients(bad)
+        blend_coefficients(bad)
 
 
 def test_cycloidal_rest_to_rest():
@@ -158,3 +158,47 @@ def test_start_excitation_is_the_residual_vibration_of_an_undamped_mode(ramp):
     x, v = sol.y[:, -1]
     amp = np.hypot(x, v / w)
     assert amp / (c.omega / w) == pytest.approx(c.start_excitation(f), rel=1e-4)
+
+
+def test_rest_to_rest_representations_are_one_polynomial():
+    """Power basis (stable inversion), Bernstein form (flat outputs) and the blend of
+    PolynomialTrajectory are the same rest-to-rest polynomial."""
+    from flexarm.trajectory import (
+        profile_values,
+        rest_to_rest_bernstein,
+        rest_to_rest_derivatives,
+        rest_to_rest_polynomial,
+    )
+
+    y0, yf, T, n = 0.2, 1.4, 2.0, 4
+    t = np.linspace(-0.5, 2.5, 61)
+    Y = rest_to_rest_derivatives(y0, yf, T, t, 2, n)
+    bp = rest_to_rest_bernstein(y0, yf, T, n)
+    assert bp.c.shape[0] - 1 == 2 * n + 1 == len(rest_to_rest_polynomial(y0, yf, T, n)) - 1
+    for k in range(3):
+        assert profile_values([bp], T, t, k)[0] == pytest.approx(Y[k], abs=1e-9)
+    tr = PolynomialTrajectory([y0], [yf], T, degree=2 * n + 1)
+    assert tr.sample(t)[0][:, 0] == pytest.approx(Y[0], abs=1e-12)
+    # held at the end values outside [0, T]
+    assert np.all(Y[1:, (t < 0) | (t > T)] == 0) and Y[0, -1] == pytest.approx(yf)
+
+
+def test_bang_bang_acceleration_is_zero_mean_and_moves_a_t2_over_4():
+    from flexarm.trajectory import bang_bang_acceleration
+
+    a, T = 2.0, 0.5
+    f = bang_bang_acceleration(a, T, t_start=0.1)
+    t = np.linspace(0.0, 1.0, 100001)
+    acc = f(t)
+    assert set(np.unique(acc)) == {-a, 0.0, a}
+    vel = np.cumsum(acc) * (t[1] - t[0])
+    assert abs(vel[-1]) < 1e-3 and np.sum(vel) * (t[1] - t[0]) == pytest.approx(a * T**2 / 4,
+                                                                                 rel=1e-3)
+
+
+def test_sampled_trajectory_is_a_trajectory():
+    from flexarm.trajectory import SampledTrajectory, Trajectory
+
+    tr = SampledTrajectory(np.linspace(0, 1, 11), np.linspace(0, 1, 11)[:, None] ** 2)
+    assert isinstance(tr, Trajectory)
+    assert tr.sample(2.0)[0] == pytest.approx([1.0])  # end value held

@@ -54,9 +54,9 @@ def pose_of(model, pose: str | None, tip: str | None, deg: bool = False) -> np.n
     if tip is not None:
         if model.n_joints != 3:
             raise FlexarmError("--tip needs a 3-joint arm like gifu-3dof; use --pose")
-        return tip_pose(_floats(tip, "--tip", 3))
+        return tip_pose(model, _floats(tip, "--tip", 3))
     if model.description.name == "gifu-3dof":
-        return circle_centre_pose()
+        return circle_centre_pose(model)
     return np.asarray(model.description.home, dtype=float)
 
 

@@ -5,6 +5,7 @@
 - :class:`PDGravityRegulator` with :func:`gravity_gradient_bound` and
   :func:`check_regulation_gains` — torque regulation under gravity (lecture).
 - :class:`JointTrackingController` — joint tracking by inversion (lecture).
+- :class:`RegulatorController` — end-effector tracking by output regulation (lecture).
 - :mod:`flexarm.control.shaping` — ZV/ZVD input shapers for joint references.
 """
 
@@ -23,6 +24,7 @@ from flexarm.control.joint import (
     JointPController,
     dsfb_polarity,
 )
+from flexarm.control.output_regulator import RegulatorController
 from flexarm.control.shaping import (
     ShapedTrajectory,
     Shaper,
@@ -43,7 +45,8 @@ from flexarm.control.tracking import (
 __all__ = [
     "PAPER_KP", "PAPER_KS", "Controller", "ControllerBase", "DSFBController", "GravityBound",
     "FeedforwardPDController", "NominalJointFeedforward", "StateFeedbackController",
-    "JointPController", "JointTrackingController", "PDGravityRegulator", "ShapedTrajectory",
+    "JointPController", "JointTrackingController", "PDGravityRegulator", "RegulatorController",
+    "ShapedTrajectory",
     "Shaper", "VelocityEstimator", "check_regulation_gains", "convolve", "desired_deflection",
     "dsfb_polarity",
     "gravity_gradient_bound", "inversion_torque", "residual_vibration", "shaper_for_modes",

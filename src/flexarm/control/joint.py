@@ -18,6 +18,7 @@ import numpy as np
 
 from flexarm.control.base import ControllerBase, gain_vector
 from flexarm.errors import FlexarmError, require_nonnegative
+from flexarm.lti import abcd
 from flexarm.trajectory.base import as_trajectory
 
 PAPER_KP = 3.0
@@ -178,7 +179,7 @@ def dsfb_polarity(model, theta, joint: int, link: int, component: int = 0,
     if method == "linear":
         inputs = "velocity" if getattr(model, "actuator", "servo") == "servo" else None
         lin = model.linearize(theta, inputs=inputs, outputs=("joints", "strain"))
-        A, B, C = (np.asarray(x, dtype=float) for x in (lin.A, lin.B, lin.C))
+        A, B, C, _, _ = abcd(lin)
         A0 = A - kp * B @ C[:N]
         b = B[:, joint]
         c = C[N + 3 * link + component]
@@ -232,7 +233,7 @@ def dsfb_closed_loop_modes(model, theta, gain_v_per_strain, ks=PAPER_KS, kp=PAPE
     N = int(model.n_joints)
     lin = model.linearize(np.asarray(theta, float), inputs="velocity",
                           outputs=("joints", "strain"))
-    A, B, C = (np.asarray(x, dtype=float) for x in (lin.A, lin.B, lin.C))
+    A, B, C, _, _ = abcd(lin)
     if polarity is None:
         polarity = [dsfb_polarity(model, theta, j, link, comp, kp=kp)
                     for j, (link, comp) in zip(joints, channels)]

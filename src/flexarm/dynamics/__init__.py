@@ -6,14 +6,19 @@
 (3, 11)
 
 One file per algorithm: ``build`` (modal integrals), ``kernels`` (compiled M, c, g, q̈,
-RK4), ``model`` (the :class:`ArmModel` API), ``kinematics``, ``statics``, ``linearize``.
+RK4), ``arm`` (the :class:`ArmModel` API and its :class:`ArmData` workspace), ``frames``
+(kinematics of the deformed chain), ``statics``, ``linearize``; ``forearm`` is a
+hand-written two-link model with the same interface (:class:`ForearmArm`).
 """
 
-from flexarm.dynamics.arm import ArmModel, circle_centre_pose, load_model, tip_pose
+from flexarm.dynamics.arm import ArmData, ArmModel, circle_centre_pose, load_model, tip_pose
+from flexarm.dynamics.forearm import ForearmArm
 from flexarm.dynamics.linearize import ModalResult, linearize, modal_analysis, static_tip_deflection
 
 __all__ = [
+    "ArmData",
     "ArmModel",
+    "ForearmArm",
     "ModalResult",
     "circle_centre_pose",
     "linearize",

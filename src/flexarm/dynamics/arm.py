@@ -8,11 +8,15 @@ model", here in space):
     M(q) q̈ + c(q, q̇) + g(q) + [0; D δ̇ + K δ] + F_v θ̇ = B τ,   B = [I_N; 0].
 
 The reflected motor inertia J_rotor n² of each joint is part of M's joint diagonal.
+
+Model and data (as in Pinocchio): an :class:`ArmModel` is immutable and holds only what
+the description fixes; every evaluation writes into an :class:`ArmData` workspace owned by
+the caller (``model.create_data()``, one per thread or simulator). Methods taking
+``data=None`` allocate a fresh workspace for that call.
 """
 
 from __future__ import annotations
 
-import math
 import os
 from functools import cached_property
 
@@ -24,8 +28,36 @@ from flexarm.errors import FlexarmError, require_finite_array
 from flexarm.robot.description import RobotDescription, load_robot
 
 
+class ArmData:
+    """Workspace of one caller's evaluations of an :class:`ArmModel`.
+
+    Holds the kernels' scratch buffers and the last evaluation (kinematic coordinate
+    order): ``M`` (without the reflected motor inertias), ``c``, ``g``; after
+    :meth:`ArmModel.evaluate`, :attr:`tip` and :attr:`potential` belong to the same state.
+    """
+
+    __slots__ = ("M", "c", "g", "ws")
+
+    def __init__(self, model: ArmModel) -> None:
+        n = model.nq
+        self.ws = kn.make_workspace(model.data)
+        self.M = np.zeros((n, n))
+        self.c = np.zeros(n)
+        self.g = np.zeros(n)
+
+    @property
+    def tip(self) -> np.ndarray:
+        """Tip position (3,) in the base frame [m] of the last evaluation (a copy)."""
+        return self.ws.out[:3].copy()
+
+    @property
+    def potential(self) -> float:
+        """Gravitational potential energy U_g [J] of the last evaluation."""
+        return float(self.ws.out[3])
+
+
 class ArmModel:
-    """A spatial open chain of flexible links (build with :func:`load_model`).
+    """A spatial open chain of flexible links (build with :func:`load_model`); immutable.
 
     Attributes
     ----------
@@ -37,23 +69,34 @@ class ArmModel:
     actuator : str
         ``"torque"`` (inputs are joint torques [N m]) or ``"servo"`` (inputs are joint
         velocity commands [rad/s] to the speed-control servo amplifiers).
+    data : KernelData
+        The compiled kernels' constants (read only); the evaluation workspace is an
+        :class:`ArmData` from :meth:`create_data`.
     """
 
     def __init__(self, description: RobotDescription, actuator: str | None = None) -> None:
-        self.description = description
-        self.built: BuiltArm = build(description, actuator)
-        self.data = self.built.data
-        self.actuator = actuator or description.actuator
-        self.n_joints = self.built.n_joints
-        self.n_modes = self.built.n_modes
-        self.nq = self.n_joints + self.n_modes
-        self.n_links = len(self.built.links)
-        self.perm = self.built.perm
-        self._ws = kn.make_workspace(self.data)
-        n = self.nq
-        self._M = np.zeros((n, n))
-        self._c = np.zeros(n)
-        self._g = np.zeros(n)
+        s = object.__setattr__
+        s(self, "description", description)
+        s(self, "built", build(description, actuator))
+        built: BuiltArm = self.built
+        s(self, "data", built.data)
+        s(self, "actuator", actuator or description.actuator)
+        s(self, "n_joints", built.n_joints)
+        s(self, "n_modes", built.n_modes)
+        s(self, "nq", built.n_joints + built.n_modes)
+        s(self, "n_links", len(built.links))
+        s(self, "perm", built.perm)
+
+    def __setattr__(self, name, value) -> None:
+        raise AttributeError(f"ArmModel is immutable (cannot set {name!r}); evaluation state "
+                             "lives in an ArmData from create_data()")
+
+    def __delattr__(self, name) -> None:
+        raise AttributeError(f"ArmModel is immutable (cannot delete {name!r})")
+
+    def create_data(self) -> ArmData:
+        """A new evaluation workspace for this model, owned by the caller."""
+        return ArmData(self)
 
     # ------------------------------------------------------------------ ordering
     def to_kinematic(self, v: np.ndarray) -> np.ndarray:
@@ -86,31 +129,37 @@ class ArmModel:
         return np.concatenate([theta, d])
 
     # ------------------------------------------------------------------ dynamics
-    def _eval(self, q, qd):
+    def _evaluate(self, qk: np.ndarray, qdk: np.ndarray, data: ArmData | None) -> ArmData:
+        d = self.create_data() if data is None else data
+        kn.evaluate(self.data, qk, qdk, d.M, d.c, d.g, d.ws)
+        return d
+
+    def evaluate(self, q, qd=None, data: ArmData | None = None) -> ArmData:
+        """Evaluate M, c, g, the tip position and U_g at (q, q̇) (q̇ = 0 if None) into
+        ``data`` (a new :class:`ArmData` if None) and return it."""
         qk = self.to_kinematic(self._q(q))
         qdk = self.to_kinematic(self._q(qd, "qd")) if qd is not None else np.zeros(self.nq)
-        kn.evaluate(self.data, qk, qdk, self._M, self._c, self._g, self._ws)
-        return qk
+        return self._evaluate(qk, qdk, data)
 
-    def mass_matrix(self, q) -> np.ndarray:
-        """M(q) (nq, nq) [kg, kg m, kg m²], symmetric positive definite, including the
-        reflected motor inertias on the joint diagonal."""
-        self._eval(q, None)
+    def _mass_of(self, d: ArmData) -> np.ndarray:
         P = self.perm
-        M = self._M[np.ix_(P, P)].copy()
+        M = d.M[np.ix_(P, P)].copy()
         M[np.diag_indices(self.nq)] += self.data.Jm[P]
         return M
 
-    def bias_forces(self, q, qd) -> np.ndarray:
-        """c(q, q̇) (nq,): Coriolis and centrifugal generalised forces [N m or N]."""
-        self._eval(q, qd)
-        return self._c[self.perm].copy()
+    def mass_matrix(self, q, data: ArmData | None = None) -> np.ndarray:
+        """M(q) (nq, nq) [kg, kg m, kg m²], symmetric positive definite, including the
+        reflected motor inertias on the joint diagonal."""
+        return self._mass_of(self.evaluate(q, None, data))
 
-    def gravity_forces(self, q) -> np.ndarray:
+    def bias_forces(self, q, qd, data: ArmData | None = None) -> np.ndarray:
+        """c(q, q̇) (nq,): Coriolis and centrifugal generalised forces [N m or N]."""
+        return self.evaluate(q, qd, data).c[self.perm].copy()
+
+    def gravity_forces(self, q, data: ArmData | None = None) -> np.ndarray:
         """g(q) = ∂U_g/∂q (nq,) [N m or N] (lecture: gravitational energy of hubs, links
         and payload)."""
-        self._eval(q, None)
-        return self._g[self.perm].copy()
+        return self.evaluate(q, None, data).g[self.perm].copy()
 
     @cached_property
     def stiffness(self) -> np.ndarray:
@@ -134,30 +183,37 @@ class ArmModel:
         """Viscous joint friction F_v (N,) [N m s/rad]."""
         return self.data.visc[self.data.jidx].copy()
 
-    def generalized_forces(self, q, qd) -> np.ndarray:
+    def generalized_forces(self, q, qd, data: ArmData | None = None) -> np.ndarray:
         """All non-inertial terms h = c + g + [0; Dδ̇ + Kδ] + F_v θ̇ (nq,)."""
         q = self._q(q)
         qd = self._q(qd, "qd")
-        h = self.bias_forces(q, qd) + self.gravity_forces(q)
+        h = self.bias_forces(q, qd, data) + self.gravity_forces(q, data)
         N = self.n_joints
         h[N:] += self.stiffness @ q[N:] + self.damping @ qd[N:]
         h[:N] += self.joint_viscous * qd[:N]
         return h
 
-    def forward_dynamics(self, q, qd, tau) -> np.ndarray:
+    def forward_dynamics(self, q, qd, tau, data: ArmData | None = None) -> np.ndarray:
         """q̈ (nq,) for joint torques ``tau`` (N,) [N m]: M⁻¹(Bτ - h)."""
         tau = require_finite_array("tau", tau)
         if tau.shape != (self.n_joints,):
             raise FlexarmError(f"tau must have {self.n_joints} joint torques, got {tau.shape}")
-        h = self.generalized_forces(q, qd)
-        return np.linalg.solve(self.mass_matrix(q), self.input_matrix @ tau - h)
+        h = self.generalized_forces(q, qd, data)
+        return np.linalg.solve(self.mass_matrix(q, data), self.input_matrix @ tau - h)
 
     def actuator_torque(self, qd, u, q=None, psi=None) -> np.ndarray:
-        """Joint torques [N m] the actuators produce for input ``u`` at rates ``qd``.
+        """Joint torques [N m] the actuators produce for input ``u`` at rates ``qd``: the
+        law the integrator evaluates (:func:`flexarm.dynamics.kernels.joint_torque`).
 
-        Torque actuator: τ = u. Servo (paper, section 2): τ = sat(Kv (u − θ̇) + Ki (ψ − θ),
-        ±τ_max) with the amplifier's integrators ψ [rad] (its PI velocity loop; the integral
-        term is left out unless ``q`` and ``psi`` are given)."""
+        Torque actuator (lecture, "Dynamic model: equations of motion"): τ = u. Servo
+        (paper, section 2: speed-control servo amplifiers commanded in velocity, u in
+        rad/s): a PI velocity loop τ = sat(Kv (u − θ̇) + Ki (ψ − θ), ±τ_max) with the
+        amplifier's integrators ψ = ∫u dt [rad] (Ki (ψ − θ) = Ki ∫(u − θ̇) dt). Ki = 0 is a
+        P loop, which lets a static load pull the joint away by τ/(Kv Kp) under an outer P
+        position loop; the integral holds static loads exactly. The velocity loop's
+        bandwidth is about Kv / J with J the joint inertia including the reflected motor
+        inertia J_rotor n². The integral term is left out unless ``q`` and ``psi`` are
+        given; viscous friction F_v θ̇ is part of :meth:`generalized_forces`."""
         qdk = self.to_kinematic(self._q(qd, "qd"))
         N = self.n_joints
         if q is None or psi is None:
@@ -198,29 +254,26 @@ class ArmModel:
         tau = np.clip(self.gravity_forces(q)[:N], -self.data.tau_max, self.data.tau_max)
         return theta + np.divide(tau, Ki, out=np.zeros(N), where=Ki > 0)
 
-    def energy(self, q, qd) -> dict[str, float]:
+    def energy(self, q, qd, data: ArmData | None = None) -> dict[str, float]:
         """Kinetic, gravitational, elastic and total energy [J] at (q, q̇)."""
         q = self._q(q)
         qd = self._q(qd, "qd")
-        M = self.mass_matrix(q)
-        T = 0.5 * qd @ M @ qd
-        Ug = float(self._ws.out[3])
-        d = q[self.n_joints :]
-        Ue = 0.5 * d @ self.stiffness @ d
+        d = self.evaluate(q, None, data)
+        T = 0.5 * qd @ self._mass_of(d) @ qd
+        Ug = d.potential
+        dl = q[self.n_joints :]
+        Ue = 0.5 * dl @ self.stiffness @ dl
         return {"kinetic": float(T), "gravity": Ug, "elastic": float(Ue),
                 "total": float(T + Ug + Ue)}
 
     # ------------------------------------------------------------------ kinematics
-    def tip_position(self, q) -> np.ndarray:
-        """Tip position (3,) in the base frame [m], with deflection."""
-        self._eval(q, None)
-        return self._ws.out[:3].copy()
-
-    def _tip_unchecked(self, q: np.ndarray) -> np.ndarray:
-        """Tip position without input validation (NaN passes through; for logs)."""
+    def tip_position(self, q, data: ArmData | None = None, check: bool = True) -> np.ndarray:
+        """Tip position (3,) in the base frame [m], with deflection. ``check=False`` skips
+        the input validation (NaN passes through; for logs of diverged runs)."""
+        if check:
+            return self.evaluate(q, None, data).tip
         qk = self.to_kinematic(np.asarray(q, dtype=float))
-        kn.evaluate(self.data, qk, np.zeros(self.nq), self._M, self._c, self._g, self._ws)
-        return self._ws.out[:3].copy()
+        return self._evaluate(qk, np.zeros(self.nq), data).tip
 
     def link_frames(self, q) -> list[tuple[np.ndarray, np.ndarray]]:
         """Base frames (R, r) of every joint's body and, last, the tip frame."""
@@ -270,6 +323,19 @@ class ArmModel:
                 S[3 * j + 2, np.asarray(ln.public_tors) - N] = r_t * ln.modes_tors.phi(0.0, 1)[:, 0]
         return S
 
+    @cached_property
+    def tip_angle_matrix(self) -> np.ndarray:
+        """C_e (N, M) of the in-plane tip angles ``y_i = θ_i + Σ_a φ_a(ℓ_i)/ℓ_i δ_a`` of a
+        planar arm (from its links' in-plane mode shapes; joints without a link: 0)."""
+        N, M = self.n_joints, self.n_modes
+        C = np.zeros((N, M))
+        for link in self.built.links:
+            if link.modes_in is None:
+                continue
+            for k, idx in enumerate(link.public_in):
+                C[link.joint, idx - N] = link.modes_in.phiL[k] / link.length
+        return C
+
     def root_strains(self, q) -> np.ndarray:
         """Root surface strains (n_links, 3) [-]: in-plane bending, out-of-plane bending,
         torsional shear γ = r τ'(0) (0 without torsion modes)."""
@@ -311,24 +377,21 @@ def load_model(robot: str | os.PathLike[str] | RobotDescription = "gifu-3dof",
     return ArmModel(load_robot(robot), actuator)
 
 
-def circle_centre_pose(model: ArmModel | None = None) -> np.ndarray:
-    """Joint angles [rad] of the gifu-3dof arm with its rigid tip at the paper's circle
-    centre (0, 0.8, 0.5) m, elbow branch θ3 = +acos(...) of eq. (3.13)."""
-    return tip_pose((0.0, 0.8, 0.5))
+def tip_pose(model: ArmModel, p) -> np.ndarray:
+    """Joint angles [rad] that put the rigid tip of a 3-joint ``model`` with the paper's
+    kinematics at ``p`` (3,) [m]: eq. (3.13), θ3 = +acos branch (``elbow="down"``), with
+    the link lengths of the model's description
+    (:func:`flexarm.trajectory.rigid_kinematics.arm_link_lengths`)."""
+    from flexarm.trajectory.rigid_kinematics import arm_link_lengths, inverse_kinematics
+
+    a1, a2 = arm_link_lengths(model.description)
+    return np.asarray(inverse_kinematics(np.asarray(p, dtype=float), a1, a2, elbow="down"),
+                      float)
 
 
-def tip_pose(p) -> np.ndarray:
-    """Rigid inverse kinematics of the paper's arm (eq. 3.13, θ3 = +acos branch) [rad]."""
-    try:
-        from flexarm.trajectory.rigid_kinematics import inverse_kinematics
+def circle_centre_pose(model: ArmModel) -> np.ndarray:
+    """Joint angles [rad] of ``model`` with its rigid tip at the paper's circle centre
+    (0, 0.8, 0.5) m (:func:`tip_pose`)."""
+    from flexarm.trajectory.tip_circle import PAPER_CENTRE
 
-        return np.asarray(inverse_kinematics(np.asarray(p, dtype=float), elbow="down"), float)
-    except ImportError:  # pragma: no cover - fallback while trajectory is absent
-        a1, a2 = 0.569, 0.57
-        x, y, z = (float(v) for v in p)
-        c3 = (x * x + y * y + z * z - a1 * a1 - a2 * a2) / (2 * a1 * a2)
-        if abs(c3) > 1:
-            raise FlexarmError(f"tip target {list(p)} m is out of reach") from None
-        t3 = math.acos(c3)
-        t2 = math.atan2(z, math.hypot(x, y)) - math.atan2(a2 * math.sin(t3), a1 + a2 * c3)
-        return np.array([math.atan2(y, x), t2, t3])
+    return tip_pose(model, PAPER_CENTRE)

@@ -135,18 +135,15 @@ from pathlib import Path
 import numpy as np
 
 from flexarm.control import PAPER_KP, JointPController
-from flexarm.errors import FlexarmError
+from flexarm.errors import FlexarmError, require_positive
 from flexarm.experiments import circle_setup
-from flexarm.experiments._inverse_tools import (
-    SampledTrajectory,
-    bounded_response,
-    interval_mean,
-    model_response,
-    shaped_multisine,
-)
 from flexarm.experiments.result import ExperimentResult, Finding
 from flexarm.experiments.summary import controller_summary
+from flexarm.ident.excitation import multisine
+from flexarm.inversion.filtered import interval_mean
 from flexarm.io import write_json
+from flexarm.lti import bounded_response, discrete_response
+from flexarm.trajectory.sampled import SampledTrajectory
 
 SOURCE = "paper, section 5"
 MODELS = ("paper", "deviation")
@@ -177,6 +174,33 @@ Experiments 1 and 2 keep the paper's step (its transient is part of their findin
 
 
 # ---------------------------------------------------------------------------- data
+def shaped_multisine(duration: float, dt: float, amplitude, operating_point, period: float,
+                     f_band: float = 2.0, floor: float = 0.2, seed: int = 0):
+    """Joint references ``q0 + a * (w_low + floor * w_full) / max|.|`` [rad].
+
+    ``w_low`` is a Schroeder multisine over ``[1/period, f_band]`` Hz, ``w_full`` one over
+    ``[1/period, Nyquist)`` (independent phases, :func:`flexarm.ident.excitation.multisine`),
+    so most of the power lies where the P-controlled arm responds (its joint loops have a
+    ~0.5 Hz bandwidth) while the full-band floor keeps the input block Hankel matrix well
+    conditioned for a horizon of 30 block rows (a band-limited input alone is not
+    persistently exciting: ``identify`` refuses it). Peak per channel: ``amplitude``.
+
+    Returns ``(t, u)`` with t (N,) [s] and u (N, m) [rad]; periodic with ``period``.
+    """
+    amp = np.asarray(amplitude, dtype=float)
+    q0 = np.asarray(operating_point, dtype=float)
+    m = q0.size
+    f_band = require_positive("f_band", f_band)
+    t, w1 = multisine(duration, dt, m, amplitude=1.0, f_min=1.0 / period, f_max=f_band,
+                      seed=seed, period=period)
+    w = w1
+    if floor > 0:
+        _, w2 = multisine(duration, dt, m, amplitude=1.0, f_min=1.0 / period,
+                          seed=seed + 1, period=period)
+        w = w1 + float(floor) * w2
+    return t, q0 + amp * w / np.max(np.abs(w), axis=0)
+
+
 def excitation_references(s, excitation: str = "multisine", quick: bool = False,
                           amplitude: float = 0.3, f_band: float = 1.0, floor: float = 0.2,
                           dither: float = 0.01, period: float | None = None,
@@ -359,7 +383,7 @@ def build_inverse(model, cutoff_hz: float = 50.0, nmp: str = "stable",
     minimum-phase model, the Silverman inverse and filtered inverse (of Gmp for
     ``nmp="mirror"``, of Gc itself for ``"stable"``: its unstable poles -- the unstable
     zeros of Gc -- are then handled by running it non-causally, see
-    :func:`~flexarm.experiments._inverse_tools.bounded_response`), and the number of
+    :func:`~flexarm.lti.bounded_response`), and the number of
     unstable zeros of Gc."""
     from flexarm.inversion import closest_minimum_phase, filtered_inverse, silverman_inverse
 
@@ -414,7 +438,7 @@ def model_tracking(s, kind: str, model, ref: SampledTrajectory,
     (Cartesian)."""
     tk = np.arange(int(round(s.duration / s.period))) * s.period
     u = model_input(kind, ref.sample(tk)[0], frame) - model.u_offset
-    y = model_response(model.A, model.B, model.C, model.D, u) + model.y_offset
+    y = discrete_response((model.A, model.B, model.C, model.D), u) + model.y_offset
     if kind != "paper":
         y = from_frame(y, frame)
     keep = tk >= s.settle - 1e-9

@@ -20,15 +20,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from flexarm.io import save_figure  # noqa: E402
+from flexarm.lti import freqresp  # noqa: E402
 
 NAMES = {"paper": "paper's model", "deviation": "deviation model"}
-
-
-def freqresp(sys, w) -> np.ndarray:
-    """Frequency response (K, p, m) of a continuous state-space system at ``w`` [rad/s]."""
-    A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
-    n = A.shape[0]
-    return np.stack([C @ np.linalg.solve(1j * wk * np.eye(n) - A, B) + D for wk in w])
 
 
 def fig5_validation(ident: dict, path: Path) -> Path:

@@ -30,22 +30,13 @@ import control
 import numpy as np
 import scipy.linalg as sla
 
+from flexarm.control.output_regulator import RegulatorController
+from flexarm.dynamics.forearm import ForearmArm
 from flexarm.experiments.result import ExperimentResult, Finding
-from flexarm.inversion.flat import (
-    ForearmArm,
-    bang_bang_profile,
-    plan_forearm_rest_to_rest,
-    plan_rest_to_rest,
-    polynomial_profile,
-    simulate_rest_to_rest,
-)
-from flexarm.inversion.frequency import (
-    bang_bang_acceleration,
-    frequency_inversion,
-    multilink_frequency_inversion,
-)
+from flexarm.inversion.flat import plan_rest_to_rest, simulate_rest_to_rest
+from flexarm.inversion.flat_two_link import plan_forearm_rest_to_rest
+from flexarm.inversion.frequency import frequency_inversion, multilink_frequency_inversion
 from flexarm.inversion.output_regulation import (
-    RegulatorController,
     exo_exponential,
     exo_sinusoid,
     regulator_gain,
@@ -54,11 +45,17 @@ from flexarm.inversion.output_regulation import (
 from flexarm.inversion.stable_inversion import (
     causal_inversion,
     exponential_trajectory,
-    rest_to_rest_trajectory,
-    simulate_exact,
     stable_inversion,
 )
 from flexarm.link import LinkParameters, link_modes, modal_model, output_row, state_space
+from flexarm.lti import second_order_system, simulate_exact
+from flexarm.trajectory.rest_to_rest import (
+    bang_bang_acceleration,
+    bang_bang_profile,
+    profile_values,
+    rest_to_rest_bernstein,
+    rest_to_rest_derivatives,
+)
 
 SRC = "lecture seeds/002"
 LINK = LinkParameters(length=1.0, rho=0.5, EI=1.0, J0=0.002)
@@ -178,17 +175,17 @@ def run(
     sys_tip = state_space(m3, ("tip",))
     T1 = 1.0
     t1 = np.arange(0.0, T1 + h / 2, h)
-    Y1 = rest_to_rest_trajectory(0.0, np.pi / 2, T1, t1, 2, n_zero=4)
+    Y1 = rest_to_rest_derivatives(0.0, np.pi / 2, T1, t1, 2, n_zero=4)
     si = stable_inversion(sys_tip, t1, Y1)
     Xs, ys = simulate_exact(sys_tip, si.t, si.u, si.x0)
     yref = np.interp(si.t, t1, Y1[0], left=0.0, right=np.pi / 2)
     tip_err = float(np.max(np.abs(ys[0] - yref)) / (np.pi / 2))
     Xc, _ = causal_inversion(sys_tip, np.arange(0.0, 2.0, h),
-                             rest_to_rest_trajectory(0.0, np.pi / 2, T1,
+                             rest_to_rest_derivatives(0.0, np.pi / 2, T1,
                                                      np.arange(0.0, 2.0, h), 2, n_zero=4))
     M, D, K, B = modal_model(m3)
     c_tip = output_row(m3, "tip")
-    acc1 = polynomial_profile(0.0, np.pi / 2, T1, 4).derivative(2)
+    acc1 = rest_to_rest_bernstein(0.0, np.pi / 2, T1, 4).derivative(2)
 
     def ydd1(t):
         return np.where((t >= 0) & (t <= T1), acc1(np.clip(t, 0.0, T1)), 0.0)
@@ -322,7 +319,7 @@ def run(
     ))
 
     # 6. two-link arm with flexible forearm -------------------------------------------
-    arm = robot if (robot is not None and hasattr(robot, "tip_output_matrix")) else ForearmArm()
+    arm = robot if (robot is not None and hasattr(robot, "tip_angle_matrix")) else ForearmArm()
     fplan = plan_forearm_rest_to_rest(ForearmArm(), (0.0, 0.0), (np.pi / 2, np.pi / 2), 2.0)
     two = _two_link_sim(fplan, quick)
     metrics["two_link_flat"] = two["metrics"]
@@ -338,7 +335,7 @@ def run(
     Tm = 1.5
     prof = [bang_bang_profile(0.0, np.pi / 2, Tm, 2, 0.1) for _ in range(2)]
     ev = _profile_callables(prof, Tm)
-    it = multilink_frequency_inversion(arm, arm.tip_output_matrix, *ev, (0.0, Tm),
+    it = multilink_frequency_inversion(arm, arm.tip_angle_matrix, *ev, (0.0, Tm),
                                        n_samples=512 if quick else 2048, max_iter=30, tol=1e-11)
     metrics["multilink_iteration"] = {
         "T_s": Tm,
@@ -382,19 +379,6 @@ def run(
     return ExperimentResult("lecture", metrics, figures, findings)
 
 
-def tip_angle_matrix(model) -> np.ndarray:
-    """``C_e`` of the in-plane tip angles ``y_i = theta_i + sum_a phi_a(l_i)/l_i delta_a``
-    of a planar :class:`flexarm.dynamics.arm.ArmModel` (from its links' mode shapes)."""
-    N, M = model.n_joints, model.n_modes
-    C = np.zeros((N, M))
-    for link in model.built.links:
-        if link.modes_in is None:
-            continue
-        for k, idx in enumerate(link.public_in):
-            C[link.joint, idx - N] = link.modes_in.phiL[k] / link.length
-    return C
-
-
 def _linear_tip_zeros(model, C_e) -> np.ndarray:
     """Transmission zeros of the model linearised at rest at home, tip-angle outputs."""
     from flexarm.inversion.stable_inversion import normal_form
@@ -405,11 +389,8 @@ def _linear_tip_zeros(model, C_e) -> np.ndarray:
     K[N:, N:] = model.stiffness
     D = np.zeros((n, n))
     D[N:, N:] = model.damping
-    Mi = np.linalg.inv(Mq)
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ D]])
-    B = np.vstack([np.zeros((n, N)), Mi[:, :N]])
-    C = np.hstack([np.eye(N), C_e, np.zeros((N, n))])
-    z = normal_form(control.ss(A, B, C, np.zeros((N, N)))).zeros
+    sys = second_order_system(Mq, D, K, model.input_matrix, np.hstack([np.eye(N), C_e]))
+    z = normal_form(sys).zeros
     return z[np.argsort(np.abs(z))]
 
 
@@ -433,12 +414,12 @@ def _preset_iteration(quick: bool) -> dict:
             for j in desc.joints
         ]
         model = ArmModel(desc.model_copy(update={"joints": joints}))
-        C_e = tip_angle_matrix(model)
+        C_e = model.tip_angle_matrix
     except Exception as exc:  # the preset or the dynamics may be absent
         keys["reason"] = f"{type(exc).__name__}: {exc}"
         return keys
     keys["available"] = True
-    keys["tip_zeros_undamped"] = _linear_tip_zeros(undamped, tip_angle_matrix(undamped))
+    keys["tip_zeros_undamped"] = _linear_tip_zeros(undamped, undamped.tip_angle_matrix)
     keys["reason"] = (
         "the undamped preset's tip outputs have zeros on the imaginary axis (r(omega) has "
         "poles on the frequency axis): modal damping 0.05 added"
@@ -465,17 +446,8 @@ def _preset_iteration(quick: bool) -> dict:
 
 
 def _profile_callables(prof, T):
-    def make(k):
-        def f(t):
-            t = np.asarray(t, dtype=float)
-            o = np.vstack([(p.derivative(k) if k else p)(np.clip(t, 0, T)) for p in prof])
-            if k:
-                o[:, (t < 0) | (t > T)] = 0.0
-            return o
-
-        return f
-
-    return make(0), make(1), make(2)
+    """``(y, y', y'')`` of the profiles ``prof`` on ``[0, T]`` as callables of t."""
+    return tuple((lambda t, k=k: profile_values(prof, T, t, k)) for k in range(3))
 
 
 def _two_link_sim(fplan, quick):

@@ -1,33 +1,37 @@
 """Inverse systems and feedforward for flexible arms.
 
 - Silverman's structure algorithm and the filtered inverse (paper seed, section 5):
-  :mod:`~flexarm.inversion.silverman`, :mod:`~flexarm.inversion.filtered`.
+  :mod:`~flexarm.inversion.silverman`, :mod:`~flexarm.inversion.filtered`, and the
+  identified model -> filtered inverse pipeline with its pole-zero check
+  (:mod:`~flexarm.inversion.design`).
 - Stable (non-causal) inversion in the time domain, inversion in the frequency domain,
   output regulation and rest-to-rest motion by flat outputs (lecture seed, end-effector
   tracking and rest-to-rest sections): :mod:`~flexarm.inversion.stable_inversion`,
-  :mod:`~flexarm.inversion.frequency`, :mod:`~flexarm.inversion.output_regulation`,
-  :mod:`~flexarm.inversion.flat`.
+  :mod:`~flexarm.inversion.frequency`, :mod:`~flexarm.inversion.output_regulation` (its
+  controller: :class:`flexarm.control.RegulatorController`),
+  :mod:`~flexarm.inversion.flat` (single link), :mod:`~flexarm.inversion.flat_two_link`.
+
+The rest-to-rest profiles these take are in :mod:`flexarm.trajectory.rest_to_rest`; linear
+simulation and the Schur/Sylvester split in :mod:`flexarm.lti`.
 """
 
 from flexarm.inversion.filtered import (
     FilteredInverse,
     InverseStepper,
     filtered_inverse,
+    interval_mean,
     lowpass_filter,
 )
 from flexarm.inversion.flat import (
-    ClampedJointPD,
-    ForearmArm,
     RestToRestPlan,
     flat_output_coefficients,
-    plan_forearm_rest_to_rest,
     plan_rest_to_rest,
     simulate_rest_to_rest,
 )
+from flexarm.inversion.flat_two_link import ForearmRestToRest, plan_forearm_rest_to_rest
 from flexarm.inversion.frequency import frequency_inversion, multilink_frequency_inversion
 from flexarm.inversion.output_regulation import (
     Exosystem,
-    RegulatorController,
     exo_exponential,
     exo_polynomial,
     exo_ramp,
@@ -48,17 +52,14 @@ from flexarm.inversion.stable_inversion import (
     causal_inversion,
     exponential_trajectory,
     normal_form,
-    rest_to_rest_trajectory,
     stable_inversion,
 )
 
 __all__ = [
-    "ClampedJointPD",
     "Exosystem",
     "FilteredInverse",
-    "ForearmArm",
+    "ForearmRestToRest",
     "InverseStepper",
-    "RegulatorController",
     "RestToRestPlan",
     "SilvermanInverse",
     "StableInversionResult",
@@ -73,6 +74,7 @@ __all__ = [
     "filtered_inverse",
     "flat_output_coefficients",
     "frequency_inversion",
+    "interval_mean",
     "invariant_zeros",
     "lowpass_filter",
     "multilink_frequency_inversion",
@@ -81,7 +83,6 @@ __all__ = [
     "plan_rest_to_rest",
     "regulator_gain",
     "relative_degrees",
-    "rest_to_rest_trajectory",
     "silverman_inverse",
     "simulate_rest_to_rest",
     "solve_regulator_equations",

@@ -45,8 +45,10 @@ import scipy.signal
 
 from flexarm.errors import FlexarmError, require_positive
 from flexarm.inversion.silverman import SilvermanInverse, silverman_inverse
+from flexarm.lti import abcd, steady_state
 
-__all__ = ["FilteredInverse", "InverseStepper", "filtered_inverse", "lowpass_filter"]
+__all__ = ["FilteredInverse", "InverseStepper", "filtered_inverse", "interval_mean",
+           "lowpass_filter"]
 
 FILTER_KINDS = ("butterworth", "binomial", "bessel")
 
@@ -141,10 +143,13 @@ class FilteredInverse:
         return np.linalg.eigvals(np.asarray(self.system.A))
 
     def simulate(self, t, r, x0=None) -> np.ndarray:
-        """u (N, m) for the reference r (N, p) sampled at t (N,) [s], from rest by default.
+        """u (N, m) for the reference r (N, p) sampled at t (N,) [s].
 
-        Continuous systems use :func:`scipy.signal.lsim` (r linearly interpolated), discrete
-        ones :func:`scipy.signal.dlsim` (t must then be spaced by ``dt``).
+        ``x0``: the initial state (None: at rest, zero; ``"steady"``: the steady state of
+        ``r[0]``, :func:`flexarm.lti.steady_state`, so a reference that starts at rest has
+        no start transient). Continuous systems use :func:`scipy.signal.lsim` (exact for r
+        linear between samples), discrete ones :func:`scipy.signal.dlsim` (t must then be
+        spaced by ``dt``).
         """
         t = np.asarray(t, dtype=float).ravel()
         r = np.asarray(r, dtype=float)
@@ -156,7 +161,11 @@ class FilteredInverse:
         if not (np.all(np.isfinite(r)) and np.all(np.isfinite(t))):
             raise FlexarmError("reference contains NaN or infinite values")
         S = self.system
-        mats = tuple(np.asarray(x, dtype=float) for x in (S.A, S.B, S.C, S.D))
+        if isinstance(x0, str):
+            if x0 != "steady":
+                raise FlexarmError(f"x0 must be None, 'steady' or a state, got {x0!r}")
+            x0 = steady_state(S, r[0])
+        mats = abcd(S)[:4]
         if self.dt:
             if t.size > 1 and not np.allclose(np.diff(t), self.dt, rtol=1e-6):
                 raise FlexarmError(f"time must be spaced by the model's dt = {self.dt} s")
@@ -190,8 +199,7 @@ class InverseStepper:
     """Runs a discrete filtered inverse sample by sample: ``u_k = step(r_k)``."""
 
     def __init__(self, sys: control.StateSpace):
-        self._A, self._B, self._C, self._D = (np.asarray(x, dtype=float)
-                                              for x in (sys.A, sys.B, sys.C, sys.D))
+        self._A, self._B, self._C, self._D, _ = abcd(sys)
         self.dt = float(sys.dt)
         self.x = np.zeros(self._A.shape[0])
 
@@ -319,3 +327,22 @@ def filtered_inverse(model, cutoff_hz: float = 50.0, order: int | Sequence[int] 
     filt = control.ss(FA, FB, FC, np.zeros((p, p)), dt if dt else 0)
     return FilteredInverse(system=system, filter=filt, inverse=inv, order=orders,
                            cutoff_hz=cutoff_hz, kind=kind, chain_pole=lam)
+
+
+def interval_mean(x, n: int) -> np.ndarray:
+    """Centred running mean of x (K, ...) over ``n`` grid steps (trapezoid weights
+    ``[1/2, 1, ..., 1, 1/2] / n``; end values held): on a grid of step h, the mean of the
+    piecewise-linear signal over ``[t - n h / 2, t + n h / 2]`` for even n.
+
+    A filtered inverse run on a fine grid for a loop of period ``n h``: the sample held
+    over one period should be the mean of the continuous input over it, which this gives
+    when the loop samples it half a period ahead (the plain sample would lag by half a
+    period; paper, section 5: the inverse's output feeds a 0.01 s loop)."""
+    import scipy.ndimage
+
+    n = int(n)
+    if n < 1:
+        raise FlexarmError(f"averaging window must be >= 1 grid step, got {n}")
+    w = np.ones(n + 1)
+    w[[0, -1]] = 0.5
+    return scipy.ndimage.convolve1d(np.asarray(x, dtype=float), w / n, axis=0, mode="nearest")

@@ -20,11 +20,8 @@ ends for ``i = 1..2 n_e + 1`` (a polynomial of degree ``4 n_e + 3``, or more for
 torques) gives a torque that moves the link from rest to rest with no residual
 vibration of the designed modes at ``T``.
 
-Two-link planar arm with a flexible forearm (one mode, state dimension 6): the flat
-outputs ``y_1 = theta_1`` and ``y_2 = theta_2 + delta / w`` (``w = int rho x phi dx``) have
-relative degrees 4 + 4 after a dynamic extension with two integrators; the whole state
-and the torques follow from ``y`` up to its 4th derivative (see :class:`ForearmArm`,
-:func:`plan_forearm_rest_to_rest`).
+The two-link arm with a flexible forearm has flat outputs too:
+:mod:`flexarm.inversion.flat_two_link`.
 
 References
 ----------
@@ -35,27 +32,20 @@ numerical results, remarks, numerical results on FLEXARM).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass, field
-from math import comb
 
 import numpy as np
 from scipy.interpolate import BPoly
 
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
+from flexarm.trajectory.rest_to_rest import bang_bang_profile, rest_to_rest_bernstein
 
 __all__ = [
-    "ClampedJointPD",
-    "ForearmArm",
-    "ForearmRestToRest",
     "RestToRestCheck",
     "RestToRestPlan",
-    "bang_bang_profile",
     "damped_flat_output",
     "flat_output_coefficients",
-    "plan_forearm_rest_to_rest",
     "plan_rest_to_rest",
-    "polynomial_profile",
     "simulate_rest_to_rest",
 ]
 
@@ -146,66 +136,6 @@ def damped_flat_output(omega, zeta, dphi0, J: float):
     x = np.linalg.solve(A, b)
     gamma, c, d = float(x[0]), x[1 : n + 1], x[n + 1 :]
     return c, gamma, d
-
-
-# --------------------------------------------------------------------------- profiles
-
-
-def _smoothstep(k: int) -> np.ndarray:
-    """Ascending coefficients of ``s(u)`` on [0, 1], ``s(0) = 0``, ``s(1) = 1``, derivatives
-    1..k zero at both ends (degree ``2k + 1``)."""
-    u = np.polynomial.Polynomial([0.0, 1.0])
-    s = np.polynomial.Polynomial([0.0])
-    for j in range(k + 1):
-        s = s + comb(k + j, j) * (1 - u) ** j
-    s = s * u ** (k + 1)
-    c = np.zeros(2 * k + 2)
-    c[: s.coef.size] = s.coef
-    return c
-
-
-def polynomial_profile(y0: float, yf: float, T: float, n_zero: int) -> BPoly:
-    """Rest-to-rest polynomial on ``[0, T]`` of degree ``2 n_zero + 1`` [rad].
-
-    ``y^(i)(0) = y^(i)(T) = 0`` for ``i = 1..n_zero`` (``n_zero = 2 n_e + 1`` gives the
-    lecture's degree ``4 n_e + 3``; ``2 n_e + 3`` gives degree 19 for three modes and a
-    torque with a continuous first derivative).
-
-    Notes
-    -----
-    In Bernstein form the polynomial is exact and well conditioned: coefficients ``y0`` for
-    ``j <= n_zero`` and ``yf`` for ``j > n_zero`` (a scipy ``BPoly``, whose high
-    derivatives stay accurate).
-    """
-    T = require_positive("T", T)
-    n = int(n_zero)
-    if n < 0:
-        raise FlexarmError(f"n_zero must be >= 0, got {n_zero}")
-    c = np.concatenate([np.full(n + 1, float(y0)), np.full(n + 1, float(yf))])
-    return BPoly(c[:, None], np.array([0.0, T]))
-
-
-def bang_bang_profile(y0: float, yf: float, T: float, n_cont: int, ramp: float = 0.1) -> BPoly:
-    """Smoothed bang-bang acceleration profile: ``y'' = +a, -a`` with polynomial phases.
-
-    ``y''`` rises from 0 to ``a`` on ``[0, ramp T]``, stays, switches to ``-a`` on
-    ``[T/2 - ramp T, T/2 + ramp T]``, and returns to 0 on ``[T - ramp T, T]``; every phase
-    is a smoothstep with ``n_cont`` vanishing derivatives at its ends, so ``y`` is
-    ``C^(n_cont + 2)`` and ``y^(i)(0) = y^(i)(T) = 0`` for ``i = 1..n_cont + 2``. ``a`` is
-    fixed by ``y(T) = yf``. Returns ``y`` [rad] on ``[0, T]`` (Bernstein pieces).
-    """
-    T = require_positive("T", T)
-    if not 0.0 < ramp <= 0.25:
-        raise FlexarmError(f"ramp must be in (0, 0.25] (fraction of T), got {ramp}")
-    k = int(n_cont)
-    tr = ramp * T
-    bps = np.array([0.0, tr, T / 2 - tr, T / 2 + tr, T - tr, T])
-    step = lambda lo, hi: np.concatenate([np.full(k + 1, lo), np.full(k + 1, hi)])
-    pieces = [step(0.0, 1.0), step(1.0, 1.0), step(1.0, -1.0), step(-1.0, -1.0), step(-1.0, 0.0)]
-    acc = BPoly(np.column_stack(pieces), bps)
-    y = acc.antiderivative(2)
-    scale = (yf - y0) / float(y(T))
-    return BPoly(y.c * scale + y0, y.x)
 
 
 # --------------------------------------------------------------------------- plan
@@ -382,7 +312,7 @@ def plan_rest_to_rest(
         c, gamma, d = damped_flat_output(omega, zeta, dphi0, J)
     n_zero = 2 * ne + 1 + int(extra_smoothness)
     if profile == "polynomial":
-        pp = polynomial_profile(theta0, thetaf, T, n_zero)
+        pp = rest_to_rest_bernstein(theta0, thetaf, T, n_zero)
     elif profile == "bang-bang":
         pp = bang_bang_profile(theta0, thetaf, T, n_zero - 1, ramp)
     else:
@@ -427,12 +357,14 @@ def simulate_rest_to_rest(
 ) -> RestToRestCheck:
     """Apply the plan to the linear model of ``modes`` (any number of modes) from rest.
 
-    Open loop (``kp = kd = 0``) the torque is ``plan.tau``; otherwise the clamped-joint PD
-    of :class:`ClampedJointPD` closes the loop on the model's clamped angle
-    ``theta_c = theta + sum phi_i'(0) delta_i`` (all its modes). The motion interval is
-    integrated exactly for a cubic-Hermite input (the torque, the references and their
-    rates are known in closed form, error O(h^4)), piece by piece of the profile with
-    one-sided end values, so the torque's jumps at ``0``, ``T`` and the breakpoints are
+    Open loop (``kp = kd = 0``) the torque is ``plan.tau``; otherwise a PD on the
+    clamped-joint reference closes the loop (lecture, "Rest-to-rest motion — remarks"):
+    ``tau = tau_d + K_P (theta_c,d - theta_c) + K_D (theta_c,d' - theta_c')`` with the
+    model's clamped angle ``theta_c = theta + sum phi_i'(0) delta_i`` (all its modes). The
+    motion interval is integrated exactly for a cubic-Hermite input
+    (:func:`flexarm.lti.simulate_exact`: the torque, the references and their rates are
+    known in closed form, error O(h^4)), piece by piece of the profile with one-sided end
+    values, so the torque's jumps at ``0``, ``T`` and the breakpoints are
     handled exactly; after ``T`` the input is constant.
 
     Parameters
@@ -449,8 +381,8 @@ def simulate_rest_to_rest(
     """
     import control
 
-    from flexarm.inversion.stable_inversion import simulate_exact
     from flexarm.link import output_row, state_space
+    from flexarm.lti import simulate_exact
 
     h = require_positive("h", h)
     sys = state_space(modes, ("clamped", "tip"))
@@ -506,271 +438,3 @@ def simulate_rest_to_rest(
         theta_error=float(abs(xT[0] - yf)), theta_rate=float(abs(xT[nq])),
         residual=res, tip_error=float(np.max(np.abs(ctip @ X2[:nq] - yf))),
     )
-
-
-class ClampedJointPD:
-    """Feedforward plus PD on the clamped-joint reference (a by-product of the plan).
-
-    ``tau = tau_d(t) + K_P (theta_c,d(t) - theta_c) + K_D (theta_c,d'(t) - theta_c')`` with
-    ``theta_c = theta + phi'(0)^T delta`` [rad]. ``step(t, measurement)`` takes the modal
-    state ``x = (theta, delta, theta', delta')`` (array, or a dict with ``"x"``), or a dict
-    with the clamped angle and rate under ``"theta_c"`` and ``"theta_c_dot"``.
-
-    References
-    ----------
-    Lecture seeds/002, "Rest-to-rest motion — remarks".
-    """
-
-    def __init__(self, plan: RestToRestPlan, kp: float, kd: float, dphi0=None):
-        self.plan = plan
-        self.kp = float(kp)
-        self.kd = float(kd)
-        self.dphi0 = plan.dphi0 if dphi0 is None else np.asarray(dphi0, dtype=float)
-
-    def reset(self) -> None:
-        """No internal state."""
-
-    def step(self, t: float, measurement) -> np.ndarray:
-        """Torque [N m] at time ``t`` [s]."""
-        if isinstance(measurement, Mapping) and "theta_c" in measurement:
-            thc = float(np.asarray(measurement["theta_c"]).ravel()[0])
-            thcd = float(np.asarray(measurement["theta_c_dot"]).ravel()[0])
-        else:
-            x = measurement["x"] if isinstance(measurement, Mapping) else measurement
-            x = np.asarray(x, dtype=float).ravel()
-            n = self.dphi0.size
-            if x.size < 2 * (n + 1):
-                raise FlexarmError(f"state must hold (theta, {n} deltas, rates), got {x.size}")
-            nq = x.size // 2
-            thc = x[0] + self.dphi0 @ x[1 : 1 + n]
-            thcd = x[nq] + self.dphi0 @ x[nq + 1 : nq + 1 + n]
-        tt = np.array([t])
-        ref = float(self.plan.clamped(tt)[0])
-        dref = float(self.plan.clamped(tt, 1)[0])
-        tau = float(self.plan.tau(tt)[0]) + self.kp * (ref - thc) + self.kd * (dref - thcd)
-        return np.array([tau])
-
-
-# --------------------------------------------------------------------------- two-link FLEXARM
-
-
-class ForearmArm:
-    """Planar two-link arm, rigid upper arm and flexible forearm with one clamped mode.
-
-    A simplified stand-in for the lecture's two-link FLEXARM (horizontal plane, no
-    gravity), with the ``flexarm.dynamics`` model interface (``n_joints``, ``n_modes``,
-    ``mass_matrix``, ``bias_forces``, ``gravity_forces``, ``stiffness``, ``damping``,
-    ``forward_dynamics``). ``q = (theta_1, theta_2, delta)``, ``theta_2`` relative.
-
-    The forearm deflection is ``w(x, t) = phi(x) delta(t)`` with the first clamped-free
-    Euler-Bernoulli mode (``rho int phi^2 = 1``, stiffness ``omega^2``). Kinetic energy
-    (small deflection: the ``delta^2`` term of the forearm inertia is neglected)::
-
-        M11 = A1 + 2 h + I2,  M12 = h + I2,  M22 = I2,
-        M13 = l1 v cos(theta_2) + w,  M23 = w,  M33 = 1,
-        h = l1 (d2 cos(theta_2) - v delta sin(theta_2))
-
-    with ``A1 = I1 + (m2 + m_h2) l1^2``, ``I2 = rho l2^3 / 3 + J_h2``, ``d2 = rho l2^2 / 2``,
-    ``v = rho int phi``, ``w = rho int x phi``.
-
-    Parameters
-    ----------
-    l1 : float
-        Upper-arm length [m].
-    I1 : float
-        Upper-arm inertia about joint 1, motor included [kg m^2].
-    m_h2, J_h2 : float
-        Elbow motor mass [kg] and hub inertia [kg m^2].
-    l2, rho2, EI2 : float
-        Forearm length [m], linear density [kg/m], bending stiffness [N m^2].
-    zeta : float
-        Modal damping ratio of the forearm mode.
-    """
-
-    n_joints = 2
-    n_modes = 1
-    nq = 3
-
-    def __init__(self, l1=0.3, I1=0.2, m_h2=1.0, J_h2=0.005, l2=0.7, rho2=1.0, EI2=17.0,
-                 zeta=0.0):
-        from flexarm.link import LinkParameters, link_modes
-
-        self.l1, self.l2 = float(l1), float(l2)
-        m = link_modes(LinkParameters(length=l2, rho=rho2, EI=EI2, clamped=True), n=1)
-        self.modes = m
-        x = np.linspace(0.0, l2, 2001)
-        phi = m.phi(x)[0]
-        wq = np.full(x.size, x[1] - x[0])
-        wq[0] = wq[-1] = 0.5 * wq[0]
-        self.v = float(rho2 * np.sum(wq * phi))
-        self.w = float(rho2 * np.sum(wq * x * phi))
-        self.phi_tip = float(m.phiL[0])
-        self.omega = float(m.omega[0])
-        m2 = rho2 * l2
-        self.A1 = float(I1 + (m2 + m_h2) * l1**2)
-        self.I2 = float(rho2 * l2**3 / 3.0 + J_h2)
-        self.d2 = float(rho2 * l2**2 / 2.0)
-        self.L = self.l1 * self.v
-        self.stiffness = np.array([[self.omega**2]])
-        self.damping = np.array([[2.0 * zeta * self.omega]])
-
-    @property
-    def tip_output_matrix(self) -> np.ndarray:
-        """``C_e`` of the tip angles ``y = theta + C_e delta`` (``phi(l2)/l2`` on joint 2)."""
-        return np.array([[0.0], [self.phi_tip / self.l2]])
-
-    def mass_matrix(self, q) -> np.ndarray:
-        """``M(q)`` [kg m^2 and modal units]."""
-        th2, dl = q[1], q[2]
-        c2, s2 = np.cos(th2), np.sin(th2)
-        h = self.l1 * (self.d2 * c2 - self.v * dl * s2)
-        m13 = self.L * c2 + self.w
-        return np.array(
-            [
-                [self.A1 + 2 * h + self.I2, h + self.I2, m13],
-                [h + self.I2, self.I2, self.w],
-                [m13, self.w, 1.0],
-            ]
-        )
-
-    def _dM(self, q):
-        th2, dl = q[1], q[2]
-        c2, s2 = np.cos(th2), np.sin(th2)
-        h2 = -self.l1 * (self.d2 * s2 + self.v * dl * c2)
-        hd = -self.l1 * self.v * s2
-        d_th2 = np.array([[2 * h2, h2, -self.L * s2], [h2, 0, 0], [-self.L * s2, 0, 0]])
-        d_dl = np.array([[2 * hd, hd, 0], [hd, 0, 0], [0, 0, 0]])
-        return [np.zeros((3, 3)), d_th2, d_dl]
-
-    def bias_forces(self, q, qd) -> np.ndarray:
-        """Coriolis/centrifugal ``c(q, q')`` from the Christoffel symbols [N m]."""
-        dM = self._dM(q)
-        qd = np.asarray(qd, dtype=float)
-        Mdot = sum(dM[k] * qd[k] for k in range(3))
-        return Mdot @ qd - 0.5 * np.array([qd @ dM[i] @ qd for i in range(3)])
-
-    def gravity_forces(self, q) -> np.ndarray:
-        """Zero: the arm moves in the horizontal plane."""
-        return np.zeros(3)
-
-    def forward_dynamics(self, q, qd, tau) -> np.ndarray:
-        """``q''`` for joint torques ``tau`` [N m]."""
-        K = np.zeros(3)
-        K[2] = self.stiffness[0, 0] * q[2] + self.damping[0, 0] * qd[2]
-        rhs = np.array([tau[0], tau[1], 0.0]) - self.bias_forces(q, qd) - K
-        return np.linalg.solve(self.mass_matrix(q), rhs)
-
-
-@dataclass
-class ForearmRestToRest:
-    """Rest-to-rest plan of :class:`ForearmArm` on its flat outputs.
-
-    Flat outputs ``y_1 = theta_1``, ``y_2 = theta_2 + delta / w``. The deflection equation
-    becomes algebraic in ``delta``::
-
-        omega^2 delta + (l1 v cos(theta_2) + w) y_1'' + w y_2'' + l1 v sin(theta_2) y_1'^2 = 0,
-        theta_2 = y_2 - delta / w
-
-    (solved by Newton at each time), so ``q`` depends on ``y`` up to its 2nd derivative,
-    ``q''`` and the torques ``tau = [M q'' + c + K q]_(1,2)`` up to the 4th: relative
-    degrees 4 + 4 after a dynamic extension with two integrators on the torques (state
-    dimension 6 + 2 = 8). ``delta(t)`` is represented by a Chebyshev interpolant on
-    ``[0, T]`` (spectrally accurate derivatives).
-    """
-
-    arm: ForearmArm
-    T: float
-    y0: np.ndarray
-    yf: np.ndarray
-    profiles: list
-    delta_cheb: object
-
-    def y(self, t, k: int = 0) -> np.ndarray:
-        """Flat outputs' ``k``-th derivative, shape ``(2, len(t))``."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        tc = np.clip(t, 0.0, self.T)
-        out = np.vstack([(p.derivative(k) if k else p)(tc) for p in self.profiles])
-        if k:
-            out[:, (t < 0) | (t > self.T)] = 0.0
-        return out
-
-    def delta(self, t, k: int = 0) -> np.ndarray:
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        f = self.delta_cheb.deriv(k) if k else self.delta_cheb
-        out = f(np.clip(t, 0.0, self.T))
-        out[(t < 0) | (t > self.T)] = 0.0
-        return out
-
-    def q(self, t, k: int = 0) -> np.ndarray:
-        """Joint/modal trajectory ``q^(k)(t)``, shape ``(3, len(t))``."""
-        Y = self.y(t, k)
-        d = self.delta(t, k)
-        return np.vstack([Y[0], Y[1] - d / self.arm.w, d])
-
-    def tau(self, t) -> np.ndarray:
-        """Joint torques [N m], shape ``(2, len(t))``."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        Q, Qd, Qdd = self.q(t), self.q(t, 1), self.q(t, 2)
-        out = np.zeros((2, t.size))
-        for j in range(t.size):
-            f = self.arm.mass_matrix(Q[:, j]) @ Qdd[:, j] + self.arm.bias_forces(Q[:, j], Qd[:, j])
-            out[:, j] = f[:2]
-        return out
-
-    def deflection_residual(self, t) -> float:
-        """max |third equation of motion| along ``t`` (checks the Chebyshev representation)."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        Q, Qd, Qdd = self.q(t), self.q(t, 1), self.q(t, 2)
-        worst = 0.0
-        for j in range(t.size):
-            f = self.arm.mass_matrix(Q[:, j]) @ Qdd[:, j] + self.arm.bias_forces(Q[:, j], Qd[:, j])
-            r = f[2] + self.arm.stiffness[0, 0] * Q[2, j] + self.arm.damping[0, 0] * Qd[2, j]
-            worst = max(worst, abs(r))
-        return float(worst)
-
-
-def plan_forearm_rest_to_rest(
-    arm: ForearmArm, y0=(0.0, 0.0), yf=(np.pi / 2, np.pi / 2), T: float = 2.0,
-    n_zero: int = 5, cheb_degree: int = 120,
-) -> ForearmRestToRest:
-    """Rest-to-rest motion of the two-link arm on its flat outputs.
-
-    ``y_i`` are rest-to-rest polynomials of degree ``2 n_zero + 1`` (11 for the lecture's
-    ``n_zero = 5``: the torques and their first derivative are continuous), from ``y0`` to
-    ``yf`` [rad] in ``T`` [s]; at rest ``delta = 0`` so ``y = (theta_1, theta_2)``.
-
-    Requires an undamped forearm (with modal damping ``delta'`` enters the algebraic
-    relation and the outputs are no longer flat in this form).
-
-    References
-    ----------
-    Lecture seeds/002, "Rest-to-rest motion — numerical results on FLEXARM".
-    """
-    if arm.damping[0, 0] != 0.0:
-        raise FlexarmError("the forearm flat outputs assume an undamped mode (zeta = 0)")
-    T = require_positive("T", T)
-    y0 = np.asarray(y0, dtype=float)
-    yf = np.asarray(yf, dtype=float)
-    profiles = [polynomial_profile(a, b, T, n_zero) for a, b in zip(y0, yf)]
-    k = arm.stiffness[0, 0]
-    w, L = arm.w, arm.L
-
-    def delta_of_t(t):
-        t = np.asarray(t, dtype=float)
-        y1d = profiles[0].derivative(1)(t)
-        y1dd = profiles[0].derivative(2)(t)
-        y2 = profiles[1](t)
-        y2dd = profiles[1].derivative(2)(t)
-        d = np.zeros_like(t)
-        for _ in range(50):
-            th2 = y2 - d / w
-            G = k * d + (L * np.cos(th2) + w) * y1dd + w * y2dd + L * np.sin(th2) * y1d**2
-            dG = k + (L * np.sin(th2) / w) * y1dd - (L * np.cos(th2) / w) * y1d**2
-            step = G / dG
-            d = d - step
-            if np.max(np.abs(step)) < 1e-15:
-                break
-        return d
-
-    cheb = np.polynomial.Chebyshev.interpolate(delta_of_t, cheb_degree, domain=[0.0, T])
-    return ForearmRestToRest(arm=arm, T=T, y0=y0, yf=yf, profiles=profiles, delta_cheb=cheb)

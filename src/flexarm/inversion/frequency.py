@@ -36,11 +36,11 @@ import numpy as np
 import scipy.linalg as sla
 
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
+from flexarm.lti import second_order_system
 
 __all__ = [
     "FrequencyInversionResult",
     "MultilinkInversionResult",
-    "bang_bang_acceleration",
     "frequency_inversion",
     "lecture_g11",
     "multilink_frequency_inversion",
@@ -50,26 +50,6 @@ __all__ = [
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-def bang_bang_acceleration(
-    amplitude: float, T: float, t_start: float = 0.0
-) -> Callable[[np.ndarray], np.ndarray]:
-    """Bang-bang acceleration ``+a`` on ``[t0, t0 + T/2)``, ``-a`` on ``[t0 + T/2, t0 + T)``.
-
-    Rest-to-rest displacement ``a T^2 / 4`` [rad for a in rad/s^2]; zero mean. Returns a
-    vectorised callable ``t [s] -> y''(t)``.
-    """
-    a = float(amplitude)
-    T = require_positive("T", T)
-
-    def f(t):
-        t = np.asarray(t, dtype=float) - t_start
-        return np.where((t >= 0) & (t < T / 2), a, 0.0) - np.where(
-            (t >= T / 2) & (t < T), a, 0.0
-        )
-
-    return f
 
 
 def torque_support(t: np.ndarray, tau: np.ndarray, rel: float = 0.01) -> tuple[float, float]:
@@ -102,12 +82,7 @@ def _check_model(M, D, K, B, c):
 def output_transfer(M, D, K, B, c) -> control.StateSpace:
     """State space ``tau -> y = c q`` of ``M q'' + D q' + K q = B tau`` (state ``(q, q')``)."""
     M, D, K, B, c = _check_model(M, D, K, B, c)
-    n = M.shape[0]
-    Mi = np.linalg.inv(M)
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ D]])
-    Bs = np.vstack([np.zeros((n, 1)), Mi @ B])
-    C = np.concatenate([c, np.zeros(n)])[None, :]
-    return control.ss(A, Bs, C, np.zeros((1, 1)))
+    return second_order_system(M, D, K, B, c[None, :])
 
 
 def lecture_g11(M, D, K, c_e, omega: float) -> complex:
@@ -396,7 +371,8 @@ def multilink_frequency_inversion(
     model
         Multi-link model with the ``flexarm.dynamics`` interface: ``n_joints``,
         ``n_modes``, ``mass_matrix(q)``, ``bias_forces(q, qd)``, ``gravity_forces(q)``,
-        ``stiffness``, ``damping`` (and ``joint_viscous`` if it has one);
+        ``stiffness``, ``damping``, ``joint_viscous``, ``create_data()`` (e.g.
+        :class:`~flexarm.dynamics.ArmModel`, :class:`~flexarm.dynamics.ForearmArm`);
         ``q = (theta, delta)``.
     C_e : (N, M) array
         Output weights (e.g. ``phi_ij(l_i)/l_i`` for tip angles).
@@ -438,8 +414,7 @@ def multilink_frequency_inversion(
     Df = np.zeros((nq, nq))
     Kf[Nj:, Nj:] = np.asarray(model.stiffness, dtype=float)
     Df[Nj:, Nj:] = np.asarray(model.damping, dtype=float)
-    if hasattr(model, "joint_viscous"):  # flexarm.dynamics.ArmModel: F_v theta'
-        Df[:Nj, :Nj] = np.diag(np.asarray(model.joint_viscous, dtype=float).ravel())
+    Df[:Nj, :Nj] = np.diag(np.asarray(model.joint_viscous, dtype=float).ravel())
     t0, tf = (float(v) for v in t_span)
     if period is None:
         period = (tf - t0) + 3.0
@@ -479,17 +454,18 @@ def multilink_frequency_inversion(
         return np.concatenate([DDw.real.ravel(), DDw.imag.ravel(), np.real(D0)])
 
     M0_box: list[np.ndarray] = []
+    ws = model.create_data()  # evaluation workspace of this iteration
 
     def G(z):
         """One linear FFT inversion with the nonlinear remainder of iterate ``z``."""
         q, qd, qdd = unpack(z)
-        Ms = np.array([model.mass_matrix(q[:, k]) for k in range(Nn)])  # (K, nq, nq)
+        Ms = np.array([model.mass_matrix(q[:, k], ws) for k in range(Nn)])  # (K, nq, nq)
         if not M0_box:
             M0_box.append(Ms[motion].mean(axis=0))  # frozen at the rigid motion
         M0 = M0_box[0]
         bias = np.array(
             [
-                model.bias_forces(q[:, k], qd[:, k]) + model.gravity_forces(q[:, k])
+                model.bias_forces(q[:, k], qd[:, k], ws) + model.gravity_forces(q[:, k], ws)
                 for k in range(Nn)
             ]
         ).T
@@ -532,7 +508,7 @@ def multilink_frequency_inversion(
         change = float(np.max(np.abs(tau_new - tau)) / max(np.max(np.abs(tau_new)), 1e-300))
         tau = tau_new
         changes.append(change)
-        residuals.append(_eom_residual(model, q, qd, qdd, tau, Kf, Df, S))
+        residuals.append(_eom_residual(model, q, qd, qdd, tau, Kf, Df, S, ws))
         if change < tol:
             converged = True
             break
@@ -558,13 +534,13 @@ def multilink_frequency_inversion(
     )
 
 
-def _eom_residual(model, q, qd, qdd, tau, Kf, Df, S) -> float:
+def _eom_residual(model, q, qd, qdd, tau, Kf, Df, S, ws=None) -> float:
     worst = 0.0
     for k in range(q.shape[1]):
         lhs = (
-            model.mass_matrix(q[:, k]) @ qdd[:, k]
-            + model.bias_forces(q[:, k], qd[:, k])
-            + model.gravity_forces(q[:, k])
+            model.mass_matrix(q[:, k], ws) @ qdd[:, k]
+            + model.bias_forces(q[:, k], qd[:, k], ws)
+            + model.gravity_forces(q[:, k], ws)
             + Df @ qd[:, k]
             + Kf @ q[:, k]
         )

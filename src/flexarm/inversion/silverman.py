@@ -54,6 +54,7 @@ import numpy as np
 import scipy.linalg
 
 from flexarm.errors import FlexarmError
+from flexarm.lti import abcd
 
 __all__ = [
     "SilvermanInverse",
@@ -64,34 +65,6 @@ __all__ = [
 ]
 
 _RTOL = 1e-10
-
-
-def _abcd(sys) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-    """(A, B, C, D, dt) of a ``control.StateSpace``/``TransferFunction``, an object with
-    ``to_statespace()`` (e.g. :class:`flexarm.ident.IdentifiedModel`) or a tuple."""
-    if not isinstance(sys, (control.StateSpace, control.TransferFunction, tuple, list)) \
-            and hasattr(sys, "to_statespace"):
-        sys = sys.to_statespace()
-    if isinstance(sys, control.TransferFunction):
-        sys = control.ss(sys)
-    if isinstance(sys, control.StateSpace):
-        mats = [np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D)]
-        dt = float(sys.dt) if sys.dt not in (None, 0, False) else 0.0
-        if sys.dt is True:
-            raise FlexarmError("the system's sampling time must be a number, not True")
-        return (*mats, dt)
-    try:
-        A, B, C, D, *rest = sys
-    except (TypeError, ValueError):
-        raise FlexarmError("system must be a control.StateSpace or (A, B, C, D[, dt])") from None
-    A, B, C = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, C))
-    D = np.zeros((C.shape[0], B.shape[1])) if D is None else np.atleast_2d(np.asarray(D, float))
-    dt = float(rest[0]) if rest and rest[0] else 0.0
-    if A.shape[0] != A.shape[1] or B.shape[0] != A.shape[0] or C.shape[1] != A.shape[0] \
-            or D.shape != (C.shape[0], B.shape[1]):
-        raise FlexarmError(f"inconsistent shapes A {A.shape}, B {B.shape}, C {C.shape}, "
-                           f"D {D.shape}")
-    return A, B, C, D, dt
 
 
 def _is_unstable(z: np.ndarray, dt: float, tol: float = 1e-9) -> np.ndarray:
@@ -228,7 +201,7 @@ def silverman_inverse(sys, require_minimum_phase: bool = False,
         Non-square system, an output unaffected by the inputs, singular decoupling matrix
         (the system has no inverse of this form), or (on request) non-minimum phase.
     """
-    A, B, C, D, dt = _abcd(sys)
+    A, B, C, D, dt = abcd(sys)
     n, m = B.shape
     p = C.shape[0]
     if p != m:
@@ -303,7 +276,7 @@ def invariant_zeros(sys, n_zeros: int | None = None, big: float = 1e5,
     coordinates (fixed random orthogonal state, input and output transformations, which leave
     the zeros invariant but move the spurious values) and ``|s| < big * ||[[A, B], [C, D]]||``.
     """
-    A, B, C, D, _ = _abcd(sys)
+    A, B, C, D, _ = abcd(sys)
     n, m = B.shape
     p = C.shape[0]
     if p != m:
@@ -356,7 +329,7 @@ def closest_minimum_phase(sys, rtol: float = 1e-9) -> control.StateSpace:
 
     Returns ``sys`` unchanged (as a ``control.StateSpace``) when it is minimum phase.
     """
-    A, B, C, D, dt = _abcd(sys)
+    A, B, C, D, dt = abcd(sys)
     n = A.shape[0]
     zs = invariant_zeros((A, B, C, D, dt))
     bad = zs[_is_unstable(zs, dt)]

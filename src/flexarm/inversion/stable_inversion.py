@@ -34,14 +34,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from math import factorial
 
-import control
 import numpy as np
 import scipy.linalg as sla
 
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
-from flexarm.inversion._lti import strictly_proper_abc
+from flexarm.lti import propagate_cubic, schur_split, strictly_proper_abc, uniform_step
 
 __all__ = [
     "NormalForm",
@@ -49,73 +47,11 @@ __all__ = [
     "causal_inversion",
     "exponential_trajectory",
     "normal_form",
-    "polynomial_trajectory",
-    "rest_to_rest_coefficients",
-    "rest_to_rest_trajectory",
-    "simulate_exact",
     "stable_inversion",
 ]
 
 
-# --------------------------------------------------------------------------- trajectories
-
-
-def polynomial_trajectory(coeffs: Sequence[float], t: np.ndarray, n_deriv: int) -> np.ndarray:
-    """Values and derivatives of ``y(t) = sum_k coeffs[k] t^k`` (ascending powers).
-
-    Returns an array of shape ``(n_deriv + 1, len(t))``: row ``k`` is ``y^(k)(t)``.
-    """
-    c = require_finite_array("coeffs", coeffs).ravel()
-    t = np.asarray(t, dtype=float)
-    P = np.polynomial.Polynomial(c)
-    return np.vstack([P.deriv(k)(t) if k else P(t) for k in range(n_deriv + 1)])
-
-
-def rest_to_rest_coefficients(y0: float, yf: float, T: float, n_zero: int) -> np.ndarray:
-    """Ascending coefficients of the polynomial of degree ``2 n_zero + 1`` on ``[0, T]``.
-
-    It satisfies ``y(0) = y0``, ``y(T) = yf`` and ``y^(i)(0) = y^(i)(T) = 0`` for
-    ``i = 1..n_zero`` (degree 7 for ``n_zero = 3``; degree ``4 n_e + 3`` for the flat
-    output of a link with ``n_e`` modes, ``n_zero = 2 n_e + 1``).
-
-    Notes
-    -----
-    ``y(t) = y0 + (yf - y0) s(t/T)`` with the normalised smoothstep
-    ``s(u) = u^(n+1) sum_{k=0}^{n} binom(n + k, k) (1 - u)^k`` (``n = n_zero``).
-    """
-    T = require_positive("T", T)
-    n = int(n_zero)
-    if n < 0:
-        raise FlexarmError(f"n_zero must be >= 0, got {n_zero}")
-    u = np.polynomial.Polynomial([0.0, 1.0])
-    s = np.polynomial.Polynomial([0.0])
-    from math import comb
-
-    for k in range(n + 1):
-        s = s + comb(n + k, k) * (1 - u) ** k
-    s = s * u ** (n + 1)
-    c = s.coef.copy()
-    c = np.pad(c, (0, max(0, 2 * n + 2 - c.size)))
-    c = c / T ** np.arange(c.size) * (yf - y0)
-    c[0] += y0
-    return c
-
-
-def rest_to_rest_trajectory(
-    y0: float, yf: float, T: float, t: np.ndarray, n_deriv: int, n_zero: int, t_start: float = 0.0
-) -> np.ndarray:
-    """Rest-to-rest polynomial (see :func:`rest_to_rest_coefficients`) sampled on ``t``.
-
-    Held at ``y0`` before ``t_start`` and at ``yf`` after ``t_start + T`` (all derivatives
-    zero there). Returns shape ``(n_deriv + 1, len(t))``.
-    """
-    c = rest_to_rest_coefficients(y0, yf, T, n_zero)
-    t = np.asarray(t, dtype=float)
-    tau = np.clip(t - t_start, 0.0, T)
-    Y = polynomial_trajectory(c, tau, n_deriv)
-    outside = (t < t_start) | (t > t_start + T)
-    Y[1:, outside] = 0.0
-    return Y
+# --------------------------------------------------------------------------- the worked example
 
 
 def exponential_trajectory(alpha: float, t: np.ndarray, n_deriv: int, final: float = 1.0):
@@ -252,74 +188,7 @@ def normal_form(sys, rtol: float = 1e-10) -> NormalForm:
     )
 
 
-# --------------------------------------------------------------------------- exact stepping
-
-
-def _cubic_step_matrices(A: np.ndarray, h: float) -> tuple[np.ndarray, list[np.ndarray]]:
-    """``Phi = e^{A h}`` and ``G_j = int_0^h e^{A (h - s)} s^j ds`` for j = 0..3."""
-    k = A.shape[0]
-    Mb = np.zeros((5 * k, 5 * k))
-    Mb[:k, :k] = A
-    for j in range(4):
-        Mb[j * k : (j + 1) * k, (j + 1) * k : (j + 2) * k] = np.eye(k)
-    E = sla.expm(Mb * h)
-    Phi = E[:k, :k]
-    G = [factorial(j) * E[:k, (j + 1) * k : (j + 2) * k] for j in range(4)]
-    return Phi, G
-
-
-def _hermite_coeffs(ga, da, gb, db, h):
-    """Local cubic ``c0 + c1 s + c2 s^2 + c3 s^3`` on [0, h] (columns = intervals)."""
-    c0 = ga
-    c1 = da
-    c2 = (3.0 * (gb - ga) / h - 2.0 * da - db) / h
-    c3 = (2.0 * (ga - gb) / h + da + db) / h**2
-    return c0, c1, c2, c3
-
-
-def _propagate(A, P, g, dg, h, z0, backward=False):
-    """Exact solution of ``z' = A z + P g(t)`` on a uniform grid, g cubic-Hermite.
-
-    ``g``, ``dg``: (q, K) samples of the forcing and its time derivative. Forward: from
-    ``z[:, 0] = z0``; backward: from ``z[:, -1] = z0``. Returns (k, K).
-    """
-    k = A.shape[0]
-    K = g.shape[1]
-    Z = np.zeros((k, K))
-    if k == 0:
-        return Z
-    if backward:
-        # reversed time s = t_{j+1} - t: dz/ds = -A z - P g
-        A_, P_ = -A, -P
-        ga, da, gb, db = g[:, 1:], -dg[:, 1:], g[:, :-1], -dg[:, :-1]
-    else:
-        A_, P_ = A, P
-        ga, da, gb, db = g[:, :-1], dg[:, :-1], g[:, 1:], dg[:, 1:]
-    Phi, G = _cubic_step_matrices(A_, h)
-    cs = _hermite_coeffs(ga, da, gb, db, h)
-    forcing = sum(Gj @ (P_ @ cj) for Gj, cj in zip(G, cs))  # (k, K-1)
-    if backward:
-        Z[:, -1] = z0
-        for j in range(K - 2, -1, -1):
-            Z[:, j] = Phi @ Z[:, j + 1] + forcing[:, j]
-    else:
-        Z[:, 0] = z0
-        for j in range(K - 1):
-            Z[:, j + 1] = Phi @ Z[:, j] + forcing[:, j]
-    return Z
-
-
 # --------------------------------------------------------------------------- inputs
-
-
-def _uniform_step(t: np.ndarray) -> float:
-    if t.ndim != 1 or t.size < 2:
-        raise FlexarmError("t must be a 1-D time grid with at least two samples")
-    d = np.diff(t)
-    h = float(d.mean())
-    if not h > 0 or np.max(np.abs(d - h)) > 1e-9 * max(h, abs(t[-1])):
-        raise FlexarmError("t must be uniformly spaced and increasing")
-    return h
 
 
 def _desired_chain(yd, r: Sequence[int], K: int):
@@ -394,28 +263,26 @@ class StableInversionResult:
 
 
 def _split(Aee: np.ndarray, tol: float):
-    """Block-diagonalise ``Aee = V diag(As, Au) V^{-1}`` with Re(As) <= 0 < Re(Au)."""
+    """Block-diagonalise ``Aee = V diag(As, Au) V^{-1}`` with Re(As) <= tol < Re(Au)."""
     k = Aee.shape[0]
     if k == 0:
         e = np.zeros((0, 0))
         return e, e, np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0))
-    Tm, U, ns = sla.schur(Aee, output="real", sort=lambda x, y: x <= tol)
-    T11, T12, T22 = Tm[:ns, :ns], Tm[:ns, ns:], Tm[ns:, ns:]
-    # z1 = s + X u  decouples when T11 X - X T22 = -T12
-    X = sla.solve_sylvester(T11, -T22, -T12) if ns and ns < k else np.zeros((ns, k - ns))
-    # eta = U z, z = [s + X u; u]
-    Vs = U[:, :ns]
-    Vu = U[:, :ns] @ X + U[:, ns:]
+    sp = schur_split(Aee, tol)
+    ns = sp.n_stable
+    # eta = Z w, w = [s + X a; a]: eta = Vs s + Vu a
+    Vs = sp.stable_basis
+    Vu = sp.antistable_basis
     V = np.hstack([Vs, Vu])
     W = np.linalg.inv(V)
-    return T11, T22, Vs, Vu, W[:ns], W[ns:]
+    return sp.T11, sp.T22, Vs, Vu, W[:ns], W[ns:]
 
 
 def _problem(sys, t, yd):
     """Normal form, (A, B, C), the uniform grid (t, h, K) and the desired output chain."""
     nf = normal_form(sys)
     t = require_finite_array("t", t).ravel()
-    h = _uniform_step(t)
+    h = uniform_step(t)
     xi, dxi, v = _desired_chain(yd, nf.r, t.size)
     return nf, _abc(sys), t, h, t.size, xi, dxi, v
 
@@ -442,7 +309,7 @@ def stable_inversion(
         or, for relative degree one, whenever ``y_d`` is continuous there.
     yd : (r + 1, K) array, or list of such arrays (one per output)
         Desired output and its derivatives up to the relative degree, row ``k`` being
-        ``y_d^(k)`` (see :func:`polynomial_trajectory`, :func:`rest_to_rest_trajectory`,
+        ``y_d^(k)`` (see :func:`flexarm.trajectory.rest_to_rest.rest_to_rest_derivatives`,
         :func:`exponential_trajectory`).
     pre, post : float, optional
         Pre-/post-actuation windows [s]; default ``ln(1/decay) / min |Re z|`` over the
@@ -510,8 +377,8 @@ def stable_inversion(
     a_eq0 = -np.linalg.solve(Au, Wu @ g0) if nu else np.zeros(0)
     a_eqf = -np.linalg.solve(Au, Wu @ gf) if nu else np.zeros(0)
 
-    S_m = _propagate(As, Ws, g, dg, h, s_eq0) if ns else np.zeros((0, K))
-    A_m = _propagate(Au, Wu, g, dg, h, a_eqf, backward=True) if nu else np.zeros((0, K))
+    S_m = propagate_cubic(As, Ws, g, dg, h, s_eq0) if ns else np.zeros((0, K))
+    A_m = propagate_cubic(Au, Wu, g, dg, h, a_eqf, backward=True) if nu else np.zeros((0, K))
 
     tpre = t[0] - h * np.arange(npre, 0, -1)
     tpost = t[-1] + h * np.arange(1, npost + 1)
@@ -591,24 +458,6 @@ def causal_inversion(sys, t: np.ndarray, yd, x0: np.ndarray | None = None):
     # the forcing y_d^(r) is known only at the samples: its slope for the cubic-Hermite
     # stepping comes from finite differences (second order, enough to show divergence)
     dv = np.gradient(v, h, axis=1)
-    X = _propagate(Acl, Bcl, v, dv, h, np.asarray(x0, dtype=float))
+    X = propagate_cubic(Acl, Bcl, v, dv, h, np.asarray(x0, dtype=float))
     U = Dinv @ (v - nf.Ar @ X)
     return X, U
-
-
-def simulate_exact(sys, t: np.ndarray, u: np.ndarray, x0: np.ndarray, du: np.ndarray | None = None):
-    """Response of ``x' = A x + B u`` on a uniform grid, ``u`` cubic-Hermite between samples.
-
-    ``du`` (the input's time derivative) defaults to ``numpy.gradient``. Returns
-    ``x (n, K)`` and ``y (p, K)``. A checking tool for the inverses in this module.
-    """
-    if isinstance(sys, control.TransferFunction):
-        sys = control.ss(sys)
-    A, B, C = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C))
-    t = np.asarray(t, dtype=float).ravel()
-    h = _uniform_step(t)
-    u = np.atleast_2d(np.asarray(u, dtype=float))
-    if du is None:
-        du = np.gradient(u, h, axis=1, edge_order=2)
-    X = _propagate(A, B, u, np.atleast_2d(du), h, np.asarray(x0, dtype=float))
-    return X, C @ X + np.asarray(sys.D, dtype=float) @ u

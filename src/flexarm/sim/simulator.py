@@ -68,6 +68,7 @@ class ArmSimulator:
         self._rw = kn.make_rk4work(m.data)
         self._ws = kn.make_workspace(m.data)
         self._dp = Dopri5State(m.data)
+        self._eval = m.create_data()  # this simulator's workspace for outputs and logs
         self._n = m.nq
         self._x = np.zeros(2 * m.nq)
         self._psi = np.zeros(m.n_joints)
@@ -185,7 +186,7 @@ class ArmSimulator:
         n, N = self._n, m.n_joints
         q = x[:n]
         return {"q": q[:N].copy(), "qd": x[n : n + N].copy(), "delta": q[N:].copy(),
-                "tip": m.tip_position(q), "strain": m.root_strains(q), "x": x}
+                "tip": m.tip_position(q, self._eval), "strain": m.root_strains(q), "x": x}
 
     # ---------------------------------------------------------------- batch runs
     def log(self) -> SimulationLog:
@@ -201,7 +202,8 @@ class ArmSimulator:
         m = self.model
         n = self._n
         q = X[:, :n]
-        tips = np.array([m._tip_unchecked(qi) for qi in q]) if len(q) else np.zeros((0, 3))
+        tips = (np.array([m.tip_position(qi, self._eval, check=False) for qi in q]) if len(q)
+                else np.zeros((0, 3)))
         strain = (q[:, m.n_joints :] @ m.strain_matrix.T).reshape(len(q), m.n_links, 3)
         return SimulationLog(t=t, q=q, qd=X[:, n:], tip=tips, strain=strain, u=U,
                              n_joints=m.n_joints, meta={"robot": m.description.name,

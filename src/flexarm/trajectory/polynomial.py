@@ -1,9 +1,10 @@
-"""Rest-to-rest polynomial and via-point paths.
+"""Rest-to-rest polynomial and via-point paths as trajectories (``sample(t) -> (p, v, a)``).
 
 A rest-to-rest polynomial of odd degree ``2k + 1`` moves from ``p0`` to ``p1`` in time
 ``T`` with the first ``k`` derivatives zero at both ends (degree 5: velocity and
-acceleration; degree 7: also jerk). The lecture's "rest-to-rest sinusoidal trajectory"
-(joint trajectory tracking example) is :class:`CycloidalTrajectory`.
+acceleration; degree 7: also jerk); its blend is
+:func:`flexarm.trajectory.rest_to_rest.blend_coefficients`. The lecture's "rest-to-rest
+sinusoidal trajectory" (joint trajectory tracking example) is :class:`CycloidalTrajectory`.
 
 References
 ----------
@@ -13,30 +14,11 @@ Lecture "Robots with flexible links", sections "Joint trajectory tracking" (rest
 
 from __future__ import annotations
 
-from math import comb
-
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
-
-
-def rest_to_rest_coefficients(degree: int) -> np.ndarray:
-    """Coefficients (ascending powers of tau in [0, 1]) of the normalised rest-to-rest blend.
-
-    ``s(tau) = tau^(k+1) sum_{j=0}^{k} C(k+j, j) (1 - tau)^j`` with ``degree = 2k + 1``:
-    ``s(0) = 0``, ``s(1) = 1`` and ``s^(i)(0) = s^(i)(1) = 0`` for ``i = 1..k``.
-    Degree 5 gives ``10 tau^3 - 15 tau^4 + 6 tau^5``.
-    """
-    if int(degree) != degree or degree < 1 or degree % 2 == 0:
-        raise FlexarmError(f"degree must be an odd integer >= 1, got {degree!r}")
-    k = (int(degree) - 1) // 2
-    c = np.zeros(1)
-    for j in range(k + 1):
-        term = npoly.polypow([1.0, -1.0], j) * comb(k + j, j)
-        c = npoly.polyadd(c, term)
-    c = npoly.polymul(c, np.r_[np.zeros(k + 1), 1.0])
-    return np.trim_zeros(c, "b")
+from flexarm.trajectory.rest_to_rest import blend_coefficients
 
 
 def _endpoints(p0, p1, T: float, t0: float):
@@ -67,7 +49,7 @@ class PolynomialTrajectory:
     def __init__(self, p0, p1, T: float, degree: int = 5, t0: float = 0.0) -> None:
         self.p0, self.p1, self.T, self.t0 = _endpoints(p0, p1, T, t0)
         self.degree = int(degree)
-        self.coef = rest_to_rest_coefficients(degree)
+        self.coef = blend_coefficients(degree)
         self._d = [self.coef]
         for _ in range(3):
             self._d.append(npoly.polyder(self._d[-1]))

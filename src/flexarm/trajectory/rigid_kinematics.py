@@ -27,6 +27,26 @@ A2 = 0.57
 _ELBOWS = ("up", "down")
 
 
+def arm_link_lengths(description) -> tuple[float, float]:
+    """Link lengths (a1, a2) [m] of a 3-joint robot description with the paper's kinematics
+    (DH table, Table 2: joint 1 about the vertical, joints 2 and 3 parallel): the DH ``a``
+    of joints 2 and 3, or their link lengths where ``a`` is omitted."""
+    joints = description.joints
+    if len(joints) != 3:
+        raise FlexarmError(f"the rigid kinematics of the paper's arm needs 3 joints, "
+                           f"got {len(joints)}")
+    out = []
+    for i, j in enumerate(joints[1:], start=1):
+        a = j.dh.a if j.dh is not None and j.dh.a is not None else None
+        if a is None and j.link is not None:
+            a = j.link.length
+        if a is None:
+            raise FlexarmError(f"joints[{i}]: neither dh.a nor link.length gives the link "
+                               "length the rigid kinematics needs")
+        out.append(float(a))
+    return out[0], out[1]
+
+
 def forward_kinematics(q, a1: float = A1, a2: float = A2) -> np.ndarray:
     """Tip position of the rigid arm, paper eq. (3.12).
 
