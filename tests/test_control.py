@@ -43,6 +43,9 @@ class ToyModel:
         self.stiffness = np.array([[k]])
         self.damping = np.array([[d]])
 
+    def join(self, theta, delta=None):
+        return np.r_[np.asarray(theta, float).reshape(1), 0.0 if delta is None else delta]
+
     def mass_matrix(self, q):
         return np.array([[self.J, self.b], [self.b, 1.0]])
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexarm.control.base import ControllerBase, VelocityEstimator, gain_vector
+from flexarm.dynamics.statics import gravity_jacobian, linear_static_deflection
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
 
 
@@ -22,13 +23,13 @@ def desired_deflection(model, theta_d, linear: bool = False) -> np.ndarray:
 
     ``linear=False`` (default) solves the nonlinear equilibrium
     ``K delta + g_delta(theta_d, delta) = 0`` (``model.static_deflection``); ``linear=True``
-    uses ``g_delta(theta_d, 0)`` as in the lecture's formula. Modal coordinates [model units].
+    uses ``g_delta(theta_d, 0)`` as in the lecture's formula
+    (:func:`flexarm.dynamics.statics.linear_static_deflection`). Modal coordinates [model
+    units].
     """
     theta_d = np.asarray(theta_d, dtype=float)
     if linear:
-        q = np.r_[theta_d, np.zeros(model.n_modes)]
-        g = np.asarray(model.gravity_forces(q), dtype=float)
-        return -np.linalg.solve(np.asarray(model.stiffness, dtype=float), g[model.n_joints:])
+        return linear_static_deflection(model, theta_d)
     return np.asarray(model.static_deflection(theta_d), dtype=float)
 
 
@@ -104,20 +105,6 @@ class GravityBound:
     u_max: float
 
 
-def gravity_jacobian(model, q, h: float = 1e-6) -> np.ndarray:
-    """``dg/dq`` (nq x nq) by central differences of ``model.gravity_forces``."""
-    q = np.asarray(q, dtype=float)
-    nq = q.size
-    G = np.empty((nq, nq))
-    for j in range(nq):
-        e = np.zeros(nq)
-        e[j] = h
-        gp = np.asarray(model.gravity_forces(q + e), dtype=float)
-        gm = np.asarray(model.gravity_forces(q - e), dtype=float)
-        G[:, j] = (gp - gm) / (2 * h)
-    return G
-
-
 def gravity_gradient_bound(model, n_samples: int = 200, seed: int = 0, u_max: float | None = None,
                            theta_low=None, theta_high=None, energy_margin: float = 4.0,
                            use_lambda_min: bool = False) -> GravityBound:
@@ -141,7 +128,9 @@ def gravity_gradient_bound(model, n_samples: int = 200, seed: int = 0, u_max: fl
 
     Notes
     -----
-    The 2-norm (largest singular value) of the finite-difference gravity Jacobian is used.
+    The 2-norm (largest singular value) of the finite-difference gravity Jacobian
+    (:func:`flexarm.dynamics.statics.gravity_jacobian`, the symmetric Hessian of U_g) is
+    used.
     ``alpha1`` is estimated as the largest ``(||dg/dq(theta, delta)|| - ||dg/dq(theta, 0)||)
     / ||delta||`` over random deflections of norm ``delta_max``.
     """
