@@ -10,7 +10,7 @@ from flexarm.experiments import dsfb
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):
     out = tmp_path_factory.mktemp("dsfb")
-    return dsfb.run(out=out, seed=0, quick=True), out
+    return dsfb.run(dsfb.DSFBConfig(seed=0, quick=True), out=out), out
 
 
 def test_metrics_keys_and_files(result):

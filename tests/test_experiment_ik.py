@@ -11,7 +11,7 @@ from flexarm.experiments import ik
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):
     out = tmp_path_factory.mktemp("ik")
-    return ik.run(out=out, seed=0, quick=True), out
+    return ik.run(ik.IKConfig(seed=0, quick=True), out=out), out
 
 
 def test_metrics_and_files(result):
@@ -63,6 +63,9 @@ def test_all_findings_match(result):
 
 
 def test_same_seed_same_numbers():
-    a = ik.run(seed=3, quick=True, periods=0.3)
-    b = ik.run(seed=3, quick=True, periods=0.3)
+    a = ik.run(ik.IKConfig(seed=3, quick=True, periods=0.3))
+    b = ik.run(ik.IKConfig(seed=3, quick=True, periods=0.3))
     assert a.metrics["rms_error_m"] == b.metrics["rms_error_m"]
+    # the metrics record the configuration they came from
+    assert a.metrics["config"]["seed"] == 3 and a.metrics["config"]["periods"] == 0.3
+    assert a.metrics["config"]["robot"] == "gifu-3dof" and a.metrics["kp"] == 3.0

@@ -14,12 +14,15 @@ import pytest
 import scipy.signal
 
 from flexarm.errors import FlexarmError
-from flexarm.experiments import inverse
-from flexarm.experiments.inverse import shaped_multisine
+from flexarm.experiments import circle_setup, inverse, inverse_models
+from flexarm.experiments.inverse import InverseConfig
+from flexarm.experiments.inverse_data import excitation_references, shaped_multisine
 from flexarm.ident import IdentifiedModel, refit_input_matrix
+from flexarm.inversion.design import build_inverse
 from flexarm.inversion.filtered import interval_mean
 from flexarm.lti import abcd, bounded_response, steady_state
 from flexarm.trajectory import CircleTrajectory, SampledTrajectory
+from flexarm.trajectory.cylindrical import ARC_RADIUS, from_frame, to_frame
 
 CONTROLLER_KEYS = {"radius_error_m", "centre_deviation_m", "rms_error_m", "max_error_m",
                    "peak_3hz", "peak_7hz", "peak_joint_velocity_rad_s"}
@@ -28,7 +31,7 @@ CONTROLLER_KEYS = {"radius_error_m", "centre_deviation_m", "rms_error_m", "max_e
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):
     out = tmp_path_factory.mktemp("inverse")
-    return inverse.run(out=out, seed=0, quick=True), out
+    return inverse.run(InverseConfig(seed=0, quick=True), out=out), out
 
 
 def _finding(res, start):
@@ -60,7 +63,7 @@ def test_metric_keys_and_files(result):
 
 def test_identified_models_fit_validation_data(result):
     m = result[0].metrics
-    for kind in inverse.MODELS:
+    for kind in inverse_models.MODELS:
         assert min(m["models"][kind]["fit_percent"]) >= 90.0
     assert all(f.match for f in _finding(result[0], "identified model"))
 
@@ -119,12 +122,16 @@ def test_command_line_json(tmp_path, capsys):
 
 def test_bad_options_are_user_errors():
     with pytest.raises(FlexarmError, match="input_kind"):
-        inverse.run(quick=True, input_kind="tacho")
+        inverse.run(InverseConfig(quick=True, input_kind="tacho"))
     with pytest.raises(FlexarmError, match="operating_point"):
-        inverse.run(quick=True, operating_point="centre")
+        inverse.run(InverseConfig(quick=True, operating_point="centre"))
+    with pytest.raises(FlexarmError, match="nmp"):
+        InverseConfig(nmp="flip")
+    with pytest.raises(FlexarmError, match="excitation"):
+        InverseConfig(excitation="noise")
     s = SimpleNamespace(period=0.01, circle=CircleTrajectory())
     with pytest.raises(FlexarmError, match="excitation"):
-        inverse.excitation_references(s, "noise")
+        excitation_references(s, "noise")
 
 
 # ---------------------------------------------------------------- helpers
@@ -195,10 +202,11 @@ def test_offline_references_reproduce_the_circle_on_a_linear_model(nmp, tol):
     model = _linear_model()
     s = SimpleNamespace(circle=CircleTrajectory(), settle=1.0, period=0.01,
                         duration=1.0 + CircleTrajectory().period)
-    gc, gmp, inv, fi, n_bad = inverse.build_inverse(model, 50.0, nmp)
-    assert n_bad == 3
-    ref = inverse.references(s, "paper", model, fi)
-    e = inverse.model_tracking(s, "paper", model, ref)["e"]
+    design = build_inverse(model, 50.0, nmp)
+    assert design.n_unstable == 3 and design.nmp == nmp
+    assert design.inverted is (design.continuous if nmp == "stable" else design.minimum_phase)
+    ref = inverse_models.references(s, "paper", model, design.filtered)
+    e = inverse_models.model_tracking(s, "paper", model, ref).e
     err = np.abs(e).max()
     assert err < tol
     if nmp == "mirror":  # the all-pass factors of the mirrored zeros lag the circle
@@ -233,7 +241,7 @@ def test_circle_operating_point_is_the_mean_over_whole_revolutions(result):
     # the rigid kinematics of the IK references average to the circle's mean in the
     # model's cylindrical frame (up to the loop samples within one revolution)
     c = CircleTrajectory()
-    ring = inverse.to_frame(c.sample(np.linspace(0, c.period, 2001)[:-1])[0])
+    ring = to_frame(c.sample(np.linspace(0, c.period, 2001)[:-1])[0])
     assert dev["circle_u_offset"] == pytest.approx(ring.mean(axis=0), abs=1e-3)
     assert dev["input_names"] == ["p_arc", "p_rho", "p_z"]
     assert dev["output_names"] == ["arc", "rho", "z"]
@@ -269,18 +277,16 @@ def test_quantisation_check_reruns_the_circles_with_motor_shaft_encoders(result)
 
 
 def test_no_quantisation_check_when_the_encoders_already_sit_on_the_motors():
-    from flexarm.experiments import circle_setup
-
-    s = circle_setup.setup("gifu-3dof", quick=True, encoder_gear_ratio=50.0)
+    s = circle_setup.setup(InverseConfig(quick=True, encoder_gear_ratio=50.0))
     assert s.encoder_gear_ratio == 50.0
-    assert inverse.quantisation_free_peaks(s, {}) == {}
-    s = circle_setup.setup("gifu-3dof", quick=True, encoder_gear_ratio=[50, 50, 50])
-    assert inverse.quantisation_free_peaks(s, {}) == {}
+    assert inverse.quantisation_free_peaks(s, {}, 3.0) == {}
+    s = circle_setup.setup(InverseConfig(quick=True, encoder_gear_ratio=[50, 50, 50]))
+    assert inverse.quantisation_free_peaks(s, {}, 3.0) == {}
     assert inverse._ratio_text([50.0, 50.0]) == "50:1"
     assert inverse._ratio_text([50.0, 100.0]) == "(50, 100):1"
     for bad in (0.0, [50.0, -1.0, 50.0], [[50.0]], []):
         with pytest.raises(FlexarmError, match="encoder_gear_ratio"):
-            circle_setup.setup("gifu-3dof", quick=True, encoder_gear_ratio=bad)
+            InverseConfig(quick=True, encoder_gear_ratio=bad)
 
 
 def test_cylindrical_frame_round_trip_and_azimuth():
@@ -289,28 +295,32 @@ def test_cylindrical_frame_round_trip_and_azimuth():
 
     q = np.array([[1.2, 0.4, 0.9], [1.9, 0.1, 1.3], [np.pi / 2, -0.2, 0.6]])
     p = forward_kinematics(q)
-    c = inverse.to_frame(p)
-    assert c[:, 0] == pytest.approx(inverse.ARC_RADIUS * q[:, 0], abs=1e-12)
+    c = to_frame(p)
+    assert c[:, 0] == pytest.approx(ARC_RADIUS * q[:, 0], abs=1e-12)
     assert c[:, 1] == pytest.approx(np.hypot(p[:, 0], p[:, 1]), abs=1e-12)
-    assert inverse.from_frame(c) == pytest.approx(p, abs=1e-12)
-    assert inverse.to_frame(p, "cartesian") == pytest.approx(p)
-    assert inverse.from_frame(p, "cartesian") == pytest.approx(p)
+    assert from_frame(c) == pytest.approx(p, abs=1e-12)
+    assert to_frame(p, "cartesian") == pytest.approx(p)
+    assert from_frame(p, "cartesian") == pytest.approx(p)
     # one point, and a path crossing phi = pi stays continuous (unwrapped)
-    assert inverse.to_frame(p[0]) == pytest.approx(c[0])
+    assert to_frame(p[0]) == pytest.approx(c[0])
     phi = np.linspace(3.0, 3.3, 7)
     ring = np.stack([np.cos(phi), np.sin(phi), np.zeros(7)], axis=1)
-    assert np.all(np.diff(inverse.to_frame(ring)[:, 0]) > 0)
-    for bad in (inverse.to_frame, inverse.from_frame):
+    assert np.all(np.diff(to_frame(ring)[:, 0]) > 0)
+    for bad in (to_frame, from_frame):
         with pytest.raises(FlexarmError, match="frame"):
             bad(p, "polar")
     with pytest.raises(FlexarmError, match="shape"):
-        inverse.to_frame(np.zeros((2, 2, 3)))
+        to_frame(np.zeros((2, 2, 3)))
     # the azimuth branch is fixed, not taken from the first point of each call
-    assert inverse.to_frame(p[:1])[0, 0] == pytest.approx(inverse.to_frame(p)[0, 0])
-    behind = inverse.to_frame([[-1.0, -0.1, 0.0], [-1.0, 0.1, 0.0]])[:, 0] / inverse.ARC_RADIUS
+    assert to_frame(p[:1])[0, 0] == pytest.approx(to_frame(p)[0, 0])
+    behind = to_frame([[-1.0, -0.1, 0.0], [-1.0, 0.1, 0.0]])[:, 0] / ARC_RADIUS
     assert behind == pytest.approx([np.pi + 0.0997, np.pi - 0.0997], abs=1e-4)
+    # another scale and branch: the arc scales, the round trip holds
+    c2 = to_frame(p, arc_radius=1.0, azimuth_ref=0.0)
+    assert c2[:, 0] == pytest.approx(q[:, 0], abs=1e-12)
+    assert from_frame(c2, arc_radius=1.0) == pytest.approx(p, abs=1e-12)
     with pytest.raises(FlexarmError, match="frame"):
-        inverse.run(quick=True, frame="polar")
+        inverse.run(InverseConfig(quick=True, frame="polar"))
 
 
 def test_ramp_in_keeps_the_start_step_like_for_the_3hz_modes(result):

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from flexarm.experiments.lecture import run
+from flexarm.experiments.lecture import LectureConfig, run
 from flexarm.io import dumps
 
 KEYS = {
@@ -37,12 +37,13 @@ KEYS = {
 
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):
-    return run(out=tmp_path_factory.mktemp("lecture"), quick=True)
+    return run(LectureConfig(quick=True), out=tmp_path_factory.mktemp("lecture"))
 
 
 def test_metrics_keys_and_json(result):
     assert result.name == "lecture"
-    assert set(result.metrics) == set(KEYS)
+    assert set(result.metrics) == set(KEYS) | {"config"}
+    assert result.metrics["config"] == {"seed": 0, "quick": True, "arm": None}
     for section, keys in KEYS.items():
         assert set(result.metrics[section]) == keys, section
     data = json.loads(dumps(result.metrics))

@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
+from flexarm.analysis.circle_run import SUMMARY_KEYS
 from flexarm.dynamics import circle_centre_pose, load_model
 from flexarm.experiments import shaping
-from flexarm.experiments.summary import SUMMARY_KEYS
 
 
 @pytest.fixture(scope="module")
 def result():
-    return shaping.run(quick=True)
+    return shaping.run(shaping.ShapingConfig(quick=True))
 
 
 def test_design_mode_is_the_closed_loop_resonance():

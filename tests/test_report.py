@@ -6,21 +6,18 @@ import shutil
 import subprocess
 from pathlib import Path
 
-import matplotlib
+import pytest
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pytest  # noqa: E402
-
-from flexarm.cli import main  # noqa: E402
-from flexarm.experiments.result import ExperimentResult, Finding  # noqa: E402
-from flexarm.io import save_figure  # noqa: E402
-from flexarm.report.html import render_report  # noqa: E402
+from flexarm.cli import main
+from flexarm.experiments.result import ExperimentResult, Finding
+from flexarm.io import save_figure
+from flexarm.report.html import render_report
 
 
 def _result(tmp_path):
-    fig, ax = plt.subplots()
-    ax.plot([0, 1], [0, 1])
+    fig = Figure()
+    fig.subplots().plot([0, 1], [0, 1])
     png = save_figure(fig, tmp_path / "f.png")
     return ExperimentResult(
         "ik",

@@ -24,7 +24,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with every sub-command registered."""
+    """The top-level parser with every sub-command registered. The command line chooses
+    matplotlib's backend once, here (non-interactive Agg, unless MPLBACKEND says
+    otherwise; the worker processes of ``reproduce`` inherit it): the library's figures
+    are plain ``matplotlib.figure.Figure`` objects and choose none."""
     os.environ.setdefault("MPLBACKEND", "Agg")
     parser = _Parser(
         prog="flexarm",

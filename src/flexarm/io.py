@@ -75,10 +75,12 @@ def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
 
 
 def save_figure(fig, path: str | os.PathLike[str], dpi: int = 120) -> Path:
-    """Save a matplotlib figure atomically as PNG and close it."""
-    import matplotlib.pyplot as plt
-
+    """Save a matplotlib figure atomically as PNG and release it (a pyplot-managed figure
+    is closed; a plain ``matplotlib.figure.Figure`` needs no backend at all)."""
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
+    if getattr(fig.canvas, "manager", None) is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
     return Path(path)

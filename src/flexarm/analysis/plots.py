@@ -1,20 +1,19 @@
-"""Figures in the style of the paper's Figs. 4, 7 and 8, saved with :func:`flexarm.io.save_figure`.
+"""Figures in the style of the paper's Figs. 4, 7 and 8.
 
-Every function returns the matplotlib Figure, and writes a PNG when ``path`` is given.
+Every ``figure_*`` function returns a :class:`matplotlib.figure.Figure` (made without
+pyplot, so no backend is chosen here) and also writes a PNG with
+:func:`flexarm.io.save_figure` when ``path`` is given; ``plot_*`` draw on given axes.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from flexarm.analysis.spectra import amplitude_spectrum  # noqa: E402
-from flexarm.io import save_figure  # noqa: E402
+from flexarm.analysis.spectra import amplitude_spectrum
+from flexarm.io import save_figure
 
 
 def _finish(fig, path):
@@ -28,7 +27,7 @@ def plot_tip_circle(paths: Mapping[str, np.ndarray], circle, ax=None, axes: str 
     """Tip paths (dict label -> (K, 3) [m]) against the ideal circle, in a coordinate plane."""
     idx = {"x": 0, "y": 1, "z": 2}
     i, j = idx[axes[0]], idx[axes[1]]
-    ax = ax or plt.gca()
+    ax = ax if ax is not None else Figure().subplots()
     ideal = circle.points()
     ax.plot(ideal[:, i], ideal[:, j], "k--", lw=1.2, label="ideal")
     for label, P in paths.items():
@@ -59,7 +58,8 @@ def plot_spectra(ax, signals: Mapping[str, np.ndarray], fs: float, fmax: float =
 
 def figure_ik(tip, circle, fs: float, path=None):
     """Fig. 4 of the paper: (a) tip path vs ideal circle (xz), (b) FFT of x, y, z."""
-    fig, axs = plt.subplots(1, 2, figsize=(10, 4.2))
+    fig = Figure(figsize=(10, 4.2))
+    axs = fig.subplots(1, 2)
     plot_tip_circle({"IK + P": tip}, circle, ax=axs[0])
     axs[0].set_title("(a) tip trajectory, xz-plane")
     plot_spectra(axs[1], {"x": tip[:, 0], "y": tip[:, 1], "z": tip[:, 2]}, fs, unit="m")
@@ -74,7 +74,8 @@ def figure_strain_spectra(strains: Mapping[str, np.ndarray], fs: float, labels=(
     ``strains``: dict run label -> (K, n_links) strain signals (one column per link).
     """
     n = len(labels)
-    fig, axs = plt.subplots(1, n, figsize=(5 * n, 4))
+    fig = Figure(figsize=(5 * n, 4))
+    axs = fig.subplots(1, n)
     axs = np.atleast_1d(axs)
     for k in range(n):
         plot_spectra(axs[k], {lab: s[:, k] for lab, s in strains.items()}, fs, unit=unit)
@@ -84,7 +85,8 @@ def figure_strain_spectra(strains: Mapping[str, np.ndarray], fs: float, labels=(
 
 def figure_dsfb_tip(tips: Mapping[str, np.ndarray], circle, fs: float, path=None):
     """Fig. 8 of the paper: (a) xz tip paths with/without DSFB, (b) tip spectra (|x,z| axes)."""
-    fig, axs = plt.subplots(1, 3, figsize=(14, 4.2))
+    fig = Figure(figsize=(14, 4.2))
+    axs = fig.subplots(1, 3)
     plot_tip_circle(tips, circle, ax=axs[0])
     axs[0].set_title("(a) tip trajectory, xz-plane")
     plot_spectra(axs[1], {k: v[:, 0] for k, v in tips.items()}, fs, unit="m")

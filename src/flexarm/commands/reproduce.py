@@ -30,9 +30,6 @@ def add_parser(sub) -> None:
 
 
 def _run_stage(name: str, robot: str, out: str, seed: int, quick: bool):
-    import os
-
-    os.environ.setdefault("MPLBACKEND", "Agg")
     from flexarm.errors import FlexarmError
     from flexarm.experiments import registry
 

@@ -27,20 +27,42 @@ obtained by subtracting the magnitude of steady strain".
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from flexarm.control import PAPER_KP, PAPER_KS, DSFBController, JointPController
+from flexarm.analysis.circle_run import STRAIN_CHANNELS, CircleMetrics
+from flexarm.control import PAPER_KS, DSFBController, JointPController
 from flexarm.experiments import circle_setup
-from flexarm.experiments.result import ExperimentResult, Finding
-from flexarm.experiments.summary import controller_summary
-from flexarm.io import write_json
+from flexarm.experiments.config import CircleConfig, config_record
+from flexarm.experiments.result import ExperimentResult, Finding, output_dir
+from flexarm.io import save_figure, write_json
+from flexarm.sim.loop import LoopLog
+from flexarm.sim.rig import strain_gauge
 
 SOURCE = "paper, section 4"
 RUNS = ("p", "dsfb", "dsfb_comp")
 LABELS = {"p": "IK + P", "dsfb": "IK + P + DSFB",
           "dsfb_comp": "IK + P + DSFB, steady strain removed"}
+
+
+@dataclass(frozen=True)
+class DSFBConfig(CircleConfig):
+    """Experiment 2: the circle set-up (:class:`~flexarm.experiments.config.CircleConfig`,
+    whose ``strain_range`` sets the amplifiers) and ``ks``, the strain feedback gain
+    [(rad/s)/V] on joints 2 and 3 (paper: 0.4)."""
+
+    ks: float = PAPER_KS
+
+
+@dataclass(frozen=True)
+class DSFBRuns:
+    """The three runs of experiment 2 (keys of :data:`RUNS`): logs and metrics."""
+
+    setup: circle_setup.CircleSetup
+    logs: dict[str, LoopLog]
+    metrics: dict[str, CircleMetrics]
 
 
 def steady_strain_model(model, gauge):
@@ -53,76 +75,88 @@ def steady_strain_model(model, gauge):
     return strain_model
 
 
-def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: bool = False,
-        kp: float = PAPER_KP, ks: float = PAPER_KS, **opts) -> ExperimentResult:
-    """Run experiment 2 (three runs) and return metrics, figures and findings.
-
-    Parameters
-    ----------
-    robot, out, seed, quick : as :func:`flexarm.experiments.ik.run`.
-    kp : joint P gain [(rad/s)/rad] (paper: 3).
-    ks : strain feedback gain [(rad/s)/V] on joints 2 and 3 (paper: 0.4).
-    opts : passed to :func:`flexarm.experiments.circle_setup.setup` (``periods``, ``settle``,
-        ``ramp_time``, ``period``, ``plant_factory``, ``elbow``, ``strain_range``).
-    """
-    s = circle_setup.setup(robot, seed=seed, quick=quick, **opts)
+def simulate(config: DSFBConfig) -> DSFBRuns:
+    """P control alone, with DSFB, and with DSFB on the steady-strain-compensated signal."""
+    s = circle_setup.setup(config)
     logs, res = {}, {}
     for i, name in enumerate(RUNS):
-        sens = circle_setup.sensors(s, seed_offset=i)
-        gauge = circle_setup.gauge_of(sens)
+        sens = s.sensors(seed_offset=i)
+        gauge = strain_gauge(sens)
         if name == "p":
-            ctrl = JointPController(s.reference, kp=kp)
+            ctrl = JointPController(s.reference, kp=config.kp)
         else:
             model_fn = steady_strain_model(s.model, gauge) if name == "dsfb_comp" else None
-            ctrl = DSFBController(s.reference, kp=kp, ks=ks, joints=(1, 2),
-                                  channels=tuple(circle_setup.STRAIN_CHANNELS.values()),
+            ctrl = DSFBController(s.reference, kp=config.kp, ks=config.ks, joints=(1, 2),
+                                  channels=tuple(STRAIN_CHANNELS.values()),
                                   strain_model=model_fn)
-        logs[name] = circle_setup.simulate(s, ctrl, sens)
-        res[name] = circle_setup.analyse(s, logs[name], gauge)
-    metrics = {"experiment": "dsfb", "kp": kp, "ks": ks,
-               "controllers": {LABELS[n]: controller_summary(res[n]) for n in RUNS if n != "p"},
-               "periods": (s.duration - s.settle) / s.circle.period,
+        logs[name] = s.run(ctrl, sens)
+        res[name] = s.metrics(logs[name], sens)
+    return DSFBRuns(s, logs, res)
+
+
+def run(config: DSFBConfig | None = None, out: str | Path | None = None) -> ExperimentResult:
+    """Run experiment 2 (three runs); figures (``fig7_strain_spectra.png``,
+    ``fig8_dsfb_tip.png``) and ``metrics.json`` into ``out``."""
+    config = DSFBConfig() if config is None else config
+    r = simulate(config)
+    s, res = r.setup, r.metrics
+    metrics = {"experiment": "dsfb", "kp": config.kp, "ks": config.ks,
+               "controllers": {LABELS[n]: res[n].summary() for n in RUNS if n != "p"},
+               "periods": s.revolutions,
                "gauge_polarity": s.gauge_polarity.tolist(), "strain_amplifier": s.strain_range,
-               **circle_setup.trajectory_keys(res["dsfb"]),
-               "resonance_hz": res["dsfb"]["resonance_hz"],
-               "runs": {n: {**circle_setup.trajectory_keys(res[n]),
-                            "resonance_hz": res[n]["resonance_hz"],
-                            "tip_peak_3hz_m": res[n]["tip_peak_3hz_m"],
-                            "tip_peak_7hz_m": res[n]["tip_peak_7hz_m"],
-                            "strain_resonance_hz": res[n]["strain_resonance_hz"],
-                            "strain_noise_floor_v": res[n]["strain_noise_floor_v"],
-                            "tip_noise_floor_m": res[n]["tip_noise_floor_m"],
-                            "strain_mean_ue": res[n]["strain_mean_ue"]} for n in RUNS}}
-    for link in circle_setup.STRAIN_CHANNELS:
+               **res["dsfb"].trajectory(),
+               "resonance_hz": dict(res["dsfb"].resonance_hz),
+               "runs": {n: {**res[n].trajectory(),
+                            "resonance_hz": dict(res[n].resonance_hz),
+                            "tip_peak_3hz_m": dict(res[n].tip_peak_3hz_m),
+                            "tip_peak_7hz_m": dict(res[n].tip_peak_7hz_m),
+                            "strain_resonance_hz": dict(res[n].strain_resonance_hz),
+                            "strain_noise_floor_v": dict(res[n].strain_noise_floor_v),
+                            "tip_noise_floor_m": dict(res[n].tip_noise_floor_m),
+                            "strain_mean_ue": dict(res[n].strain_mean_ue)} for n in RUNS}}
+    for link in STRAIN_CHANNELS:
         for fk, key in (("3hz", "strain_peak_3hz_v"), ("7hz", "strain_peak_7hz_v")):
             for n in RUNS:
-                metrics[f"strain_{fk}_{link}_{n}_v"] = res[n][key][link]
-            p = res["p"][key][link]
-            metrics[f"strain_{fk}_{link}_ratio_dsfb"] = res["dsfb"][key][link] / p
-            metrics[f"strain_{fk}_{link}_ratio_dsfb_comp"] = res["dsfb_comp"][key][link] / p
+                metrics[f"strain_{fk}_{link}_{n}_v"] = getattr(res[n], key)[link]
+            p = getattr(res["p"], key)[link]
+            metrics[f"strain_{fk}_{link}_ratio_dsfb"] = getattr(res["dsfb"], key)[link] / p
+            metrics[f"strain_{fk}_{link}_ratio_dsfb_comp"] = (getattr(res["dsfb_comp"], key)[link]
+                                                              / p)
+    metrics["config"] = config_record(config)
     findings = findings_dsfb(metrics)
     figures = {}
-    d = circle_setup.out_dir(out)
+    d = output_dir(out)
     if d is not None:
-        from flexarm.analysis.plots import figure_dsfb_tip, figure_strain_spectra
-
-        tails = {n: logs[n].after(s.settle) for n in RUNS}
-        chans = list(circle_setup.STRAIN_CHANNELS.values())
-        figure_strain_spectra({LABELS[n]: tails[n].measurements["strain"][:, chans] for n in RUNS},
-                              logs["p"].fs, path=d / "fig7_strain_spectra.png")
-        figure_dsfb_tip({LABELS[n]: tails[n].measurements["mocap"] for n in RUNS}, s.circle,
-                        logs["p"].fs, path=d / "fig8_dsfb_tip.png")
-        figures = {"fig7_strain_spectra": d / "fig7_strain_spectra.png",
-                   "fig8_dsfb_tip": d / "fig8_dsfb_tip.png"}
+        figures = {"fig7_strain_spectra": save_figure(plot_strain_spectra(r),
+                                                      d / "fig7_strain_spectra.png"),
+                   "fig8_dsfb_tip": save_figure(plot_dsfb_tip(r), d / "fig8_dsfb_tip.png")}
         write_json(d / "metrics.json", metrics)
     return ExperimentResult("dsfb", metrics, figures, findings)
 
 
+def plot_strain_spectra(r: DSFBRuns):
+    """Fig. 7: root-strain spectra of the three runs, one panel per link."""
+    from flexarm.analysis.plots import figure_strain_spectra
+
+    chans = list(STRAIN_CHANNELS.values())
+    return figure_strain_spectra(
+        {LABELS[n]: r.logs[n].after(r.setup.settle).measurements["strain"][:, chans]
+         for n in RUNS}, r.logs["p"].fs)
+
+
+def plot_dsfb_tip(r: DSFBRuns):
+    """Fig. 8: tip paths and tip spectra of the three runs."""
+    from flexarm.analysis.plots import figure_dsfb_tip
+
+    return figure_dsfb_tip({LABELS[n]: r.logs[n].after(r.setup.settle).measurements["mocap"]
+                            for n in RUNS}, r.setup.circle, r.logs["p"].fs)
+
+
 def findings_dsfb(m: dict) -> list[Finding]:
     """The paper's claims of experiment 2 beside our numbers."""
-    r3 = [m[f"strain_3hz_{k}_ratio_dsfb"] for k in circle_setup.STRAIN_CHANNELS]
-    r7 = [m[f"strain_7hz_{k}_ratio_dsfb"] for k in circle_setup.STRAIN_CHANNELS]
-    r3c = [m[f"strain_3hz_{k}_ratio_dsfb_comp"] for k in circle_setup.STRAIN_CHANNELS]
+    r3 = [m[f"strain_3hz_{k}_ratio_dsfb"] for k in STRAIN_CHANNELS]
+    r7 = [m[f"strain_7hz_{k}_ratio_dsfb"] for k in STRAIN_CHANNELS]
+    r3c = [m[f"strain_3hz_{k}_ratio_dsfb_comp"] for k in STRAIN_CHANNELS]
     runs = m["runs"]
     worse = runs["dsfb"]["rms_error_m"] > runs["p"]["rms_error_m"]
     comp_track = all(abs(runs["dsfb_comp"][k] - runs["p"][k]) <= 2e-3

@@ -14,51 +14,69 @@ of the radius of the circle and the deviation from the center was less than 1 cm
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
-from flexarm.control import PAPER_KP, JointPController
+from flexarm.analysis.circle_run import CircleMetrics
+from flexarm.control import JointPController
 from flexarm.experiments import circle_setup
-from flexarm.experiments.result import ExperimentResult, Finding
-from flexarm.experiments.summary import controller_summary
-from flexarm.io import write_json
+from flexarm.experiments.config import CircleConfig, config_record
+from flexarm.experiments.result import ExperimentResult, Finding, output_dir
+from flexarm.io import save_figure, write_json
+from flexarm.sim.loop import LoopLog
 
 SOURCE = "paper, section 3, Fig. 4"
+LABEL = "IK + P"
 
 
-def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: bool = False,
-        kp: float = PAPER_KP, feedforward: bool = False, **opts) -> ExperimentResult:
-    """Run experiment 1 and return its metrics, figures and findings.
+@dataclass(frozen=True)
+class IKConfig(CircleConfig):
+    """Experiment 1: the circle set-up (:class:`~flexarm.experiments.config.CircleConfig`)
+    and ``feedforward``: add the reference joint rate to the command (paper: no)."""
 
-    Parameters
-    ----------
-    robot : preset name, YAML path or model (default the paper's arm ``"gifu-3dof"``).
-    out : folder for ``fig4_ik.png`` and ``metrics.json`` (None: write nothing).
-    seed : noise seed of the sensors.
-    quick : 1.5 circle periods instead of 3.
-    kp : joint P gain [(rad/s)/rad] (paper: 3).
-    feedforward : add the reference joint rate to the command (paper: no).
-    opts : passed to :func:`flexarm.experiments.circle_setup.setup` (``periods``, ``settle``,
-        ``ramp_time``, ``period``, ``plant_factory``, ``elbow``).
-    """
-    s = circle_setup.setup(robot, seed=seed, quick=quick, **opts)
-    ctrl = JointPController(s.reference, kp=kp, feedforward=feedforward)
-    sens = circle_setup.sensors(s)
-    log = circle_setup.simulate(s, ctrl, sens)
-    m = circle_setup.analyse(s, log, circle_setup.gauge_of(sens))
-    metrics = {"experiment": "ik", "kp": kp, "feedforward": feedforward,
-               "periods": (s.duration - s.settle) / s.circle.period, **m,
-               "controllers": {"IK + P": controller_summary(m)}}
+    feedforward: bool = False
+
+
+@dataclass(frozen=True)
+class IKRun:
+    """The run of experiment 1: its set-up, loop log and metrics."""
+
+    setup: circle_setup.CircleSetup
+    log: LoopLog
+    metrics: CircleMetrics
+
+
+def simulate(config: IKConfig) -> IKRun:
+    """IK references and P control on the circle."""
+    s = circle_setup.setup(config)
+    ctrl = JointPController(s.reference, kp=config.kp, feedforward=config.feedforward)
+    sens = s.sensors()
+    log = s.run(ctrl, sens)
+    return IKRun(s, log, s.metrics(log, sens))
+
+
+def run(config: IKConfig | None = None, out: str | Path | None = None) -> ExperimentResult:
+    """Run experiment 1; figures (``fig4_ik.png``) and ``metrics.json`` into ``out``."""
+    config = IKConfig() if config is None else config
+    r = simulate(config)
+    metrics = {"experiment": "ik", "kp": config.kp, "feedforward": config.feedforward,
+               "periods": r.setup.revolutions, **r.metrics.to_dict(),
+               "controllers": {LABEL: r.metrics.summary()}, "config": config_record(config)}
     findings = findings_ik(metrics)
     figures = {}
-    d = circle_setup.out_dir(out)
+    d = output_dir(out)
     if d is not None:
-        from flexarm.analysis.plots import figure_ik
-
-        tail = log.after(s.settle)
-        figure_ik(tail.measurements["mocap"], s.circle, log.fs, path=d / "fig4_ik.png")
-        figures["fig4_ik"] = d / "fig4_ik.png"
+        figures["fig4_ik"] = save_figure(plot_ik(r), d / "fig4_ik.png")
         write_json(d / "metrics.json", metrics)
     return ExperimentResult("ik", metrics, figures, findings)
+
+
+def plot_ik(r: IKRun):
+    """Fig. 4 of the paper for the run: tip path vs the ideal circle, tip spectra."""
+    from flexarm.analysis.plots import figure_ik
+
+    tail = r.log.after(r.setup.settle)
+    return figure_ik(tail.measurements["mocap"], r.setup.circle, r.log.fs)
 
 
 def findings_ik(m: dict) -> list[Finding]:

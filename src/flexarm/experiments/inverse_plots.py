@@ -1,6 +1,8 @@
 """Figures of the inverse-system experiment in the style of the paper's Figs. 5, 9, 10, 12-14.
 
-Every function writes one PNG with :func:`flexarm.io.save_figure` and returns its path.
+Every ``plot_*`` function takes the experiment's :class:`~flexarm.experiments.inverse.
+InverseRuns` and returns a :class:`matplotlib.figure.Figure` (no pyplot, no backend);
+:func:`save_all` writes them as PNG files.
 
 References
 ----------
@@ -13,28 +15,27 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from flexarm.io import save_figure  # noqa: E402
-from flexarm.lti import freqresp  # noqa: E402
+from flexarm.io import save_figure
+from flexarm.lti import freqresp
 
 NAMES = {"paper": "paper's model", "deviation": "deviation model"}
 
 
-def fig5_validation(ident: dict, path: Path) -> Path:
+def plot_validation(r) -> Figure:
+    """Fig. 5: each identified model against its validation data."""
     from flexarm.ident.validation import compare
 
-    kinds = list(ident)
-    fig, axs = plt.subplots(3, len(kinds), figsize=(6 * len(kinds), 6.5), sharex=True,
-                            squeeze=False)
+    kinds = list(r.models)
+    fig = Figure(figsize=(6 * len(kinds), 6.5))
+    axs = fig.subplots(3, len(kinds), sharex=True, squeeze=False)
     for j, kind in enumerate(kinds):
-        c = compare(ident[kind]["model"], ident[kind]["val"])
+        ident = r.models[kind].identified
+        c = compare(ident.model, ident.validation)
         t = c.time - c.time[0]
-        for i, ax_name in enumerate(ident[kind]["val"].output_names):
+        for i, ax_name in enumerate(ident.validation.output_names):
             ax = axs[i, j]
             ax.plot(t, c.y[:, i] * 1e3, color="0.3", lw=1.0, label="measured (motion capture)")
             ax.plot(t, c.y_model[:, i] * 1e3, lw=0.9, label=f"model (fit {c.fit_percent[i]:.1f} %)")
@@ -44,14 +45,17 @@ def fig5_validation(ident: dict, path: Path) -> Path:
         axs[0, j].set_title(f"validation data, {NAMES.get(kind, kind)}")
         axs[-1, j].set_xlabel("time [s]")
     fig.tight_layout()
-    return save_figure(fig, path)
+    return fig
 
 
-def fig9_pole_zero(pz: dict, path: Path) -> Path:
-    fig, axs = plt.subplots(1, 2, figsize=(10, 4.2))
+def plot_pole_zero(r, kind: str = "paper") -> Figure:
+    """Fig. 9: poles and zeros of the identified model and of its inverse."""
+    pz = r.models[kind].pole_zero
+    fig = Figure(figsize=(10, 4.2))
+    axs = fig.subplots(1, 2)
     for ax, (p, z, title) in zip(axs, (
-            (pz["model_poles"], pz["model_zeros"], "(a) identified model"),
-            (pz["inverse_poles"], pz["inverse_zeros"], "(b) inverse system"))):
+            (pz.model_poles, pz.model_zeros, "(a) identified model"),
+            (pz.inverse_poles, pz.inverse_zeros, "(b) inverse system"))):
         ax.plot(np.real(p), np.imag(p), "x", ms=8, label="poles")
         ax.plot(np.real(z), np.imag(z), "o", mfc="none", ms=8, label="zeros")
         ax.axvline(0, color="k", lw=0.6)
@@ -67,7 +71,7 @@ def fig9_pole_zero(pz: dict, path: Path) -> Path:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    return save_figure(fig, path)
+    return fig
 
 
 def _bode(axm, axp, w, H, label, style="-"):
@@ -78,12 +82,13 @@ def _bode(axm, axp, w, H, label, style="-"):
         axp.semilogx(f, np.degrees(np.unwrap(np.angle(h))), style, lw=1.0)
 
 
-def fig10_bode(gc, inv_model, path: Path) -> Path:
-    """Diagonal channels of the identified model G(jw) and of its inverse G(jw)^-1."""
+def plot_bode(r, kind: str = "paper") -> Figure:
+    """Fig. 10: diagonal channels of the identified model G(jw) and of G(jw)^-1."""
     w = 2 * np.pi * np.geomspace(0.01, 50, 400)
-    G = freqresp(gc, w)
+    G = freqresp(r.models[kind].design.continuous, w)
     Gi = np.linalg.inv(G)
-    fig, axs = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    fig = Figure(figsize=(8, 6.5))
+    axs = fig.subplots(2, 1, sharex=True)
     _bode(axs[0], axs[1], w, G, "model G")
     _bode(axs[0], axs[1], w, Gi, "inverse G^-1", "--")
     axs[0].set_ylabel("magnitude")
@@ -94,15 +99,19 @@ def fig10_bode(gc, inv_model, path: Path) -> Path:
     for ax in axs:
         ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    return save_figure(fig, path)
+    return fig
 
 
-def fig12_filtered_bode(gc, fi, path: Path) -> Path:
-    """G(jw) H(jw) with H = G^-1 F the filtered inverse: diagonal and largest off-diagonal."""
+def plot_filtered_bode(r, kind: str = "paper") -> Figure:
+    """Fig. 12: G(jw) H(jw) with H = G^-1 F the filtered inverse: diagonal and the largest
+    off-diagonal channel."""
+    design = r.models[kind].design
+    fi = design.filtered
     w = 2 * np.pi * np.geomspace(0.01, 200, 500)
-    GH = freqresp(gc, w) @ freqresp(fi.system, w)
+    GH = freqresp(design.continuous, w) @ freqresp(fi.system, w)
     f = w / (2 * np.pi)
-    fig, axs = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    fig = Figure(figsize=(8, 6.5))
+    axs = fig.subplots(2, 1, sharex=True)
     for i, a in enumerate("xyz"):
         axs[0].loglog(f, np.abs(GH[:, i, i]), lw=1.0, label=f"{a} -> {a}")
         axs[1].semilogx(f, np.degrees(np.unwrap(np.angle(GH[:, i, i]))), lw=1.0)
@@ -119,14 +128,17 @@ def fig12_filtered_bode(gc, fi, path: Path) -> Path:
     for ax in axs:
         ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    return save_figure(fig, path)
+    return fig
 
 
-def fig13_sim_error(track: dict, path: Path) -> Path:
-    fig, axs = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
-    for kind, tr in track.items():
+def plot_sim_error(r) -> Figure:
+    """Fig. 13: each identified model driven by its filtered inverse, error to the circle."""
+    fig = Figure(figsize=(8, 6.5))
+    axs = fig.subplots(3, 1, sharex=True)
+    for kind, mi in r.models.items():
         for i in range(3):
-            axs[i].plot(tr["t"], tr["e"][:, i] * 1e3, lw=0.9, label=NAMES.get(kind, kind))
+            axs[i].plot(mi.tracking.t, mi.tracking.e[:, i] * 1e3, lw=0.9,
+                        label=NAMES.get(kind, kind))
     for i, a in enumerate("xyz"):
         axs[i].axhline(5, color="r", lw=0.6, ls="--")
         axs[i].axhline(-5, color="r", lw=0.6, ls="--")
@@ -136,22 +148,21 @@ def fig13_sim_error(track: dict, path: Path) -> Path:
     axs[0].set_title("identified model driven by its filtered inverse: error to the circle")
     axs[-1].set_xlabel("time from the start of the circle [s]")
     fig.tight_layout()
-    return save_figure(fig, path)
+    return fig
 
 
-def all_figures(d: Path, s, ident, inv_info, track, logs, labels) -> dict:
-    """Write every figure into ``d``; returns name -> path."""
+def plot_inverse_tip(r, labels: dict) -> Figure:
+    """Fig. 14: tip paths and spectra of IK + P and the inverses' runs on the arm."""
     from flexarm.analysis.plots import figure_dsfb_tip
 
-    figs = {"fig5_validation": fig5_validation(ident, d / "fig5_validation.png"),
-            "fig9_pole_zero": fig9_pole_zero(inv_info["paper"]["pz"], d / "fig9_pole_zero.png"),
-            "fig10_bode": fig10_bode(inv_info["paper"]["gc"], None, d / "fig10_bode.png"),
-            "fig12_filtered_bode": fig12_filtered_bode(inv_info["paper"]["gc"],
-                                                       inv_info["paper"]["fi"],
-                                                       d / "fig12_filtered_bode.png"),
-            "fig13_sim_error": fig13_sim_error(track, d / "fig13_sim_error.png")}
-    tips = {labels[k]: logs[k].after(s.settle).measurements["mocap"] for k in logs}
-    fig = figure_dsfb_tip(tips, s.circle, logs["ik"].fs, path=d / "fig14_inverse_tip.png")
-    plt.close(fig)
-    figs["fig14_inverse_tip"] = d / "fig14_inverse_tip.png"
-    return {k: Path(v) for k, v in figs.items()}
+    tips = {labels[k]: log.after(r.setup.settle).measurements["mocap"]
+            for k, log in r.logs.items()}
+    return figure_dsfb_tip(tips, r.setup.circle, r.logs["ik"].fs)
+
+
+def save_all(r, d: Path, labels: dict) -> dict[str, Path]:
+    """Write every figure into ``d``; returns name -> path."""
+    figs = {"fig5_validation": plot_validation(r), "fig9_pole_zero": plot_pole_zero(r),
+            "fig10_bode": plot_bode(r), "fig12_filtered_bode": plot_filtered_bode(r),
+            "fig13_sim_error": plot_sim_error(r), "fig14_inverse_tip": plot_inverse_tip(r, labels)}
+    return {name: save_figure(fig, Path(d) / f"{name}.png") for name, fig in figs.items()}

@@ -3,11 +3,13 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from flexarm.experiments.result import ExperimentResult, Finding
+from flexarm.experiments.config import RunConfig, config_record
+from flexarm.experiments.result import ExperimentResult, Finding, output_dir
 from flexarm.link import (
     LinkParameters,
     link_modes,
@@ -23,14 +25,15 @@ LECTURE_F_HZ = (3.2678, 8.8936, 16.1314, 28.2751)
 SOURCE = "lecture, 'A numerical example'"
 
 
-def run(
-    robot=None, out: str | Path | None = None, seed: int = 0, quick: bool = False, **_: object
-) -> ExperimentResult:
-    """Reproduce the single-link example; figures into ``out`` when given.
+@dataclass(frozen=True)
+class LinkConfig(RunConfig):
+    """The single-link example: the lecture's link (J0 = 0.002, l = 1, rho = 0.5, EI = 1,
+    five modes). Deterministic and fast: ``seed`` and ``quick`` are recorded, unused."""
 
-    ``robot``, ``seed`` and ``quick`` are accepted for a uniform experiment signature;
-    the example is deterministic and fast.
-    """
+
+def run(config: LinkConfig | None = None, out: str | Path | None = None) -> ExperimentResult:
+    """Reproduce the single-link example; figures into ``out`` when given."""
+    config = LinkConfig() if config is None else config
     p = LinkParameters(length=1.0, rho=0.5, EI=1.0, J0=0.002)
     m = link_modes(p, 5)
     om2_diff = m.omega**2 - np.array(LECTURE_OMEGA2)  # the lecture truncates Ω²
@@ -52,6 +55,7 @@ def run(
         "clamped_zeros_on_imaginary_axis": bool(np.all(np.abs(zc.real) < 1e-6 * np.abs(zc))),
         "tip_zeros_in_rhp": int(np.sum(zt.real > 1e-6)),
         "zero_crossings_m": crossings,
+        "config": config_record(config),
     }
     findings = [
         Finding(
@@ -95,8 +99,9 @@ def run(
         ),
     ]
     figures = {}
-    if out is not None:
+    d = output_dir(out)
+    if d is not None:
         from flexarm.link.plots import plot_all
 
-        figures = plot_all(m, Path(out))
+        figures = plot_all(m, d)
     return ExperimentResult("link", metrics, figures, findings)

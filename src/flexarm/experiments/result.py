@@ -47,3 +47,23 @@ class ExperimentResult:
     def all_match(self) -> bool:
         """True when every finding is reproduced."""
         return all(f.match for f in self.findings)
+
+
+@dataclass(frozen=True)
+class ExperimentPart:
+    """One part of an experiment that computes several results (e.g. one item of the
+    lecture): its metrics (stored under ``key``), its findings and what its figure needs."""
+
+    key: str
+    metrics: dict[str, Any]
+    findings: list[Finding]
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+def output_dir(out) -> Path | None:
+    """The folder ``out`` (created), or None for no output."""
+    if out is None:
+        return None
+    p = Path(out)
+    p.mkdir(parents=True, exist_ok=True)
+    return p

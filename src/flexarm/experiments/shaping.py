@@ -16,19 +16,45 @@ ASME J. Dyn. Sys. Meas. Control 112(1), 1990; paper (Maeno et al.), sections 1 a
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from flexarm.analysis.circle_run import CircleMetrics
 from flexarm.control import PAPER_KP, JointPController
-from flexarm.control.shaping import ShapedTrajectory, residual_vibration, shaper_for_modes
+from flexarm.control.shaping import ShapedTrajectory, Shaper, residual_vibration, shaper_for_modes
 from flexarm.experiments import circle_setup
-from flexarm.experiments.result import ExperimentResult, Finding
-from flexarm.experiments.summary import controller_summary
-from flexarm.io import write_json
+from flexarm.experiments.config import CircleConfig, config_record
+from flexarm.experiments.result import ExperimentResult, Finding, output_dir
+from flexarm.io import save_figure, write_json
+from flexarm.sim.loop import LoopLog
+from flexarm.trajectory import DelayedTrajectory
 
 SOURCE = "extension (paper ref. [10]: input shaping)"
+RUNS = ("p", "zv", "zvd")
 LABELS = {"p": "IK + P", "zv": "IK + P, ZV-shaped", "zvd": "IK + P, ZVD-shaped"}
+
+
+@dataclass(frozen=True)
+class ShapingConfig(CircleConfig):
+    """Input shaping: the circle set-up (:class:`~flexarm.experiments.config.CircleConfig`)
+    and ``modes``, how many of the arm's lowest modes the shapers cancel (default 1: the
+    3 Hz one)."""
+
+    modes: int = 1
+
+
+@dataclass(frozen=True)
+class ShapingRuns:
+    """The unshaped, ZV- and ZVD-shaped runs (keys of :data:`RUNS`) and the design."""
+
+    setup: circle_setup.CircleSetup
+    frequencies_hz: np.ndarray
+    damping: np.ndarray
+    shapers: dict[str, Shaper]
+    logs: dict[str, LoopLog]
+    metrics: dict[str, CircleMetrics]
 
 
 def design_modes(model, pose, kp: float = PAPER_KP, count: int = 1, max_damping: float = 0.3):
@@ -58,48 +84,47 @@ def start_vibration(log, settle: float, f0: float, window: float = 4.0) -> float
     return float(np.sqrt(np.mean(np.sum(vib[m] ** 2, axis=1))))
 
 
-def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: bool = False,
-        kp: float = PAPER_KP, modes: int = 1, **opts) -> ExperimentResult:
-    """Unshaped, ZV-shaped and ZVD-shaped IK references with P control on the circle.
-
-    Parameters
-    ----------
-    robot, out, seed, quick : as :func:`flexarm.experiments.ik.run`.
-    kp : joint P gain [(rad/s)/rad] (paper: 3).
-    modes : how many of the arm's lowest modes the shapers cancel (default 1: the 3 Hz one).
-    """
-    from flexarm.trajectory import DelayedTrajectory, inverse_kinematics
-
-    s = circle_setup.setup(robot, seed=seed, quick=quick, **opts)
-    pose = inverse_kinematics(s.circle.centre, elbow=circle_setup.ELBOW)
-    freqs, zetas = design_modes(s.model, pose, kp=kp, count=modes)
+def simulate(config: ShapingConfig) -> ShapingRuns:
+    """Shapers designed on the closed-loop modes at the circle centre, three runs."""
+    s = circle_setup.setup(config)
+    pose = s.ik(s.circle.centre)
+    freqs, zetas = design_modes(s.model, pose, kp=config.kp, count=config.modes)
     shapers = {k: shaper_for_modes(freqs, zetas, kind=k) for k in ("zv", "zvd")}
     base = s.reference.reference if isinstance(s.reference, DelayedTrajectory) else None
     res, logs = {}, {}
-    for i, name in enumerate(("p", "zv", "zvd")):
+    for i, name in enumerate(RUNS):
         ref = s.reference
         if name != "p":
             inner = base if base is not None else s.reference
             shaped = ShapedTrajectory(inner, shapers[name])
             ref = DelayedTrajectory(shaped, s.settle) if base is not None else shaped
-        sens = circle_setup.sensors(s, seed_offset=i)
-        logs[name] = circle_setup.simulate(s, JointPController(ref, kp=kp), sens)
-        res[name] = circle_setup.analyse(s, logs[name], circle_setup.gauge_of(sens))
+        sens = s.sensors(seed_offset=i)
+        logs[name] = s.run(JointPController(ref, kp=config.kp), sens)
+        res[name] = s.metrics(logs[name], sens)
+    return ShapingRuns(s, freqs, zetas, shapers, logs, res)
+
+
+def run(config: ShapingConfig | None = None, out: str | Path | None = None) -> ExperimentResult:
+    """Unshaped, ZV-shaped and ZVD-shaped IK references with P control on the circle;
+    ``shaping_tip.png`` and ``metrics.json`` into ``out``."""
+    config = ShapingConfig() if config is None else config
+    r = simulate(config)
+    res, freqs, zetas = r.metrics, r.frequencies_hz, r.damping
     metrics = {
         "experiment": "shaping",
         "design_frequencies_hz": freqs,
         "design_damping": zetas,
-        "shaper_delay_s": {k: sh.duration for k, sh in shapers.items()},
+        "shaper_delay_s": {k: sh.duration for k, sh in r.shapers.items()},
         "residual_vibration_design": {
             k: [residual_vibration(sh, f, z) for f, z in zip(freqs, zetas)]
-            for k, sh in shapers.items()},
-        "runs": {n: {**circle_setup.trajectory_keys(res[n]),
-                     "tip_peak_3hz_m": res[n]["tip_peak_3hz_m"],
-                     "tip_peak_7hz_m": res[n]["tip_peak_7hz_m"]} for n in res},
-        "controllers": {LABELS[n]: controller_summary(res[n]) for n in res},
+            for k, sh in r.shapers.items()},
+        "runs": {n: {**res[n].trajectory(), "tip_peak_3hz_m": dict(res[n].tip_peak_3hz_m),
+                     "tip_peak_7hz_m": dict(res[n].tip_peak_7hz_m)} for n in res},
+        "controllers": {LABELS[n]: res[n].summary() for n in res},
     }
-    p3 = {n: start_vibration(logs[n], s.settle, float(freqs[0])) for n in res}
+    p3 = {n: start_vibration(r.logs[n], r.setup.settle, float(freqs[0])) for n in res}
     metrics["start_vibration_rms_m"] = p3
+    metrics["config"] = config_record(config)
     how = "mm (simulated tip, RMS near the mode, first 4 s)"
     findings = [
         Finding(f"ZV shaping lowers the tip vibration at the {freqs[0]:.2f} Hz mode",
@@ -109,12 +134,16 @@ def run(robot="gifu-3dof", out: str | Path | None = None, seed: int = 0, quick: 
                 SOURCE),
     ]
     figures = {}
-    d = circle_setup.out_dir(out)
+    d = output_dir(out)
     if d is not None:
-        from flexarm.analysis.plots import figure_dsfb_tip
-
-        tails = {LABELS[n]: logs[n].after(s.settle).measurements["mocap"] for n in logs}
-        figure_dsfb_tip(tails, s.circle, logs["p"].fs, path=d / "shaping_tip.png")
-        figures["shaping_tip"] = d / "shaping_tip.png"
+        figures["shaping_tip"] = save_figure(plot_shaping_tip(r), d / "shaping_tip.png")
         write_json(d / "metrics.json", metrics)
     return ExperimentResult("shaping", metrics, figures, findings)
+
+
+def plot_shaping_tip(r: ShapingRuns):
+    """Tip paths and spectra of the unshaped and shaped runs."""
+    from flexarm.analysis.plots import figure_dsfb_tip
+
+    tails = {LABELS[n]: r.logs[n].after(r.setup.settle).measurements["mocap"] for n in r.logs}
+    return figure_dsfb_tip(tails, r.setup.circle, r.logs["p"].fs)

@@ -1,4 +1,8 @@
-"""Figures of the single link: mode shapes, pole–zero maps, Bode plots (lecture figures)."""
+"""Figures of the single link: mode shapes, pole–zero maps, Bode plots (lecture figures).
+
+Each ``plot_*`` function returns a :class:`matplotlib.figure.Figure` (made without pyplot:
+no backend is chosen here); :func:`plot_all` writes the three as PNG files.
+"""
 
 from __future__ import annotations
 
@@ -6,28 +10,20 @@ from pathlib import Path
 
 import control
 import numpy as np
+from matplotlib.figure import Figure
 
 from flexarm.io import save_figure
 from flexarm.link.modes import LinkModes
 from flexarm.link.transfer import transfer_function, transfer_zeros
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def plot_mode_shapes(m: LinkModes, path: str | Path, count: int = 4) -> Path:
+def plot_mode_shapes(m: LinkModes, count: int = 4) -> Figure:
     """The first ``count`` bending modes, each scaled to unit peak (lecture, "Mode shapes")."""
-    plt = _plt()
     ell = m.params.length
     x = np.linspace(0.0, ell, 400)
     ph = m.phi(x)
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig = Figure(figsize=(6.4, 3.6))
+    ax = fig.subplots()
     for i in range(min(count, m.n)):
         ax.plot(x, ph[i] / np.max(np.abs(ph[i])), label=f"mode {i + 1}: {m.freq_hz[i]:.4f} Hz")
     ax.axhline(0.0, color="0.6", lw=0.8)
@@ -36,13 +32,13 @@ def plot_mode_shapes(m: LinkModes, path: str | Path, count: int = 4) -> Path:
     ax.set_title("Bending mode shapes")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    return save_figure(fig, path)
+    return fig
 
 
-def plot_pole_zero(m: LinkModes, path: str | Path) -> Path:
+def plot_pole_zero(m: LinkModes) -> Figure:
     """Pole–zero maps of P_c(s) (clamped joint) and P_t(s) (tip), side by side."""
-    plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(9.0, 4.0))
+    fig = Figure(figsize=(9.0, 4.0))
+    axes = fig.subplots(1, 2)
     poles = np.concatenate(
         [[0.0, 0.0], *[np.roots([1, 2 * z * w, w * w]) for z, w in zip(m.zeta, m.omega)]]
     )
@@ -60,14 +56,14 @@ def plot_pole_zero(m: LinkModes, path: str | Path) -> Path:
         ax.set_title(title)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    return save_figure(fig, path)
+    return fig
 
 
-def plot_bode(m: LinkModes, path: str | Path) -> Path:
+def plot_bode(m: LinkModes) -> Figure:
     """Bode magnitude and phase of P_c and P_t (lecture, "Frequency responses")."""
-    plt = _plt()
     w = np.logspace(np.log10(m.omega[0] / 20), np.log10(m.omega[-1] * 3), 2000)
-    fig, (ax_m, ax_p) = plt.subplots(2, 1, figsize=(7.0, 5.5), sharex=True)
+    fig = Figure(figsize=(7.0, 5.5))
+    ax_m, ax_p = fig.subplots(2, 1, sharex=True)
     for out, label in (("clamped", "P_c (joint)"), ("tip", "P_t (tip)")):
         resp = control.frequency_response(transfer_function(m, out), w)
         h = np.asarray(resp.complex).ravel()
@@ -80,14 +76,14 @@ def plot_bode(m: LinkModes, path: str | Path) -> Path:
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
     ax_m.set_title("Torque to joint and tip angle")
-    return save_figure(fig, path)
+    return fig
 
 
 def plot_all(m: LinkModes, out_dir: str | Path) -> dict[str, Path]:
     """Write the three link figures into ``out_dir``; return name → path."""
     d = Path(out_dir)
     return {
-        "mode_shapes": plot_mode_shapes(m, d / "link_mode_shapes.png"),
-        "pole_zero": plot_pole_zero(m, d / "link_pole_zero.png"),
-        "bode": plot_bode(m, d / "link_bode.png"),
+        "mode_shapes": save_figure(plot_mode_shapes(m), d / "link_mode_shapes.png"),
+        "pole_zero": save_figure(plot_pole_zero(m), d / "link_pole_zero.png"),
+        "bode": save_figure(plot_bode(m), d / "link_bode.png"),
     }

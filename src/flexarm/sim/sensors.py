@@ -62,6 +62,14 @@ def gear_ratios(value, name: str = "gear_ratio") -> float | np.ndarray:
     return v
 
 
+def motor_encoder_gear_ratio(model) -> np.ndarray:
+    """Gear ratio between each motor and its joint of ``model`` (N,) (its description's
+    ``motor.gear_ratio``): the paper's encoders sit on the motor shafts (section 2: "the
+    motor shaft encoder"), so each count is 1/n of a pulse at the joint
+    (``Encoder(gear_ratio=motor_encoder_gear_ratio(model))``)."""
+    return np.array([float(j.motor.gear_ratio) for j in model.description.joints])
+
+
 class Encoder(Sensor):
     """Incremental optical encoders on the joints, quantised joint angles [rad].
 
