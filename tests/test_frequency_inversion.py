@@ -5,12 +5,8 @@ import pytest
 
 from flexarm.dynamics.forearm import ForearmArm
 from flexarm.errors import FlexarmError
-from flexarm.inversion.frequency import (
-    frequency_inversion,
-    multilink_frequency_inversion,
-    output_transfer,
-    torque_support,
-)
+from flexarm.inversion.frequency import frequency_inversion, output_transfer, torque_support
+from flexarm.inversion.frequency_multilink import multilink_frequency_inversion
 from flexarm.inversion.stable_inversion import stable_inversion
 from flexarm.link import LinkParameters, link_modes, modal_model, output_row, state_space
 from flexarm.lti import simulate_exact

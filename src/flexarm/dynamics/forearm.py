@@ -6,7 +6,7 @@ written out by hand, with the interface of :class:`flexarm.dynamics.arm.ArmModel
 ``stiffness``, ``damping``, ``joint_viscous``, ``input_matrix``, ``generalized_forces``,
 ``forward_dynamics``, ``energy``, ``split``/``join``, ``tip_angle_matrix``,
 ``create_data``), so the algorithms written for the assumed-modes model (e.g.
-:func:`flexarm.inversion.frequency.multilink_frequency_inversion`) run on it unchanged.
+:func:`flexarm.inversion.frequency_multilink.multilink_frequency_inversion`) run on it unchanged.
 
 References
 ----------

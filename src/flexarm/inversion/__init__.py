@@ -7,7 +7,9 @@
 - Stable (non-causal) inversion in the time domain, inversion in the frequency domain,
   output regulation and rest-to-rest motion by flat outputs (lecture seed, end-effector
   tracking and rest-to-rest sections): :mod:`~flexarm.inversion.stable_inversion`,
-  :mod:`~flexarm.inversion.frequency`, :mod:`~flexarm.inversion.output_regulation` (its
+  :mod:`~flexarm.inversion.frequency` (and its multi-link iteration,
+  :mod:`~flexarm.inversion.frequency_multilink`),
+  :mod:`~flexarm.inversion.output_regulation` (its
   controller: :class:`flexarm.control.RegulatorController`),
   :mod:`~flexarm.inversion.flat` (single link), :mod:`~flexarm.inversion.flat_two_link`.
 
@@ -29,7 +31,8 @@ from flexarm.inversion.flat import (
     simulate_rest_to_rest,
 )
 from flexarm.inversion.flat_two_link import ForearmRestToRest, plan_forearm_rest_to_rest
-from flexarm.inversion.frequency import frequency_inversion, multilink_frequency_inversion
+from flexarm.inversion.frequency import frequency_inversion
+from flexarm.inversion.frequency_multilink import multilink_frequency_inversion
 from flexarm.inversion.output_regulation import (
     Exosystem,
     exo_exponential,
