@@ -2,8 +2,11 @@
 
 Folders, in the order data flows through them::
 
-    robot (description) -> link / dynamics (models) -> sim (loop, sensors, actuators)
-    -> control / inversion (feedback and feedforward) -> ident, analysis -> experiments -> report
+    robot (description) -> link / dynamics (models, their actuators) -> sim (simulator,
+    sensors, sampled-data loop, rig) -> control / inversion (feedback and feedforward)
+    -> ident, analysis -> experiments -> report
+
+shared by all: lti (linear systems), trajectory (references and the paper's kinematics).
 """
 
 from flexarm.errors import FlexarmError

@@ -1,1 +1,2 @@
-"""Simulation: integrators, the plant protocol, sensors, actuators and the sampled-data loop."""
+"""Simulation: the arm simulator and its integrators, the plant protocol, sensors, the
+sampled-data loop and the rig (arm + sensors + reference wired once)."""
