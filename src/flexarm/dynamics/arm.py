@@ -187,6 +187,7 @@ class ArmModel:
         """All non-inertial terms h = c + g + [0; Dδ̇ + Kδ] + F_v θ̇ (nq,)."""
         q = self._q(q)
         qd = self._q(qd, "qd")
+        data = self.create_data() if data is None else data
         h = self.bias_forces(q, qd, data) + self.gravity_forces(q, data)
         N = self.n_joints
         h[N:] += self.stiffness @ q[N:] + self.damping @ qd[N:]
@@ -198,6 +199,7 @@ class ArmModel:
         tau = require_finite_array("tau", tau)
         if tau.shape != (self.n_joints,):
             raise FlexarmError(f"tau must have {self.n_joints} joint torques, got {tau.shape}")
+        data = self.create_data() if data is None else data
         h = self.generalized_forces(q, qd, data)
         return np.linalg.solve(self.mass_matrix(q, data), self.input_matrix @ tau - h)
 
@@ -294,14 +296,16 @@ class ArmModel:
 
         return point_pose(self, self._q(q), link, x)
 
-    def tip_jacobian(self, q, eps: float = 1e-7) -> np.ndarray:
+    def tip_jacobian(self, q, eps: float = 1e-7, data: ArmData | None = None) -> np.ndarray:
         """∂ tip / ∂q (3, nq) [m per unit q] by central differences."""
         q = self._q(q)
+        data = self.create_data() if data is None else data
         J = np.empty((3, self.nq))
         for k in range(self.nq):
             dq = np.zeros(self.nq)
             dq[k] = eps
-            J[:, k] = (self.tip_position(q + dq) - self.tip_position(q - dq)) / (2 * eps)
+            J[:, k] = (self.tip_position(q + dq, data)
+                       - self.tip_position(q - dq, data)) / (2 * eps)
         return J
 
     @cached_property
