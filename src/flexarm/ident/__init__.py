@@ -10,25 +10,42 @@ subspace identification (10 states, 3 inputs, 3 outputs, D = 0).
 >>> compare(model, val).fit_percent
 """
 
+from flexarm.ident.arx import arx
 from flexarm.ident.data import IOData, load_csv, load_npz, make_iodata, save_npz
-from flexarm.ident.model import IdentifiedModel, d2c, load_model, save_model
+from flexarm.ident.estimate import METHODS, IdentWarning, identify
+from flexarm.ident.lq import hankel_lq
+from flexarm.ident.model import (
+    IdentifiedModel,
+    d2c,
+    d2c_tustin,
+    export_mat,
+    load_identified_model,
+    save_model,
+)
 from flexarm.ident.refit import refit_input_matrix
-from flexarm.ident.subspace import METHODS, hankel_lq, identify, kalman_gain, select_order
+from flexarm.ident.stability import spectral_radius, stabilise
+from flexarm.ident.subspace import kalman_gain, select_order
 
 __all__ = [
     "IOData",
+    "IdentWarning",
     "IdentifiedModel",
     "METHODS",
+    "arx",
     "d2c",
+    "d2c_tustin",
+    "export_mat",
     "hankel_lq",
     "identify",
     "kalman_gain",
     "load_csv",
-    "load_model",
+    "load_identified_model",
     "load_npz",
     "make_iodata",
     "refit_input_matrix",
     "save_model",
     "save_npz",
     "select_order",
+    "spectral_radius",
+    "stabilise",
 ]

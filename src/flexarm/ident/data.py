@@ -137,6 +137,14 @@ class IOData:
             )
         return self.slice(0, k), self.slice(k, self.n_samples)
 
+    def delayed(self, delay) -> IOData:
+        """The record with input j delayed by ``delay[j]`` samples (zeros before the start):
+        a model identified on it is driven by ``u_j(k - nk_j)``."""
+        from flexarm.ident.refit import _delayed
+
+        d = np.asarray(delay, dtype=int).reshape(self.n_inputs)
+        return replace(self, u=_delayed(self.u, d, 0, self.n_samples))
+
     def slice(self, start: int, stop: int) -> IOData:
         """Samples ``start:stop`` as a new record (same names and offsets)."""
         return replace(self, time=self.time[start:stop], u=self.u[start:stop],

@@ -8,10 +8,12 @@ output of x_{k+1} = A x_k + B u_k, y_k = C x_k + D u_k from an unknown x_0,
 is linear in (B, D, x_0), so the B and D that minimise the simulation error over a record
 follow from one linear least-squares problem. Subspace methods estimate B and D from a
 projection weighted over the horizon, not from the simulation error; for a model of lower
-order than the plant the truncation error then falls anywhere in frequency. The
-simulation fit puts it where the record has its power (MATLAB's ``n4sid`` with
-``Focus = "simulation"``). Used by the paper pipeline (seed 000, section 5), where the
-10-state model of a higher-order arm must have the right gain at the circle's 0.2 Hz.
+order than the plant, or an input band-limited well below Nyquist, the error then falls
+anywhere in frequency. The simulation fit puts it where the record has its power
+(MATLAB's ``n4sid`` with ``Focus = "simulation"``). Each output's residual is weighted by
+``1 / y_scale`` (channels of different units count alike). The normal equations are
+accumulated chunk by chunk with the filter states carried over, so memory does not grow
+with N; several records (experiments) share B and D and have one x_0 each.
 """
 
 from __future__ import annotations
@@ -25,63 +27,104 @@ from flexarm.errors import FlexarmError
 from flexarm.ident.data import IOData
 from flexarm.ident.model import IdentifiedModel
 
+#: doubles per chunk of the regression matrix (rows x unknowns)
+_CHUNK_DOUBLES = 2_000_000
 
-def _responses(A: np.ndarray, C: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """dy_k/dB (N, p, n, m) per input column and dy_k/dx_0 (N, p, n), with A = V Λ V⁻¹.
 
-    For input b, Σ_{j<k} A^{k-1-j} u_{j,b} = V diag(s_k) V⁻¹ where s_k,i is the scalar
-    recursion s_k = λ_i s_{k-1} + u_{k-1,b}: one IIR filter per pole (scipy lfilter).
+def refit_input_matrix(model: IdentifiedModel, data, with_d: bool | None = None,
+                       y_scale=None) -> IdentifiedModel:
+    """``model`` with B (and D) re-estimated for the least simulation error on ``data``
+    (an :class:`IOData`, or a list of them, detrended like the model's estimation data).
+
+    ``with_d``: estimate D (default: when the model's D is nonzero). ``y_scale`` (p,):
+    residual weights ``1 / y_scale`` (default: the RMS of each output). A, C, K and the rest
+    are kept. Raises :class:`FlexarmError` when the records are shorter than the number of
+    unknowns or A is unstable or not diagonalisable to working accuracy.
     """
-    lam, V = np.linalg.eig(A)
-    Vinv = np.linalg.inv(V)
-    CV = C @ V
-    N, m = u.shape
-    n = A.shape[0]
-    dB = np.empty((N, C.shape[0], n, m))
-    for b in range(m):
-        ub = np.concatenate([[0.0], u[:-1, b]])  # s_k uses u_{k-1}
-        s = np.stack([lfilter([1.0], [1.0, -li], ub.astype(complex)) for li in lam], axis=1)
-        dB[..., b] = np.einsum("pi,ki,in->kpn", CV, s, Vinv).real
-    powers = lam[None, :] ** np.arange(N)[:, None]  # (N, n)
-    dx0 = np.einsum("pi,ki,in->kpn", CV, powers, Vinv).real
-    return dB, dx0
-
-
-def refit_input_matrix(model: IdentifiedModel, data: IOData) -> IdentifiedModel:
-    """``model`` with B (and D when it is nonzero) re-estimated for the least simulation
-    error on ``data`` (an :class:`IOData` detrended like the model's estimation data).
-
-    A, C, K and the rest are kept. Raises :class:`FlexarmError` when the record is shorter
-    than the number of unknowns or A is not diagonalisable to working accuracy (a
-    defective or unstable A).
-    """
-    if not isinstance(data, IOData):
+    recs = list(data) if isinstance(data, (list, tuple)) else [data]
+    if not recs or not all(isinstance(r, IOData) for r in recs):
         raise FlexarmError("data must be an IOData record (see flexarm.ident.make_iodata)")
     A, C, D0 = (np.asarray(x, dtype=float) for x in (model.A, model.C, model.D))
-    u = np.asarray(data.u, dtype=float)
-    y = np.asarray(data.y, dtype=float)
-    if u.shape[1] != model.n_inputs or y.shape[1] != model.n_outputs:
-        raise FlexarmError(f"data has {u.shape[1]} inputs and {y.shape[1]} outputs; the model "
-                           f"{model.n_inputs} and {model.n_outputs}")
+    for r in recs:
+        if r.n_inputs != model.n_inputs or r.n_outputs != model.n_outputs:
+            raise FlexarmError(f"data has {r.n_inputs} inputs and {r.n_outputs} outputs; "
+                               f"the model {model.n_inputs} and {model.n_outputs}")
     lam, V = np.linalg.eig(A)
     if np.any(np.abs(lam) >= 1.0) or np.linalg.cond(V) > 1e8:
         raise FlexarmError("simulation focus needs a stable, diagonalisable A "
-                           f"(|λ|max = {np.max(np.abs(lam)):.4g}, cond(V) = "
-                           f"{np.linalg.cond(V):.3g})")
-    N, m = u.shape
-    n, p = A.shape[0], C.shape[0]
-    with_d = bool(np.any(D0 != 0))
-    n_par = n * m + n + (p * m if with_d else 0)
-    if N * p < 2 * n_par:
-        raise FlexarmError(f"too few samples for the simulation fit: {N} samples, "
-                           f"{n_par} unknowns")
-    dB, dx0 = _responses(A, C, u)
-    cols = [dB.transpose(0, 1, 3, 2).reshape(N, p, m * n)]  # B column by column
-    if with_d:
-        cols.append(np.einsum("ij,kb->kijb", np.eye(p), u).reshape(N, p, p * m))
-    cols.append(dx0)
-    Phi = np.concatenate(cols, axis=2).reshape(N * p, -1)
-    theta = np.linalg.lstsq(Phi, y.reshape(-1), rcond=None)[0]
-    B = theta[: n * m].reshape(m, n).T
-    D = theta[n * m : n * m + p * m].reshape(p, m) if with_d else D0
+                           f"(largest |pole| {np.max(np.abs(lam)):.4g}, eigenvector condition "
+                           f"number {np.linalg.cond(V):.3g})")
+    n, p, m = A.shape[0], C.shape[0], model.n_inputs
+    with_d = bool(np.any(D0 != 0)) if with_d is None else bool(with_d)
+    E = len(recs)
+    nb, nd = n * m, (p * m if with_d else 0)
+    q = nb + nd + n * E
+    if y_scale is None:
+        y_scale = np.sqrt(sum(_sumsq(r.y) for r in recs) / sum(r.n_samples for r in recs))
+    w = 1.0 / np.where(np.asarray(y_scale, float) > 0, y_scale, 1.0)
+    N_total = sum(r.n_samples for r in recs)
+    if N_total * p < 2 * q:
+        raise FlexarmError(f"too few samples for the simulation fit: {N_total} samples, "
+                           f"{q} unknowns")
+    Vinv = np.linalg.inv(V)
+    CV = C @ V
+    delay = np.asarray(getattr(model, "input_delay", np.zeros(m, int)), int)
+    H = np.zeros((q, q))
+    g = np.zeros(q)
+    chunk = max(64, _CHUNK_DOUBLES // max(p * q, 1))
+    for e, rec in enumerate(recs):
+        u_all, y_all = rec.u, rec.y
+        N = rec.n_samples
+        zi = np.zeros((m, n), dtype=complex)  # filter states per input and pole
+        prev = np.zeros(m)  # u_{k-1} at the start of the chunk (after the delay)
+        for start in range(0, N, chunk):
+            stop = min(start + chunk, N)
+            c = stop - start
+            u = _delayed(u_all, delay, start, stop)
+            Phi = np.zeros((c, p, q))
+            for b in range(m):
+                ub = np.concatenate([[prev[b]], u[:-1, b]]).astype(complex)  # u_{k-1}
+                s = np.empty((c, n), dtype=complex)
+                for i, li in enumerate(lam):
+                    s[:, i], zf = lfilter([1.0], [1.0, -li], ub, zi=zi[b, i:i + 1])
+                    zi[b, i] = zf[0]
+                Phi[:, :, b * n:(b + 1) * n] = np.einsum("pi,ki,in->kpn", CV, s, Vinv).real
+            if with_d:
+                for b in range(m):
+                    Phi[:, np.arange(p), nb + np.arange(p) * m + b] = u[:, b:b + 1]
+            powers = lam[None, :] ** np.arange(start, stop)[:, None]
+            Phi[:, :, nb + nd + e * n: nb + nd + (e + 1) * n] = np.einsum(
+                "pi,ki,in->kpn", CV, powers, Vinv).real
+            prev = u[-1].copy()
+            Phi *= w[None, :, None]
+            Pm = Phi.reshape(c * p, q)
+            H += Pm.T @ Pm
+            g += Pm.T @ (y_all[start:stop] * w).reshape(-1)
+    lam_h, Vh = np.linalg.eigh(H)
+    keep = lam_h > 1e-13 * max(lam_h[-1], 1e-300)
+    theta = (Vh[:, keep] / lam_h[keep]) @ (Vh[:, keep].T @ g)
+    B = theta[:nb].reshape(m, n).T
+    D = theta[nb:nb + nd].reshape(p, m) if with_d else np.zeros((p, m))
     return replace(model, B=B, D=D)
+
+
+def _delayed(u: np.ndarray, delay: np.ndarray, start: int, stop: int) -> np.ndarray:
+    """Samples ``start:stop`` of u with input j delayed by ``delay[j]`` samples (zeros
+    before the record)."""
+    if not np.any(delay):
+        return u[start:stop]
+    out = np.zeros((stop - start, u.shape[1]))
+    for j, d in enumerate(delay):
+        a = max(start - d, 0)
+        b = stop - d
+        if b > a:
+            out[a + d - start:, j] = u[a:b, j]
+    return out
+
+
+def _sumsq(a: np.ndarray, chunk: int = 65536) -> np.ndarray:
+    s = np.zeros(a.shape[1])
+    for k in range(0, a.shape[0], chunk):
+        c = a[k:k + chunk]
+        s += np.einsum("ij,ij->j", c, c)
+    return s

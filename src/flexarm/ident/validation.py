@@ -63,22 +63,53 @@ def _aligned(model: IdentifiedModel, data: IOData) -> tuple[np.ndarray, np.ndarr
             f"data has {data.n_inputs} inputs / {data.n_outputs} outputs, the model "
             f"{model.n_inputs} / {model.n_outputs}"
         )
-    u = data.u + data.u_offset - model.u_offset
-    y = data.y + data.y_offset - model.y_offset
+    du = data.u_offset - model.u_offset
+    dy = data.y_offset - model.y_offset
+    u = data.u + du if np.any(du) else data.u
+    y = data.y + dy if np.any(dy) else data.y
     return u, y
 
 
-def _dsim(A, B, C, D, u, x0):
-    sys = (A, B, C, D, 1.0)
-    _, y, _ = scipy.signal.dlsim(sys, u, x0=x0)
-    return np.atleast_2d(y.T).T if y.ndim == 1 else y
+def dsim(A, B, C, D, u, x0=None, chunk: int = 65536) -> np.ndarray:
+    """Outputs (N, p) of ``x_{k+1} = A x_k + B u_k, y_k = C x_k + D u_k`` from ``x0``.
+
+    Diagonalisable A (eigenvector condition number < 1e8): modal coordinates, one
+    first-order recursion per pole (:func:`scipy.signal.lfilter`) over chunks of ``chunk``
+    samples with the states carried over; otherwise :func:`scipy.signal.dlsim`.
+    """
+    A, B, C, D = (np.asarray(x, dtype=float) for x in (A, B, C, D))
+    u = np.asarray(u, dtype=float)
+    n = A.shape[0]
+    N, p = u.shape[0], C.shape[0]
+    x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float)
+    if n == 0:
+        return u @ D.T
+    lam, V = np.linalg.eig(A)
+    if not np.all(np.isfinite(lam)) or np.linalg.cond(V) > 1e8:
+        _, y, _ = scipy.signal.dlsim((A, B, C, D, 1.0), u, x0=x0)
+        return np.asarray(y).reshape(N, p)
+    Vinv = np.linalg.inv(V)
+    Bm, Cm = Vinv @ B, C @ V
+    state = (Vinv @ x0).astype(np.result_type(Bm, complex))
+    y = np.empty((N, p))
+    for start in range(0, N, chunk):
+        stop = min(start + chunk, N)
+        uc = u[start:stop]
+        w = (uc @ Bm.T).astype(state.dtype)
+        x = np.empty_like(w)
+        for i, li in enumerate(lam):
+            x[:, i], zf = scipy.signal.lfilter([0.0, 1.0], [1.0, -li], w[:, i],
+                                               zi=state[i:i + 1])
+            state[i] = zf[0]
+        y[start:stop] = (x @ Cm.T).real + uc @ D.T
+    return y
 
 
 def _initial_state(A, B, C, D, u, y, n_init):
     """Least-squares x0 from the first ``n_init`` samples: y_k - y0_k = C A^k x0."""
     n = A.shape[0]
     n_init = int(min(n_init, u.shape[0]))
-    y0 = _dsim(A, B, C, D, u[:n_init], np.zeros(n))
+    y0 = dsim(A, B, C, D, u[:n_init], np.zeros(n))
     obs = np.empty((n_init, C.shape[0], n))
     M = C.copy()
     for k in range(n_init):
@@ -88,17 +119,38 @@ def _initial_state(A, B, C, D, u, y, n_init):
     return x0
 
 
+def _delayed_input(model: IdentifiedModel, u: np.ndarray) -> np.ndarray:
+    if not np.any(model.input_delay):
+        return u
+    from flexarm.ident.refit import _delayed
+
+    return _delayed(u, model.input_delay, 0, u.shape[0])
+
+
+def initial_samples(order: int) -> int:
+    """Samples used for the least-squares initial state: ``max(1000, 20 n)``."""
+    return max(1000, 20 * int(order))
+
+
+def simulate_arrays(model: IdentifiedModel, u: np.ndarray, y: np.ndarray | None = None,
+                    ) -> np.ndarray:
+    """Simulated outputs for deviation inputs ``u`` (N, m); with ``y`` given the initial
+    state is fitted by least squares to its first :func:`initial_samples` samples."""
+    u = _delayed_input(model, u)
+    A, B, C, D = model.A, model.B, model.C, model.D
+    x0 = (_initial_state(A, B, C, D, u, y, initial_samples(model.order)) if y is not None
+          else np.zeros(model.order))
+    return dsim(A, B, C, D, u, x0)
+
+
 def simulate(model: IdentifiedModel, data: IOData, estimate_x0: bool = True) -> np.ndarray:
     """Simulated outputs (N, p) of the deterministic part driven by ``data.u``.
 
     With ``estimate_x0`` the initial state is fitted by least squares to the first
-    ``max(50, 5 n)`` samples (as MATLAB ``compare``); otherwise x0 = 0.
+    :func:`initial_samples` samples (as MATLAB ``compare``); otherwise x0 = 0.
     """
     u, y = _aligned(model, data)
-    A, B, C, D = model.A, model.B, model.C, model.D
-    x0 = (_initial_state(A, B, C, D, u, y, max(50, 5 * model.order)) if estimate_x0
-          else np.zeros(model.order))
-    return _dsim(A, B, C, D, u, x0)
+    return simulate_arrays(model, u, y if estimate_x0 else None)
 
 
 def predict(model: IdentifiedModel, data: IOData) -> np.ndarray:
@@ -107,8 +159,9 @@ def predict(model: IdentifiedModel, data: IOData) -> np.ndarray:
     ``x_{k+1} = (A - K C) x_k + (B - K D) u_k + K y_k``, ``yhat_k = C x_k + D u_k``.
     """
     u, y = _aligned(model, data)
+    u = _delayed_input(model, u)
     P = model.predictor()
-    return _dsim(P.A, P.B, P.C, P.D, np.hstack([u, y]), np.zeros(model.order))
+    return dsim(P.A, P.B, P.C, P.D, np.hstack([u, y]), np.zeros(model.order))
 
 
 def compare(model: IdentifiedModel, data: IOData, kind: str = "simulation") -> Comparison:
