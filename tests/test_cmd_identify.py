@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from flexarm.cli import main
-from flexarm.ident import load_model
+from flexarm.ident import load_identified_model
 from tests._ident_systems import pole_errors, random_discrete_system, simulate_record
 
 
@@ -57,7 +57,7 @@ def test_auto_order_no_d_validate_and_save(capsys, record, tmp_path):
     obj = json.loads(out)
     assert obj["order"] == 4 and obj["fit_on"] == "validation"
     assert np.all(np.array(obj["D"]) == 0.0)
-    m = load_model(model_path)
+    m = load_identified_model(model_path)
     assert np.allclose(m.A, obj["A"]) and m.output_names == ("y1", "y2")
     assert np.allclose(m.u_offset, [0.5, -0.2], atol=0.1)
 

@@ -17,7 +17,7 @@ def _record(N=2000, seed=0):
 def test_nan_is_rejected():
     t, u, y = _record()
     y[17, 1] = np.nan
-    with pytest.raises(FlexarmError, match="y contains NaN.*sample 17"):
+    with pytest.raises(FlexarmError, match=r"y contains NaN.*sample 18, column 2\)"):
         IOData(time=t, u=u, y=y)
 
 

@@ -6,7 +6,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flexarm.errors import FlexarmError
-from flexarm.ident import IdentifiedModel, identify, load_model, make_iodata, select_order
+from flexarm.ident import (
+    IdentifiedModel,
+    identify,
+    load_identified_model,
+    make_iodata,
+    select_order,
+)
 from tests._ident_systems import pole_errors, random_discrete_system, simulate_record
 
 
@@ -101,7 +107,7 @@ def test_save_and_load_roundtrip(tmp_path, records):
     _, data = records[0]
     model = identify(data.detrend(), order=10, method="cva")
     path = model.save(tmp_path / "model.npz")
-    back = load_model(path)
+    back = load_identified_model(path)
     for name in ("A", "B", "C", "D", "K", "singular_values", "noise_cov", "u_offset"):
         assert np.array_equal(getattr(back, name), getattr(model, name))
     assert back.method == "cva" and back.order == 10 and back.dt == model.dt
@@ -154,8 +160,9 @@ def test_noise_free_data_is_exact_via_householder_fallback():
     model = identify(data, method="n4sid")  # cholqr2 declines: H is rank deficient
     assert model.order == 6
     assert pole_errors(np.linalg.eigvals(sys.A), model.poles).max() < 1e-7
-    with pytest.raises(FlexarmError, match="CVA weighting undefined"):
-        identify(data, method="cva")
+    # the regularised canonical weighting stays defined without noise
+    cva = identify(data, order=6, method="cva")
+    assert pole_errors(np.linalg.eigvals(sys.A), cva.poles).max() < 1e-6
 
 
 def test_lq_algorithms_agree(records):

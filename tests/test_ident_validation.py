@@ -62,7 +62,7 @@ def test_multisine_schroeder_crest_factor_and_band():
 
 
 def test_multisine_periods_and_excitation():
-    from flexarm.ident.subspace import hankel_lq
+    from flexarm.ident.lq import hankel_lq
 
     t, u = multisine(40.0, 0.01, 3, amplitude=0.1, f_min=0.05, period=10.0, seed=2)
     assert np.allclose(u[:1000], u[1000:2000])
@@ -103,13 +103,15 @@ def test_simulation_focus_recovers_b_of_a_truncated_model():
     u = rng.standard_normal((3000, 2))
     y = control.forced_response(plant, U=u.T).outputs.T
     data = make_iodata(u, y, dt=0.01)
-    sub = identify(data, order=4, method="n4sid", include_d=False, horizon=20)
+    sub = identify(data, order=4, method="n4sid", include_d=False, horizon=20,
+                   focus="prediction")
     sim = identify(data, order=4, method="n4sid", include_d=False, horizon=20,
                    focus="simulation")
     np.testing.assert_allclose(sim.A, sub.A)
     assert compare(sim, data).fit_percent.min() >= compare(sub, data).fit_percent.min() - 1e-9
     assert compare(sim, data).fit_percent.min() > 99.9
-    low_sub = identify(data, order=2, method="n4sid", include_d=False, horizon=20)
+    low_sub = identify(data, order=2, method="n4sid", include_d=False, horizon=20,
+                       focus="prediction")
     low_sim = identify(data, order=2, method="n4sid", include_d=False, horizon=20,
                        focus="simulation")
     assert compare(low_sim, data).fit_percent.mean() > compare(low_sub, data).fit_percent.mean()

@@ -44,7 +44,7 @@ def _records(data) -> list[IOData]:
 
 
 def arx(data: IOData | list[IOData], na: int, nb: int | None = None, nk: int = 1,
-        chunk_rows: int = 16384) -> IdentifiedModel:
+        chunk_rows: int = 4096) -> IdentifiedModel:
     """Least-squares ARX model with orders ``na``, ``nb`` (default ``na``) and input delay
     ``nk`` samples (0 estimates a feed-through ``D``); see the module docstring.
 

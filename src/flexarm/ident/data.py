@@ -10,17 +10,15 @@ References: seed 000, section 5 (joint angles in, tip position out, sampled reco
 
 from __future__ import annotations
 
-import csv
 import os
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from flexarm.errors import FlexarmError
-
-#: relative tolerance on the sampling interval before the time column counts as non-uniform
-TIME_TOL = 1e-3
+from flexarm.ident.loaders import check_time
 
 
 @dataclass(frozen=True)
@@ -64,13 +62,10 @@ class IOData:
         if u.shape[0] < 2:
             raise FlexarmError(f"too few samples: {u.shape[0]} (need at least 2)")
         for name, arr in (("time", t), ("u", u), ("y", y)):
-            bad = ~np.isfinite(arr)
-            if bad.any():
-                idx = int(np.argwhere(bad)[0][0])
-                raise FlexarmError(
-                    f"{name} contains NaN or infinite values (first at sample {idx})"
-                )
-        _check_uniform(t)
+            _check_finite(name, arr)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            check_time(t, None)
         m, p = u.shape[1], y.shape[1]
         in_names = tuple(self.input_names) or tuple(f"u{j + 1}" for j in range(m))
         out_names = tuple(self.output_names) or tuple(f"y{i + 1}" for i in range(p))
@@ -110,12 +105,24 @@ class IOData:
         return float((self.time[-1] - self.time[0]) / (self.n_samples - 1))
 
     # ------------------------------------------------------------------ operations
-    def detrend(self, u0=None, y0=None) -> IOData:
+    def detrend(self, u0=None, y0=None, kind: str = "constant") -> IOData:
         """Subtract an operating point: the means (default) or the given ``u0`` (m,), ``y0`` (p,).
 
         The subtracted values are accumulated in ``u_offset`` / ``y_offset`` so that a model
         identified on the detrended data predicts ``y - y_offset`` from ``u - u_offset``.
+        ``kind="linear"`` subtracts each channel's least-squares straight line in time
+        (MATLAB ``detrend(data, 1)``); the offsets then get the line's mean, and the slope
+        (a drift, not a property of the system) is dropped.
         """
+        if kind not in ("constant", "linear"):
+            raise FlexarmError(f"detrend kind must be 'constant' or 'linear', got {kind!r}")
+        if kind == "linear":
+            tc = (self.time - self.time.mean())[:, None]
+            den = float((tc * tc).sum()) or 1.0
+            su = (tc * (self.u - self.u.mean(axis=0))).sum(axis=0) / den
+            sy = (tc * (self.y - self.y.mean(axis=0))).sum(axis=0) / den
+            lin = replace(self, u=self.u - tc * su, y=self.y - tc * sy)
+            return lin.detrend()
         u0 = self.u.mean(axis=0) if u0 is None else _vector("u0", u0, self.n_inputs)
         y0 = self.y.mean(axis=0) if y0 is None else _vector("y0", y0, self.n_outputs)
         return replace(
@@ -137,6 +144,21 @@ class IOData:
             )
         return self.slice(0, k), self.slice(k, self.n_samples)
 
+    def periodic_average(self, period: int) -> IOData:
+        """One period of ``period`` samples averaged over the record's whole periods (the
+        leading partial period dropped): noise variance / n_periods for a periodic input.
+        The time column is the last period's."""
+        P = int(period)
+        if P < 2 or self.n_samples < 2 * P:
+            raise FlexarmError(f"periodic averaging needs a period of at least 2 samples and "
+                               f"two whole periods; got period {period}, {self.n_samples} "
+                               "samples")
+        k = self.n_samples // P
+        s0 = self.n_samples - k * P
+        u = self.u[s0:].reshape(k, P, self.n_inputs).mean(axis=0)
+        y = self.y[s0:].reshape(k, P, self.n_outputs).mean(axis=0)
+        return replace(self, time=self.time[-P:], u=u, y=y)
+
     def delayed(self, delay) -> IOData:
         """The record with input j delayed by ``delay[j]`` samples (zeros before the start):
         a model identified on it is driven by ``u_j(k - nk_j)``."""
@@ -157,23 +179,40 @@ class IOData:
         the Hankel matrix rank deficient and the identification meaningless.
         """
         mean = self.u.mean(axis=0)
-        G = np.zeros((self.n_inputs, self.n_inputs))
+        m = self.n_inputs
+        G = np.zeros((m, m))
+        lo, hi, big = np.full(m, np.inf), np.full(m, -np.inf), 0.0
         for k in range(0, self.n_samples, 65536):  # centred Gram matrix, bounded memory
-            c = self.u[k:k + 65536] - mean
+            c = self.u[k:k + 65536]
+            lo, hi = np.minimum(lo, c.min(axis=0)), np.maximum(hi, c.max(axis=0))
+            big = max(big, float(np.max(np.abs(c))))
+            c = c - mean
             G += c.T @ c
         s = np.sqrt(np.clip(np.linalg.eigvalsh(G / self.n_samples), 0.0, None))[::-1]
-        scale = max(float(np.abs(self.u).max()), 1e-300)
+        scale = max(big, 1e-300)
         if s.size == 0 or s[-1] <= rtol * max(s[0], scale):
-            dead = [self.input_names[j] for j in range(self.n_inputs) if np.ptp(self.u[:, j]) == 0]
+            dead = [self.input_names[j] for j in range(m) if hi[j] == lo[j]]
             why = f"constant input(s) {', '.join(dead)}" if dead else "linearly dependent inputs"
             raise FlexarmError(f"no excitation: input is rank deficient ({why})")
 
 
 def make_iodata(u, y, dt: float | None = None, time=None, input_names=(),
-                output_names=()) -> IOData:
-    """Build :class:`IOData` from arrays and either ``dt`` [s] or a ``time`` column [s]."""
+                output_names=(), dt_default: float | None = None) -> IOData:
+    """Build :class:`IOData` from arrays and ``dt`` [s] and/or a ``time`` column [s].
+
+    With both, they must agree (:func:`flexarm.ident.loaders.check_time`: a user error
+    otherwise; time jitter below 1 % of the step is accepted with a warning). Without a time
+    column the samples are ``k dt``, or ``k dt_default`` when ``dt`` is None too (e.g. the
+    sample index, ``dt_default = 1``).
+    """
     u = _as_2d("u", u)
-    if time is None:
+    if time is not None:
+        time = np.asarray(time, dtype=float).ravel()
+        _check_finite("time", time)
+        check_time(time, dt)
+    else:
+        if dt is None:
+            dt = dt_default
         if dt is None or not float(dt) > 0:
             raise FlexarmError(f"dt must be positive when no time column is given, got {dt!r}")
         time = np.arange(u.shape[0]) * float(dt)
@@ -189,42 +228,12 @@ def load_csv(path: str | os.PathLike[str], inputs: list[str], outputs: list[str]
     ----------
     path : file with a header line of column names and numeric rows.
     inputs, outputs : column names for u (m) and y (p).
-    time : name of the time column [s]; ``None`` (or absent when ``dt`` is given) uses ``dt``.
-    dt : sampling interval [s] when there is no time column.
+    time : name of the time column [s]; if the file has none, ``dt`` or the sample index.
+    dt : sampling interval [s]; with a time column it must agree with its step.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise FlexarmError(f"data file not found: {p}")
-    try:
-        with p.open(newline="", encoding="utf-8") as fh:
-            reader = csv.reader(fh)
-            header = next(reader, None)
-            if header is None:
-                raise FlexarmError(f"{p}: empty file")
-            header = [h.strip() for h in header]
-            rows = [r for r in reader if r and any(c.strip() for c in r)]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FlexarmError(f"cannot read {p}: {exc}") from None
-    index = {name: k for k, name in enumerate(header)}
-    use_time = time is not None and (time in index or dt is None)
-    wanted = list(inputs) + list(outputs) + ([time] if use_time else [])
-    missing = [c for c in wanted if c not in index]
-    if missing:
-        raise FlexarmError(f"{p}: missing column(s) {', '.join(missing)} "
-                           f"(available: {', '.join(header)})")
-    data = np.empty((len(rows), len(wanted)))
-    for r, row in enumerate(rows):
-        for c, name in enumerate(wanted):
-            k = index[name]
-            try:
-                data[r, c] = float(row[k]) if k < len(row) and row[k].strip() else np.nan
-            except ValueError:
-                raise FlexarmError(f"{p}: row {r + 2}, column {name}: not a number "
-                                   f"({row[k]!r})") from None
-    m, q = len(inputs), len(outputs)
-    return make_iodata(data[:, :m], data[:, m:m + q], dt=dt,
-                       time=data[:, m + q] if use_time else None,
-                       input_names=inputs, output_names=outputs)
+    from flexarm.ident.loaders import load_record
+
+    return load_record(path, inputs, outputs, time=time, dt=dt)
 
 
 def load_npz(path: str | os.PathLike[str]) -> IOData:
@@ -262,7 +271,7 @@ def save_npz(path: str | os.PathLike[str], data: IOData) -> Path:
 
 def _as_2d(name: str, a) -> np.ndarray:
     try:
-        arr = np.asarray(a, dtype=float)
+        arr = np.asarray(a, dtype=float)  # no copy of a float array
     except (TypeError, ValueError) as exc:
         raise FlexarmError(f"{name} must be numeric: {exc}") from None
     if arr.ndim == 1:
@@ -281,15 +290,14 @@ def _vector(name: str, v, n: int) -> np.ndarray:
     return arr
 
 
-def _check_uniform(t: np.ndarray) -> None:
-    d = np.diff(t)
-    if np.any(d <= 0):
-        k = int(np.argmax(d <= 0))
-        raise FlexarmError(f"time is not increasing (sample {k + 1}: {t[k + 1]!r} after {t[k]!r})")
-    h = (t[-1] - t[0]) / (t.size - 1)
-    dev = np.abs(d - h)
-    if np.any(dev > TIME_TOL * h + 1e-12 * max(abs(t[0]), abs(t[-1]))):
-        k = int(np.argmax(dev))
-        raise FlexarmError(
-            f"non-uniform time: step {d[k]!r} s at sample {k + 1} differs from the mean {h!r} s"
-        )
+def _check_finite(name: str, arr: np.ndarray, chunk: int = 1 << 18) -> None:
+    """Raise naming the first non-finite sample (1-based), scanning in chunks."""
+    for k in range(0, arr.shape[0], chunk):
+        c = arr[k:k + chunk]
+        ok = np.isfinite(c)
+        if not ok.all():
+            bad = np.argwhere(~ok)[0]
+            where = f"sample {k + int(bad[0]) + 1}"
+            if arr.ndim == 2:
+                where += f", column {int(bad[1]) + 1}"
+            raise FlexarmError(f"{name} contains NaN or infinite values (first at {where})")

@@ -78,7 +78,7 @@ def channel_rms(recs: list[IOData]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def default_horizon(recs, m: int, p: int, order: int | None, max_order: int,
-                    u_scale, y_scale, chunk_rows: int = 16384) -> tuple[int, int]:
+                    u_scale, y_scale, chunk_rows: int = 4096) -> tuple[int, int]:
     """``(i, k_aic)``: horizon ``clip(k_aic, i_lo, i_hi)``.
 
     ``k_aic`` is the order of the VARX model ``y_t = Σ_{j=1..k} Φ_j z_{t-j} + D u_t + e_t``

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 
-def window_gram(u: np.ndarray, y: np.ndarray, length: int, chunk_rows: int = 16384,
+def window_gram(u: np.ndarray, y: np.ndarray, length: int, chunk_rows: int = 4096,
                 u_scale=None, y_scale=None) -> tuple[np.ndarray, int]:
     """``(G, count)``: the Gram matrix of the length-``length`` windows of ``[u, y]`` and the
     number of windows ``N - length + 1`` (see the module docstring for the ordering).

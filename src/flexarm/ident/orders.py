@@ -53,7 +53,7 @@ def choose_order(recs, opts: dict, max_order: int) -> tuple[int, list[dict]]:
         try:
             model = fitter.model(n)
         except (FlexarmError, np.linalg.LinAlgError):
-            scan.append({"order": n, "fit_percent": None, "aic": None})
+            scan.append({"order": n, "fit_percent": None, "aic": None, "poles": []})
             continue
         fits = []
         for v in val:
@@ -69,7 +69,8 @@ def choose_order(recs, opts: dict, max_order: int) -> tuple[int, list[dict]]:
         d = n * (m + p) + (p * m if opts["include_d"] else 0)
         aic = N * logdet + 2 * d if sign > 0 and np.isfinite(logdet) else None
         f = float(np.mean(fits))
-        scan.append({"order": n, "fit_percent": f if np.isfinite(f) else None, "aic": aic})
+        scan.append({"order": n, "fit_percent": f if np.isfinite(f) else None, "aic": aic,
+                     "poles": [[float(z.real), float(z.imag)] for z in model.poles]})
     good = [s for s in scan if s["fit_percent"] is not None]
     if not good:
         raise FlexarmError("no order gave a usable model in the scan; give --order")

@@ -28,7 +28,7 @@ from flexarm.ident.data import IOData
 from flexarm.ident.model import IdentifiedModel
 
 #: doubles per chunk of the regression matrix (rows x unknowns)
-_CHUNK_DOUBLES = 2_000_000
+_CHUNK_DOUBLES = 500_000
 
 
 def refit_input_matrix(model: IdentifiedModel, data, with_d: bool | None = None,

@@ -44,8 +44,6 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from flexarm.errors import FlexarmError
-
 OPEN_LOOP_METHODS = ("n4sid", "moesp", "cva")
 #: relative Tikhonov term of the CVA weighting (fraction of the largest eigenvalue)
 CVA_REGULARISATION = 1e-8
