@@ -94,8 +94,8 @@ def pole_uncertainty(model, data) -> list[dict]:
 
     if isinstance(data, (list, tuple)):
         data = data[0]
-    n, m, p = model.order, model.n_inputs, model.n_outputs
-    th0, residual, y = _setup(model, data)
+    n = model.order
+    th0, residual, _ = _setup(model, data)
     r0 = residual(th0)
     J = approx_derivative(residual, th0, method="2-point", f0=r0)
     dof = max(r0.size - th0.size, 1)
