@@ -15,7 +15,7 @@ import sys
 
 from flexarm.errors import FlexarmError
 
-COMMANDS = ("link", "modes", "simulate", "identify", "experiment", "reproduce", "bench")
+COMMANDS = ("link", "modes", "simulate", "identify", "model", "experiment", "reproduce", "bench")
 
 
 class _Parser(argparse.ArgumentParser):

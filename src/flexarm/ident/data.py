@@ -101,8 +101,8 @@ class IOData:
 
     @property
     def dt(self) -> float:
-        """Sampling interval [s] (mean spacing of ``time``)."""
-        return float((self.time[-1] - self.time[0]) / (self.n_samples - 1))
+        """Sampling interval [s] (mean spacing of ``time``, to 12 significant digits)."""
+        return float(f"{(self.time[-1] - self.time[0]) / (self.n_samples - 1):.12g}")
 
     # ------------------------------------------------------------------ operations
     def detrend(self, u0=None, y0=None, kind: str = "constant") -> IOData:

@@ -11,7 +11,9 @@ pole on or outside the unit circle gets a large constant residual (the refined m
 stable). Memory and time grow like N p x dim θ: meant for records up to ~1e5 samples and
 small models (the subspace path itself is memory-bounded).
 
-``pole_uncertainty``: asymptotic standard deviations (Ljung 1999, sec. 9.3):
+``pole_uncertainty``: asymptotic standard deviations of the output-error (PEM) estimate
+(Ljung 1999, sec. 9.3; for an unrefined subspace model they are a lower bound: the
+subspace estimate is less efficient):
 ``cov θ ≈ σ² (J^T J)^{-1}`` from the Jacobian J of the residual at the estimate
 (pseudo-inverse: the full parameterisation has n² redundant directions, the similarity
 transforms, which leave the poles unchanged), and for each pole λ with right/left
