@@ -135,3 +135,141 @@ def test_simulation_focus_option(tmp_path, capsys):
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert out["order"] == 2 and out["fit_percent"][0] > 99
+
+
+# ----------------------------------------------------------------- held-out fit, logs, time
+def _log(tmp_path, fmt, N=3000, dt=0.01, seed=2):
+    """A SimulationLog whose tip and strain respond linearly to its two inputs."""
+    from flexarm.sim.log import SimulationLog
+
+    sys = random_discrete_system(n=4, m=2, p=2, seed=seed)
+    t, u, y = simulate_record(sys, N=N, snr_db=40.0, seed=seed)
+    tip = np.column_stack([y[:, 0], 0.3 * u[:, 0], y[:, 1]])
+    log = SimulationLog(t=t, q=np.zeros((N, 3)), qd=np.zeros((N, 3)), tip=tip,
+                        strain=np.zeros((N, 1, 3)), u=u, n_joints=3)
+    return log.save(tmp_path / f"log.{fmt}")
+
+
+@pytest.mark.parametrize("fmt", ["npz", "csv"])
+def test_reads_simulate_logs_by_column_name(capsys, tmp_path, fmt):
+    path = _log(tmp_path, fmt)
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                   "tip_x,tip_z", "--order", "4", "--json"])
+    assert code == 0, err
+    obj = json.loads(out)
+    assert obj["outputs"] == ["tip_x", "tip_z"] and obj["dt"] == pytest.approx(0.01)
+    assert min(obj["vaf_percent"]) > 99.0 and obj["fit_on"] == "validation"
+    code, _, err = _run(capsys, ["identify", str(path), "--inputs", "u1", "--outputs", "tip_q"])
+    assert code == 2 and "missing column(s) tip_q" in err and "tip_x" in err
+
+
+def test_validation_fraction_zero_says_so(capsys, record):
+    _, path = record
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                   "y1,y2", "--order", "4", "--validation-fraction", "0",
+                                   "--json"])
+    assert code == 0
+    obj = json.loads(out)
+    assert obj["fit_on"] == "estimation" and obj["n_validation"] == 0
+    assert "estimated on all data" in err
+
+
+def test_order_auto_scan_in_json(capsys, record):
+    _, path = record
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                   "y1,y2", "--max-order", "8", "--json"])
+    assert code == 0, err
+    obj = json.loads(out)
+    scan = obj["order_scan"]
+    assert [s["order"] for s in scan] == list(range(1, 9))
+    assert all({"order", "fit_percent", "aic"} <= set(s) for s in scan)
+    assert obj["order"] == 4
+    best = max(s["fit_percent"] for s in scan)
+    assert next(s for s in scan if s["order"] == 4)["fit_percent"] >= best - 0.5
+
+
+def test_dt_and_time_column_must_agree(capsys, record):
+    _, path = record
+    code, _, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                 "y1,y2", "--order", "4", "--dt", "0.02"])
+    assert code == 2 and "disagrees with the time column" in err and err.count("\n") == 1
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                   "y1,y2", "--order", "4", "--dt", "0.01", "--json"])
+    assert code == 0, err
+
+
+def test_no_time_column_uses_dt_or_sample_index(capsys, tmp_path):
+    sys = random_discrete_system(n=2, m=1, p=1, seed=9)
+    _, u, y = simulate_record(sys, N=2000, seed=9)
+    path = tmp_path / "nt.csv"
+    np.savetxt(path, np.column_stack([u, y]), delimiter=",", header="a,b", comments="")
+    for extra, dt in (([], 1.0), (["--dt", "0.05"], 0.05)):
+        code, out, err = _run(capsys, ["identify", str(path), "--inputs", "a", "--outputs", "b",
+                                       "--order", "2", "--json", *extra])
+        assert code == 0, err
+        assert json.loads(out)["dt"] == pytest.approx(dt)
+
+
+def test_small_jitter_is_a_warning_large_an_error(capsys, tmp_path):
+    sys = random_discrete_system(n=2, m=1, p=1, seed=4)
+    t, u, y = simulate_record(sys, N=2000, seed=4)
+    for jit, ok in ((0.00005, True), (0.0005, False)):
+        tt = t.copy()
+        tt[100] += jit  # 0.5 % resp. 5 % of the 10 ms step
+        path = tmp_path / f"j{ok}.csv"
+        np.savetxt(path, np.column_stack([tt, u, y]), delimiter=",", header="t,a,b",
+                   comments="", fmt="%.17g")
+        code, out, err = _run(capsys, ["identify", str(path), "--inputs", "a", "--outputs",
+                                       "b", "--order", "2", "--json"])
+        if ok:
+            assert code == 0 and "time jitter" in err and "sample 101" in err
+        else:
+            assert code == 2 and "non-uniform time" in err and "sample 101" in err
+            assert "np.float64" not in err
+
+
+def test_unstable_estimate_stabilised_and_reported(capsys, tmp_path):
+    """CD-arm-like case: the n4sid estimate at horizon 10 is unstable; the default says so
+    on one stderr line and in the JSON; --keep-unstable keeps it."""
+    from tests._daisy import daisy_file
+
+    path = daisy_file("cd_player_arm")
+    argv = ["identify", str(path), "--inputs", "u1,u2", "--outputs", "y1,y2", "--order", "8",
+            "--method", "n4sid", "--horizon", "10", "--json"]
+    code, out, err = _run(capsys, argv)
+    assert code == 0, err
+    obj = json.loads(out)
+    assert obj["stabilised"] is True and obj["raw_spectral_radius"] > 1.0
+    assert obj["spectral_radius"] < 1.0
+    assert sum("stabilised" in line for line in err.splitlines()) == 1
+    code, out, err = _run(capsys, argv + ["--keep-unstable", "--focus", "prediction"])
+    obj = json.loads(out)
+    assert obj["stabilised"] is False and obj["spectral_radius"] > 1.0
+
+
+def test_residuals_plots_and_model_commands(capsys, record, tmp_path):
+    _, path = record
+    model = tmp_path / "m.npz"
+    png = tmp_path / "id.png"
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                   "y1,y2", "--max-order", "6", "--residuals", "--save",
+                                   str(model), "--plot", str(png), "--json"])
+    assert code == 0, err
+    res = json.loads(out)["residuals"]
+    assert res["confidence"] == 0.99 and np.shape(res["auto"]) == (26, 2)
+    for name in ("id.png", "id_bode.png", "id_order.png", "id_resid.png"):
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+    code, out, _ = _run(capsys, ["model", "show", str(model), "--json"])
+    show = json.loads(out)
+    assert code == 0 and len(show["poles"]) == show["order"]
+    code, out, _ = _run(capsys, ["model", "compare", str(model), str(path), "--json"])
+    assert code == 0 and min(json.loads(out)["fit_percent"]) > 90.0
+    code, out, _ = _run(capsys, ["model", "step", str(model), "--steps", "2000", "--json"])
+    step = json.loads(out)
+    assert np.allclose(step["final"], step["dc_gain"], rtol=0.02, atol=1e-3)
+    bode_png = tmp_path / "b.png"
+    code, out, _ = _run(capsys, ["model", "bode", str(model), str(path), "--plot",
+                                 str(bode_png), "--json"])
+    assert code == 0 and bode_png.exists()
+    code, _, err = _run(capsys, ["model", "compare", str(model)])
+    assert code == 2 and "needs DATA" in err

@@ -109,7 +109,7 @@ def _text(v) -> str:
 def _dc_gain(model):
     n = model.order
     try:
-        return np.linalg.solve(np.eye(n) - model.A, model.B).T @ model.C.T + model.D.T
+        return model.C @ np.linalg.solve(np.eye(n) - model.A, model.B) + model.D
     except np.linalg.LinAlgError:
         return None
 
