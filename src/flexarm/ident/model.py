@@ -5,12 +5,15 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 import scipy.linalg
 
 from flexarm.errors import FlexarmError
+
+if TYPE_CHECKING:  # python-control is imported where it is used (import time)
+    import control
 
 
 @dataclass(frozen=True)
@@ -100,6 +103,8 @@ class IdentifiedModel:
         Input delays (``input_delay``) become ``sum(nk)`` extra shift-register states
         (poles at z = 0) unless ``delays=False``, which returns the delay-free (A, B, C, D).
         """
+        import control
+
         if not delays or not np.any(self.input_delay):
             return control.ss(self.A, self.B, self.C, self.D, self.dt)
         return control.ss(*_absorb_delays(self.A, self.B, self.C, self.D, self.input_delay),
@@ -108,6 +113,8 @@ class IdentifiedModel:
     def to_control(self, noise: bool = False) -> control.StateSpace:
         """python-control ``StateSpace`` (delays absorbed); ``noise=True`` appends the
         innovation inputs: ``[u; e] -> y`` with ``[B K]`` and ``[D I]``."""
+        import control
+
         if not noise:
             return self.to_statespace()
         A, B, C, D = _absorb_delays(self.A, self.B, self.C, self.D, self.input_delay)
@@ -121,6 +128,8 @@ class IdentifiedModel:
 
         x_{k+1} = (A - K C) x_k + (B - K D) u_k + K y_k,   yhat_k = C x_k + D u_k.
         """
+        import control
+
         A = self.A - self.K @ self.C
         B = np.hstack([self.B - self.K @ self.D, self.K])
         D = np.hstack([self.D, np.zeros((self.n_outputs, self.n_outputs))])
@@ -182,6 +191,8 @@ def d2c_tustin(sys: control.StateSpace) -> control.StateSpace:
     ``Dc = D - C W B`` (same transfer function, frequency warped by the bilinear map).
     Defined unless A has a pole at z = -1.
     """
+    import control
+
     T = float(sys.dt)
     A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
     n = A.shape[0]
@@ -224,6 +235,8 @@ def d2c(sys: control.StateSpace, method: str = "zoh", fallback: bool = True):
 
 
 def _d2c_zoh(sys: control.StateSpace) -> control.StateSpace:
+    import control
+
     dt = sys.dt
     if not dt:
         raise FlexarmError("d2c needs a discrete-time system (dt > 0)")

@@ -5,7 +5,8 @@ output of x_{k+1} = A x_k + B u_k, y_k = C x_k + D u_k from an unknown x_0,
 
     y_k = C A^k x_0 + Σ_{j<k} C A^{k-1-j} B u_j + D u_k,
 
-is linear in (B, D, x_0), so the B and D that minimise the simulation error over a record
+is linear in (B, D, x_0) (regressors: one first-order recursion per pole and input,
+:mod:`flexarm.ident.recursion`), so the B and D that minimise the simulation error over a record
 follow from one linear least-squares problem. Subspace methods estimate B and D from a
 projection weighted over the horizon, not from the simulation error; for a model of lower
 order than the plant, or an input band-limited well below Nyquist, the error then falls
@@ -21,11 +22,11 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-from scipy.signal import lfilter
 
 from flexarm.errors import FlexarmError
 from flexarm.ident.data import IOData
 from flexarm.ident.model import IdentifiedModel
+from flexarm.ident.recursion import recursion
 
 #: doubles per chunk of the regression matrix (rows x unknowns)
 _CHUNK_DOUBLES = 500_000
@@ -67,39 +68,60 @@ def refit_input_matrix(model: IdentifiedModel, data, with_d: bool | None = None,
         raise FlexarmError(f"too few samples for the simulation fit: {N_total} samples, "
                            f"{q} unknowns")
     Vinv = np.linalg.inv(V)
-    CV = C @ V
+    # y_k = Σ_i (W C V)[:, i] s_k,i (V^{-1} B)[i]: the regression rows of B column b are
+    # s_b (c, n) @ Mst (n, p n) with Mst[i] = outer((W C V)[:, i], V^{-1}[i, :])
+    WCV = (C * w[:, None]) @ V
+    Mst = (WCV.T[:, :, None] * Vinv[:, None, :]).reshape(n, p * n)
+    nbx = nb + n * E  # dense columns: B and the initial states
+    Hd = np.zeros((nbx, nbx))
+    gd = np.zeros(nbx)
+    HdD = np.zeros((nbx, p, m))  # cross terms with D_{i b} (output i only)
+    Huu = np.zeros((m, m))
+    gD = np.zeros((p, m))
     delay = np.asarray(getattr(model, "input_delay", np.zeros(m, int)), int)
-    H = np.zeros((q, q))
-    g = np.zeros(q)
-    chunk = max(64, _CHUNK_DOUBLES // max(p * q, 1))
+    chunk = max(64, _CHUNK_DOUBLES // max(p * nbx, 1))
     for e, rec in enumerate(recs):
         u_all, y_all = rec.u, rec.y
         N = rec.n_samples
-        zi = np.zeros((m, n), dtype=complex)  # filter states per input and pole
+        last = np.zeros((m, n), dtype=complex)  # s of the previous chunk's last sample
         prev = np.zeros(m)  # u_{k-1} at the start of the chunk (after the delay)
         for start in range(0, N, chunk):
             stop = min(start + chunk, N)
             c = stop - start
             u = _delayed(u_all, delay, start, stop)
-            Phi = np.zeros((c, p, q))
+            Phi = np.zeros((c, p, nbx))
             for b in range(m):
-                ub = np.concatenate([[prev[b]], u[:-1, b]]).astype(complex)  # u_{k-1}
-                s = np.empty((c, n), dtype=complex)
-                for i, li in enumerate(lam):
-                    s[:, i], zf = lfilter([1.0], [1.0, -li], ub, zi=zi[b, i:i + 1])
-                    zi[b, i] = zf[0]
-                Phi[:, :, b * n:(b + 1) * n] = np.einsum("pi,ki,in->kpn", CV, s, Vinv).real
-            if with_d:
-                for b in range(m):
-                    Phi[:, np.arange(p), nb + np.arange(p) * m + b] = u[:, b:b + 1]
+                ub = np.concatenate([[prev[b]], u[:-1, b]])  # u_{k-1}
+                vb = np.repeat(ub[:, None], n, axis=1).astype(complex)
+                vb[0] += lam * last[b]
+                sb = recursion(lam, vb)  # s_k = λ s_{k-1} + u_{k-1}
+                last[b] = sb[-1]
+                Phi[:, :, b * n:(b + 1) * n] = (sb @ Mst).real.reshape(c, p, n)
             powers = lam[None, :] ** np.arange(start, stop)[:, None]
-            Phi[:, :, nb + nd + e * n: nb + nd + (e + 1) * n] = np.einsum(
-                "pi,ki,in->kpn", CV, powers, Vinv).real
+            Phi[:, :, nb + e * n: nb + (e + 1) * n] = (powers @ Mst).real.reshape(c, p, n)
             prev = u[-1].copy()
-            Phi *= w[None, :, None]
-            Pm = Phi.reshape(c * p, q)
-            H += Pm.T @ Pm
-            g += Pm.T @ (y_all[start:stop] * w).reshape(-1)
+            yw = y_all[start:stop] * w
+            Pm = Phi.reshape(c * p, nbx)
+            Hd += Pm.T @ Pm
+            gd += Pm.T @ yw.reshape(-1)
+            if with_d:
+                HdD += np.einsum("kiq,kb->qib", Phi, u) * w[None, :, None]
+                Huu += u.T @ u
+                gD += (yw * w).T @ u
+    if with_d:
+        # D columns ordered (i, b); the D-D block is diag_i(w_i^2) kron (u^T u)
+        H = np.zeros((q, q))
+        dense = np.r_[0:nb, nb + nd:q]
+        dcols = np.arange(nb, nb + nd)
+        H[np.ix_(dense, dense)] = Hd
+        H[np.ix_(dense, dcols)] = HdD.reshape(nbx, nd)
+        H[np.ix_(dcols, dense)] = HdD.reshape(nbx, nd).T
+        H[np.ix_(dcols, dcols)] = np.kron(np.diag(w ** 2), Huu)
+        g = np.zeros(q)
+        g[dense] = gd
+        g[dcols] = gD.reshape(-1)
+    else:
+        H, g = Hd, gd
     lam_h, Vh = np.linalg.eigh(H)
     keep = lam_h > 1e-13 * max(lam_h[-1], 1e-300)
     theta = (Vh[:, keep] / lam_h[keep]) @ (Vh[:, keep].T @ g)

@@ -16,11 +16,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import scipy.signal
 
 from flexarm.errors import FlexarmError
 from flexarm.ident.data import IOData
 from flexarm.ident.model import IdentifiedModel
+from flexarm.ident.recursion import recursion
 
 
 @dataclass(frozen=True)
@@ -74,8 +74,9 @@ def dsim(A, B, C, D, u, x0=None, chunk: int = 65536) -> np.ndarray:
     """Outputs (N, p) of ``x_{k+1} = A x_k + B u_k, y_k = C x_k + D u_k`` from ``x0``.
 
     Diagonalisable A (eigenvector condition number < 1e8): modal coordinates, one
-    first-order recursion per pole (:func:`scipy.signal.lfilter`) over chunks of ``chunk``
-    samples with the states carried over; otherwise :func:`scipy.signal.dlsim`.
+    first-order recursion per pole (:func:`flexarm.ident.recursion.recursion`) over chunks
+    of ``chunk`` samples with the states carried over; otherwise
+    :func:`scipy.signal.dlsim`.
     """
     A, B, C, D = (np.asarray(x, dtype=float) for x in (A, B, C, D))
     u = np.asarray(u, dtype=float)
@@ -86,6 +87,8 @@ def dsim(A, B, C, D, u, x0=None, chunk: int = 65536) -> np.ndarray:
         return u @ D.T
     lam, V = np.linalg.eig(A)
     if not np.all(np.isfinite(lam)) or np.linalg.cond(V) > 1e8:
+        import scipy.signal
+
         _, y, _ = scipy.signal.dlsim((A, B, C, D, 1.0), u, x0=x0)
         return np.asarray(y).reshape(N, p)
     Vinv = np.linalg.inv(V)
@@ -96,11 +99,11 @@ def dsim(A, B, C, D, u, x0=None, chunk: int = 65536) -> np.ndarray:
         stop = min(start + chunk, N)
         uc = u[start:stop]
         w = (uc @ Bm.T).astype(state.dtype)
-        x = np.empty_like(w)
-        for i, li in enumerate(lam):
-            x[:, i], zf = scipy.signal.lfilter([0.0, 1.0], [1.0, -li], w[:, i],
-                                               zi=state[i:i + 1])
-            state[i] = zf[0]
+        v = np.empty_like(w)  # x_k = λ x_{k-1} + v_k with v_0 = x_start, v_k = w_{k-1}
+        v[0] = state
+        v[1:] = w[:-1]
+        x = recursion(lam, v)
+        state = lam * x[-1] + w[-1]
         y[start:stop] = (x @ Cm.T).real + uc @ D.T
     return y
 
@@ -160,8 +163,10 @@ def predict(model: IdentifiedModel, data: IOData) -> np.ndarray:
     """
     u, y = _aligned(model, data)
     u = _delayed_input(model, u)
-    P = model.predictor()
-    return dsim(P.A, P.B, P.C, P.D, np.hstack([u, y]), np.zeros(model.order))
+    A, B, C, D, K = model.A, model.B, model.C, model.D, model.K
+    Bp = np.hstack([B - K @ D, K])
+    Dp = np.hstack([D, np.zeros((model.n_outputs, model.n_outputs))])
+    return dsim(A - K @ C, Bp, C, Dp, np.hstack([u, y]), np.zeros(model.order))
 
 
 def compare(model: IdentifiedModel, data: IOData, kind: str = "simulation") -> Comparison:
