@@ -412,7 +412,8 @@ def _main(argv: list[str]) -> dict:
                   "held-out simulation")
         for name, r in dz.items():
             print(f"   {name:16s} n={r['order']}: default {r['default']:.1f} "
-                  f"(i={r['default_horizon']}, {r['default_seconds']:.2f} s) | order scan -> n={r['auto_order']}: "
+                  f"(i={r['default_horizon']}, {r['default_seconds']:.2f} s) | order scan -> "
+                  f"n={r['auto_order']}: "
                   f"{r['auto']:.1f} | best hand-picked {r['best_hand_picked']:.1f} "
                   f"({r['best_options']}) | ARX({r['arx_na']},{r['arx_na']},1) {r['arx']:.1f}")
     import tempfile
