@@ -35,9 +35,10 @@ def _data(args, model):
 
 
 def run(args: argparse.Namespace) -> int:
-    from flexarm.commands.identify import _continuous
+    from flexarm.commands.identify import _continuous, _pin_blas_threads
     from flexarm.ident import load_identified_model
 
+    _pin_blas_threads()
     model = load_identified_model(args.model)
     data = _data(args, model)
     out: dict = {"action": args.action, "order": model.order, "dt": model.dt,

@@ -136,7 +136,7 @@ class IOData:
     def split(self, fraction: float) -> tuple[IOData, IOData]:
         """Split into (estimation, validation) records; the last ``fraction`` is held out."""
         if not 0.0 < float(fraction) < 1.0:
-            raise FlexarmError(f"validation fraction must be in (0, 1), got {fraction!r}")
+            raise FlexarmError(f"validation fraction must be in (0, 1), got {plain(fraction)}")
         k = int(round(self.n_samples * (1.0 - float(fraction))))
         if k < 2 or self.n_samples - k < 2:
             raise FlexarmError(
@@ -214,7 +214,7 @@ def make_iodata(u, y, dt: float | None = None, time=None, input_names=(),
         if dt is None:
             dt = dt_default
         if dt is None or not float(dt) > 0:
-            raise FlexarmError(f"dt must be positive when no time column is given, got {dt!r}")
+            raise FlexarmError(f"dt must be positive when no time column is given, got {plain(dt)}")
         time = np.arange(u.shape[0]) * float(dt)
     return IOData(time=time, u=u, y=y, input_names=tuple(input_names),
                   output_names=tuple(output_names))
@@ -286,8 +286,23 @@ def _vector(name: str, v, n: int) -> np.ndarray:
     if arr.size == 1:
         arr = np.full(n, float(arr[0]))
     if arr.size != n or not np.all(np.isfinite(arr)):
-        raise FlexarmError(f"{name} must be {n} finite numbers, got {v!r}")
+        raise FlexarmError(f"{name} must be {n} finite numbers, got {plain(v)}")
     return arr
+
+
+def plain(v) -> str:
+    """A value for a message: numbers as ``%g``, sequences as ``a, b, c`` (no numpy reprs)."""
+    if isinstance(v, str):
+        return repr(v)
+    try:
+        arr = np.asarray(v)
+    except Exception:  # noqa: BLE001 - anything printable
+        return str(v)
+    if arr.dtype.kind in "fiub":
+        if arr.ndim == 0:
+            return f"{arr.item():g}"
+        return "[" + ", ".join(f"{x:g}" for x in arr.ravel().tolist()) + "]"
+    return str(v)
 
 
 def _check_finite(name: str, arr: np.ndarray, chunk: int = 1 << 18) -> None:

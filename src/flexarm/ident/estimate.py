@@ -30,7 +30,7 @@ from dataclasses import replace
 import numpy as np
 
 from flexarm.errors import FlexarmError
-from flexarm.ident.data import IOData
+from flexarm.ident.data import IOData, plain
 from flexarm.ident.model import IdentifiedModel
 
 METHODS = ("n4sid", "moesp", "cva", "pbsid")
@@ -238,7 +238,7 @@ def _delays(input_delay, m: int) -> np.ndarray:
         d = np.full(m, d.item())
     if d.size != m or np.any(d < 0) or np.any(d != np.round(d)):
         raise FlexarmError(f"input_delay must be {m} non-negative whole numbers of samples, "
-                           f"got {input_delay!r}")
+                           f"got {plain(input_delay)}")
     return d.astype(int)
 
 

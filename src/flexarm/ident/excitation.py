@@ -14,6 +14,7 @@ import numpy as np
 import scipy.signal
 
 from flexarm.errors import FlexarmError, require_positive
+from flexarm.ident.data import plain
 
 
 def _setup(duration, dt, n_channels, amplitude, operating_point):
@@ -21,16 +22,16 @@ def _setup(duration, dt, n_channels, amplitude, operating_point):
     dt = require_positive("dt", dt)
     m = int(n_channels)
     if m < 1:
-        raise FlexarmError(f"n_channels must be >= 1, got {n_channels!r}")
+        raise FlexarmError(f"n_channels must be >= 1, got {plain(n_channels)}")
     N = int(round(duration / dt))
     if N < 2:
         raise FlexarmError(f"duration {duration} s is shorter than two samples of {dt} s")
     amp = np.broadcast_to(np.asarray(amplitude, dtype=float), (m,)).copy()
     if np.any(~np.isfinite(amp)) or np.any(amp <= 0):
-        raise FlexarmError(f"amplitude must be positive, got {amplitude!r}")
+        raise FlexarmError(f"amplitude must be positive, got {plain(amplitude)}")
     op = np.zeros(m) if operating_point is None else np.asarray(operating_point, dtype=float)
     if op.shape != (m,) or not np.all(np.isfinite(op)):
-        raise FlexarmError(f"operating_point must be {m} finite angles [rad], got {op!r}")
+        raise FlexarmError(f"operating_point must be {m} finite angles [rad], got {plain(op)}")
     return N, dt, m, amp, op
 
 
