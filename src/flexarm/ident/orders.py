@@ -34,7 +34,7 @@ FIT_TOLERANCE = 0.5
 def choose_order(recs, opts: dict, max_order: int) -> tuple[int, list[dict]]:
     """``(order, scan)`` for the records and identify options (see the module docstring)."""
     from flexarm.ident.estimate import Fitter, IdentWarning
-    from flexarm.ident.validation import simulate_arrays
+    from flexarm.ident.validation import residual_stats
 
     est, val = [], []
     for r in recs:
@@ -55,15 +55,11 @@ def choose_order(recs, opts: dict, max_order: int) -> tuple[int, list[dict]]:
         except (FlexarmError, np.linalg.LinAlgError):
             scan.append({"order": n, "fit_percent": None, "aic": None, "poles": []})
             continue
-        fits = []
-        for v in val:
-            yh = simulate_arrays(model, v.u, v.y)
-            fits.append(_fit(v.y, yh))
+        fits = [float(np.mean(residual_stats(model, v.u, v.y)[0])) for v in val]
         resid_cov = np.zeros((p, p))
         N = 0
         for e in est:
-            res = e.y - simulate_arrays(model, e.u, e.y)
-            resid_cov += res.T @ res
+            resid_cov += residual_stats(model, e.u, e.y)[1] * e.n_samples
             N += e.n_samples
         sign, logdet = np.linalg.slogdet(resid_cov / N)
         d = n * (m + p) + (p * m if opts["include_d"] else 0)
@@ -89,9 +85,3 @@ def choose_order(recs, opts: dict, max_order: int) -> tuple[int, list[dict]]:
         warnings.warn(f"weak evidence for order {chosen}: " + "; ".join(why),
                       IdentWarning, stacklevel=3)
     return chosen, scan
-
-
-def _fit(y: np.ndarray, yh: np.ndarray) -> float:
-    num = np.linalg.norm(y - yh, axis=0)
-    den = np.linalg.norm(y - y.mean(axis=0), axis=0)
-    return float(np.mean(100.0 * (1.0 - num / np.where(den > 0, den, np.nan))))

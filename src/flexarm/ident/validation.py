@@ -70,8 +70,9 @@ def _aligned(model: IdentifiedModel, data: IOData) -> tuple[np.ndarray, np.ndarr
     return u, y
 
 
-def dsim(A, B, C, D, u, x0=None, chunk: int = 65536) -> np.ndarray:
-    """Outputs (N, p) of ``x_{k+1} = A x_k + B u_k, y_k = C x_k + D u_k`` from ``x0``.
+def dsim(A, B, C, D, u, x0=None, chunk: int = 65536, return_state: bool = False):
+    """Outputs (N, p) of ``x_{k+1} = A x_k + B u_k, y_k = C x_k + D u_k`` from ``x0``
+    (and the state ``x_N`` after the last sample with ``return_state``).
 
     Diagonalisable A (eigenvector condition number < 1e8): modal coordinates, one
     first-order recursion per pole (:func:`flexarm.ident.recursion.recursion`) over chunks
@@ -84,13 +85,17 @@ def dsim(A, B, C, D, u, x0=None, chunk: int = 65536) -> np.ndarray:
     N, p = u.shape[0], C.shape[0]
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float)
     if n == 0:
-        return u @ D.T
+        return (u @ D.T, x0) if return_state else u @ D.T
     lam, V = np.linalg.eig(A)
     if not np.all(np.isfinite(lam)) or np.linalg.cond(V) > 1e8:
         import scipy.signal
 
-        _, y, _ = scipy.signal.dlsim((A, B, C, D, 1.0), u, x0=x0)
-        return np.asarray(y).reshape(N, p)
+        _, y, xs = scipy.signal.dlsim((A, B, C, D, 1.0), u, x0=x0)
+        y = np.asarray(y).reshape(N, p)
+        if return_state:
+            xs = np.atleast_2d(xs)
+            return y, A @ xs[-1] + B @ u[-1]
+        return y
     Vinv = np.linalg.inv(V)
     Bm, Cm = Vinv @ B, C @ V
     state = (Vinv @ x0).astype(np.result_type(Bm, complex))
@@ -105,7 +110,32 @@ def dsim(A, B, C, D, u, x0=None, chunk: int = 65536) -> np.ndarray:
         x = recursion(lam, v)
         state = lam * x[-1] + w[-1]
         y[start:stop] = (x @ Cm.T).real + uc @ D.T
+    if return_state:
+        return y, (V @ state).real
     return y
+
+
+def residual_stats(model: IdentifiedModel, u: np.ndarray, y: np.ndarray,
+                   chunk: int = 65536) -> tuple[np.ndarray, np.ndarray]:
+    """``(fit_percent (p,), residual covariance (p, p))`` of the simulation (least-squares
+    x0) on deviation arrays, chunk by chunk: no output-sized array is formed."""
+    u = _delayed_input(model, u)
+    A, B, C, D = model.A, model.B, model.C, model.D
+    n, p = model.order, model.n_outputs
+    x = _initial_state(A, B, C, D, u, y, initial_samples(n))
+    N = u.shape[0]
+    ee = np.zeros((p, p))
+    s1, s2 = np.zeros(p), np.zeros(p)
+    for start in range(0, N, chunk):
+        stop = min(start + chunk, N)
+        yh, x = dsim(A, B, C, D, u[start:stop], x, return_state=True)
+        r = y[start:stop] - yh
+        ee += r.T @ r
+        s1 += y[start:stop].sum(axis=0)
+        s2 += np.einsum("ij,ij->j", y[start:stop], y[start:stop])
+    den = np.sqrt(np.maximum(s2 - s1 * s1 / N, 0.0))
+    fit = 100.0 * (1.0 - np.sqrt(np.diag(ee)) / np.where(den > 0, den, np.nan))
+    return fit, ee / N
 
 
 def _initial_state(A, B, C, D, u, y, n_init):
