@@ -252,11 +252,16 @@ def test_residuals_plots_and_model_commands(capsys, record, tmp_path):
     model = tmp_path / "m.npz"
     png = tmp_path / "id.png"
     code, out, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
-                                   "y1,y2", "--max-order", "6", "--residuals", "--save",
+                                   "y1,y2", "--max-order", "6", "--residuals", "--uncertainty",
+                                   "--save",
                                    str(model), "--plot", str(png), "--json"])
     assert code == 0, err
-    res = json.loads(out)["residuals"]
+    obj = json.loads(out)
+    res = obj["residuals"]
     assert res["confidence"] == 0.99 and np.shape(res["auto"]) == (26, 2)
+    unc = obj["pole_uncertainty"]
+    assert len(unc) == obj["order"]
+    assert all(0 < u["std_frequency_hz"] < 0.05 * max(u["frequency_hz"], 1.0) for u in unc)
     for name in ("id.png", "id_bode.png", "id_order.png", "id_resid.png"):
         assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
     code, out, _ = _run(capsys, ["model", "show", str(model), "--json"])

@@ -62,6 +62,9 @@ def add_parser(sub) -> None:
                    "everything, the fit is then on the estimation data)")
     p.add_argument("--refine", choices=("none", "pem"), default="none",
                    help="pem: prediction-error refinement of the subspace model")
+    p.add_argument("--uncertainty", action="store_true",
+                   help="asymptotic standard deviations of the poles, their frequencies and "
+                   "damping (output-error Jacobian on the estimation data)")
     p.add_argument("--residuals", action="store_true",
                    help="residual analysis on the held-back data (99 %% bounds)")
     p.add_argument("--save", metavar="MODEL", default=None, help="write the model as NPZ")
@@ -182,6 +185,10 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, list]:
         "n_experiments": len(est),
         "refine": args.refine,
     }
+    if args.uncertainty:
+        from flexarm.ident.pem import pole_uncertainty
+
+        result["pole_uncertainty"] = pole_uncertainty(model, est[0])
     if args.residuals:
         from flexarm.ident.residuals import residual_analysis
 
