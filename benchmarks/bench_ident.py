@@ -103,8 +103,9 @@ def bench_speed(N: int = 100_000) -> dict:
     res = {}
     for method in ("n4sid", "moesp", "cva"):
         t, model = _best_of(lambda method=method: identify(data, order=10, method=method))
-        res[method] = {"seconds": t, "pole_error": _pole_error(true, model.poles)}
-    return {"N": N, "horizon": 10, "methods": res}
+        res[method] = {"seconds": t, "pole_error": _pole_error(true, model.poles),
+                       "horizon": model.horizon}
+    return {"N": N, "horizon": model.horizon, "methods": res}
 
 
 def bench_memory(N: int = 1_000_000) -> dict:
@@ -386,7 +387,7 @@ def _main(argv: list[str]) -> dict:
           f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')} ==")
     mem = bench_memory(n_mem)  # first, so that the process peak RSS is its own
     sp = bench_speed(n_speed)
-    print(f"-- {sp['N']} samples, horizon {sp['horizon']}")
+    print(f"-- {sp['N']} samples, default horizon (here {sp['horizon']}), simulation focus")
     for m, r in sp["methods"].items():
         print(f"   {m:6s} {r['seconds']:.3f} s   max pole error {100 * r['pole_error']:.4f} %")
     vs = bench_vs_nfoursid(n_nf)
