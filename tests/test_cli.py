@@ -11,7 +11,7 @@ from flexarm.cli import COMMANDS, build_parser, main
 def test_help_lists_every_command(capsys):
     assert main(["--help"]) == 0
     text = capsys.readouterr().out
-    for name in ("link", "modes", "simulate", "identify", "model", "experiment", "reproduce", "bench"):
+    for name in COMMANDS:
         assert name in text
     assert set(COMMANDS) == {"link", "modes", "simulate", "identify", "model", "experiment",
                              "reproduce", "bench"}
