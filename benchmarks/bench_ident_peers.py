@@ -134,7 +134,7 @@ def bench_closed_loop_peers() -> dict:
         row = {}
         for seed in (0, 1):
             rec = _record(N, seed)
-            for meth in ("pbsid", "moesp"):
+            for meth in ("pbsid", "moesp", "n4sid", "cva"):
                 m = identify(rec, order=3, method=meth, horizon=15, focus="prediction")
                 row.setdefault(f"flexarm {meth}", []).append(_pole_error(m))
             if system_identification is not None:
