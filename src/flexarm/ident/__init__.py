@@ -3,11 +3,19 @@
 Seed 000, section 5: the arm's joint-angle -> tip-position model was identified by CVA
 subspace identification (10 states, 3 inputs, 3 outputs, D = 0).
 
->>> from flexarm.ident import load_csv, identify, compare
+>>> from flexarm.ident import load_csv, identify
+>>> from flexarm.ident.validation import compare
 >>> data = load_csv("log.csv", inputs=["u1", "u2", "u3"], outputs=["y1", "y2", "y3"]).detrend()
->>> est, val = data.split(0.3)
->>> model = identify(est, order=10, method="cva", include_d=False)
->>> compare(model, val).fit_percent
+>>> est, val = data.split(0.3)                  # the last 30 % held out
+>>> model = identify(est)                       # MOESP, order scanned, stable, simulation focus
+>>> compare(model, val).vaf_percent             # held-out simulation VAF [%]
+>>> identify(est, order=10, method="cva", include_d=False)   # the seed's settings
+
+Modules: ``estimate`` (the entry point and its defaults), ``lq`` / ``gram`` (data
+reductions), ``subspace`` (N4SID, MOESP, CVA), ``pbsid`` (closed loop), ``orders``
+(order scan), ``stability``, ``refit`` (simulation-focused B, D), ``arx``, ``pem``
+(refinement, pole uncertainty), ``residuals``, ``spectral`` (Welch, Bode), ``validation``,
+``loaders`` / ``data`` (records), ``excitation``, ``model`` (the model, export, d2c).
 """
 
 from flexarm.ident.arx import arx

@@ -311,5 +311,9 @@ class Fitter:
             stabilised=changed, raw_spectral_radius=raw,
         )
         if self.focus == "simulation" or changed:
-            model = refit_input_matrix(model, self.recs, with_d=self.include_d, y_scale=sy)
+            try:
+                model = refit_input_matrix(model, self.recs, with_d=self.include_d, y_scale=sy)
+            except FlexarmError as exc:  # a defective A: keep the subspace B, D
+                warnings.warn(f"simulation-focused B, D not available ({exc}); the subspace "
+                              "B, D are kept", IdentWarning, stacklevel=3)
         return model

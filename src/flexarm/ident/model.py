@@ -31,7 +31,7 @@ class IdentifiedModel:
     A (n, n), B (n, m), C (p, n), D (p, m), K (n, p) : arrays
     dt : float, sampling interval [s]
     singular_values : (i p,) array, the weighted singular values used to pick the order
-    method : "n4sid", "moesp" or "cva"
+    method : "moesp", "n4sid", "cva", "pbsid", "arx" (``+pem`` when refined)
     order : int, n
     horizon : int, number of block rows i of the Hankel matrices
     noise_cov : (p, p) array, innovation covariance
