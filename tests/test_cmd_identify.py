@@ -278,3 +278,22 @@ def test_residuals_plots_and_model_commands(capsys, record, tmp_path):
     assert code == 0 and bode_png.exists()
     code, _, err = _run(capsys, ["model", "compare", str(model)])
     assert code == 2 and "needs DATA" in err
+
+
+def test_weak_excitation_is_one_stderr_line(capsys, tmp_path):
+    import control
+    import scipy.signal
+
+    sys = random_discrete_system(n=2, m=1, p=1, seed=6)
+    rng = np.random.default_rng(6)
+    b, a = scipy.signal.butter(6, 0.1)  # band up to 5 % of the Nyquist frequency
+    u = scipy.signal.lfilter(b, a, rng.standard_normal(6000))
+    y = np.ravel(control.forced_response(sys, U=u).outputs)
+    path = tmp_path / "bl.csv"
+    np.savetxt(path, np.column_stack([u, y]), delimiter=",", header="a,b", comments="")
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "a", "--outputs", "b",
+                                   "--order", "2", "--horizon", "10", "--json"])
+    assert code == 0
+    lines = [ln for ln in err.splitlines() if "weak excitation" in ln]
+    assert len(lines) == 1 and lines[0].startswith("flexarm: warning: weak excitation")
+    assert "Warning:" not in err and "warnings.warn" not in err

@@ -22,7 +22,7 @@ def add_parser(sub) -> None:
         description="Subspace identification of x+ = A x + B u + K e, y = C x + D u + e from "
         "CSV files (header row, named columns) or NPZ files (flexarm simulate logs, records "
         "of arrays u, y, time; 2-D arrays give columns name1..nameK, tip gives tip_x, tip_y, "
-        "tip_z). The last 30 %% of the record is held back: fit and VAF are the simulation "
+        "tip_z). The last 30 % of the record is held back: fit and VAF are the simulation "
         "on that part, from a least-squares initial state (as MATLAB compare).",
     )
     p.add_argument("files", metavar="FILE", nargs="+",
