@@ -17,4 +17,4 @@ joints:
     link:
       length: 0.655
       section: {shape: raw, rhoA: 0.7733, EI_in: 6.22, EI_out: 6.22}
-      modes: {in_plane: 5, out_of_plane: 0}
+      modes: {in_plane: 5, out_of_plane: 0, torsion: 0}

@@ -15,7 +15,8 @@ import sys
 
 from flexarm.errors import FlexarmError
 
-COMMANDS = ("link", "modes", "calibrate", "simulate", "identify", "experiment", "reproduce", "bench")
+COMMANDS = ("link", "modes", "calibrate", "simulate", "identify", "experiment", "reproduce",
+            "bench")
 
 
 class _Parser(argparse.ArgumentParser):

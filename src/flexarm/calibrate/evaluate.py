@@ -184,27 +184,40 @@ class Evaluator:
 
     def jacobian(self, p, step: float = 1e-6, lower=None, upper=None,
                  central: bool = False) -> np.ndarray:
-        """d(weighted residuals)/dp by finite differences in the scaled parameters: forward
-        (backward where the forward point leaves the bounds or cannot be evaluated), or
-        central with ``central``."""
+        """d(weighted residuals)/dp by finite differences in the scaled parameters.
+
+        Forward differences, or with ``central`` central ones (error O(step^2)); where a
+        side leaves the bounds or cannot be evaluated, the other side is used (with
+        ``central`` by the second-order one-sided formula (-3 r0 + 4 r1 - r2) / (2 step)).
+        """
         p = np.asarray(p, float)
         r0 = self.residuals(p)
         J = np.empty((r0.size, p.size))
         lo = np.full(p.size, -np.inf) if lower is None else np.asarray(lower, float)
         hi = np.full(p.size, np.inf) if upper is None else np.asarray(upper, float)
-        for k in range(p.size):
+
+        def side(k: int, sign: int, reach: int = 1):
             e = np.zeros(p.size)
-            e[k] = step
-            fwd = self.residuals(p + e) if p[k] + step <= hi[k] else None
-            bwd = self.residuals(p - e) if (central or fwd is None or not np.all(
-                np.isfinite(fwd))) and p[k] - step >= lo[k] else None
-            if fwd is not None and bwd is not None and np.all(np.isfinite(fwd)) and \
-                    np.all(np.isfinite(bwd)):
+            e[k] = sign * reach * step
+            inside = p[k] + e[k] <= hi[k] if sign > 0 else p[k] + e[k] >= lo[k]
+            if not inside:
+                return None
+            r = self.residuals(p + e)
+            return r if np.all(np.isfinite(r)) else None
+
+        for k in range(p.size):
+            fwd = side(k, +1)
+            bwd = side(k, -1) if central or fwd is None else None
+            if fwd is not None and bwd is not None:
                 J[:, k] = (fwd - bwd) / (2 * step)
-            elif fwd is not None and np.all(np.isfinite(fwd)):
-                J[:, k] = (fwd - r0) / step
-            elif bwd is not None:
-                J[:, k] = (r0 - bwd) / step
-            else:
+                continue
+            sign, r1 = (+1, fwd) if fwd is not None else (-1, bwd)
+            if r1 is None:
                 J[:, k] = np.nan
+                continue
+            r2 = side(k, sign, 2) if central else None
+            if r2 is not None:
+                J[:, k] = sign * (-3 * r0 + 4 * r1 - r2) / (2 * step)
+            else:
+                J[:, k] = sign * (r1 - r0) / step
         return J

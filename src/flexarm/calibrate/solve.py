@@ -5,8 +5,10 @@ Minimise over the scaled free parameters p (:mod:`flexarm.calibrate.free`)
     cost(p) = 1/2 sum_k ((m_k(p) - d_k) / (d_k tol_k))^2
 
 (d_k measured, m_k the model's value of target k, tol_k its relative tolerance) with
-``scipy.optimize.least_squares`` (trust-region reflective, bounds on p), re-pairing the
-modes at every evaluation. Mottershead & Friswell, "Model updating in structural dynamics:
+``scipy.optimize.least_squares`` (``dogbox``: a rectangular trust region with the bounds on
+p as an active set, which puts a parameter whose optimum lies beyond a bound exactly on it;
+the reflective ``trf`` creeps towards such a bound over tens of iterations), re-pairing
+the modes at every evaluation. Mottershead & Friswell, "Model updating in structural dynamics:
 a survey", J. Sound Vib. 167 (1993): sensitivity-based updating and its conditioning.
 
 Identifiability is judged at the solution from the scaled Jacobian
@@ -149,7 +151,7 @@ def calibrate(description, targets, free, actuator: str | None = None,
     lo, hi = bounds_scaled(params)
     nfev = max_evaluations or 100 * len(params)
     res = least_squares(ev.residuals, p0, jac=lambda p: ev.jacobian(p, JAC_STEP, lo, hi),
-                        bounds=(lo, hi), method="trf", x_scale=1.0, max_nfev=nfev,
+                        bounds=(lo, hi), method="dogbox", x_scale=1.0, max_nfev=nfev,
                         xtol=1e-10, ftol=1e-10, gtol=1e-10)
     p = np.asarray(res.x, float)
     comp = ev.compare(p, strict=True)

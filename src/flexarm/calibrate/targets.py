@@ -130,33 +130,41 @@ class TargetsFile(_Strict):
         return self
 
 
+def _is_branch(part: Any) -> bool:
+    """A union-branch tag pydantic puts into an error location (not a field)."""
+    return isinstance(part, str) and (part in ("Value", "float", "constrained-float", "none")
+                                      or part.startswith(("function-", "tuple[", "list[",
+                                                          "union[", "literal[")))
+
+
 def _format_loc(loc: tuple[Any, ...]) -> str:
     out = ""
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
-        elif str(part) in ("Value", "float", "constrained-float", "none", "list[...]") or \
-                str(part).startswith(("function-", "tuple[", "list[", "union[", "literal[")):
-            continue
-        else:
+        elif not _is_branch(part):
             out += ("." if out else "") + str(part)
     return out
 
 
 def _message(exc: ValidationError, source: str) -> str:
-    errs = exc.errors()
-    # a union (number | {value, tolerance} | null) reports one error per branch: keep the
-    # first error of the first failing field, count the distinct fields
-    fields: dict[str, dict] = {}
-    for e in errs:
-        loc = _format_loc(tuple(e.get("loc", ())))
-        fields.setdefault(loc, e)
-    loc, err = next(iter(fields.items()))
+    """One line: the first bad field, with the error of the union branch that fits its
+    input (a mapping's own field error, else the number's), and how many more fields."""
+    groups: dict[str, list[dict]] = {}
+    for e in exc.errors():
+        loc = tuple(e.get("loc", ()))
+        cut = next((i for i, part in enumerate(loc) if _is_branch(part)), len(loc))
+        groups.setdefault(_format_loc(loc[:cut]), []).append(e)
+    field, errs = next(iter(groups.items()))
+    deeper = [e for e in errs if len(_format_loc(tuple(e["loc"]))) > len(field)]
+    plain = [e for e in errs if e.get("type") != "model_type"]
+    err = (deeper or plain or errs)[0]
+    loc = _format_loc(tuple(err.get("loc", ())))
     msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
     inp = err.get("input")
     got = "" if err.get("type") == "missing" or isinstance(inp, (dict, list)) else \
         f" (got {inp!r})"
-    more = f" [and {len(fields) - 1} more problem(s)]" if len(fields) > 1 else ""
+    more = f" [and {len(groups) - 1} more problem(s)]" if len(groups) > 1 else ""
     return f"{source}: {loc}: {msg}{got}{more}" if loc else f"{source}: {msg}{more}"
 
 
