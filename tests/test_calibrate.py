@@ -143,6 +143,38 @@ def test_dma_link_a_tip_mass_does_not_help():
     assert not res.success and any("lower bound" in w for w in res.warnings)
 
 
+def test_dma_link_best_worst_case_with_hub_inertia_alone_is_just_over_1_percent():
+    """Not even the J0 that minimises the largest of the three errors (instead of their
+    squares) brings all three within 1 %: the best worst case is 1.01 % (exact link)."""
+    from scipy.optimize import minimize_scalar
+
+    from flexarm.link import LinkParameters, link_modes
+
+    f_meas = np.array([14.4, 34.2, 69.3])
+
+    def worst(log_j0):
+        m = link_modes(LinkParameters(length=0.655, rho=0.7733, EI=6.22, J0=math.exp(log_j0)), 3)
+        return float(np.max(np.abs(m.freq_hz / f_meas - 1)))
+
+    best = minimize_scalar(worst, bounds=(math.log(1e-3), math.log(3e-3)), method="bounded",
+                           options={"xatol": 1e-10})
+    assert 100 * best.fun == pytest.approx(1.01, abs=0.005)
+    assert math.exp(best.x) == pytest.approx(1.854e-3, abs=1e-6)
+
+
+def test_dma_link_boundary_condition_a_clamped_hub_cannot_match():
+    """Held (clamped) joint: the hub inertia does not enter the link's modes (3.70, 23.2,
+    64.9 Hz whatever J0): the targets cannot determine it and the frequencies miss by far;
+    the pinned hub (loop: free) is the boundary condition that matches."""
+    held = [{"name": "dma", "pose": [0.0], "loop": "held",
+             "frequencies_hz": [14.4, 34.2, 69.3]}]
+    res = calibrate(DMA, held, "joints[0].hub.inertia[2]")
+    assert not res.identifiable and not res.success
+    assert [t.model for t in res.targets] == pytest.approx([3.699, 23.18, 64.91], rel=1e-3)
+    free = calibrate(DMA, DMA_TARGETS, "joints[0].hub.inertia[2]")
+    assert free.cost < 1e-2 * res.cost
+
+
 # ---------------------------------------------------------------------- the model side
 def test_free_loop_dma_modes_converge_to_the_exact_link():
     from flexarm.link import LinkParameters, link_modes
