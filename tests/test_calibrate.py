@@ -93,6 +93,40 @@ def test_parameters_that_enter_as_a_product_are_reported():
     assert jr * n**2 == pytest.approx(hub_only.parameters["joints[0].hub.inertia[2]"], rel=1e-5)
 
 
+def test_servo_gains_from_the_operated_loop_need_its_damping(gifu):
+    """The velocity-loop gains barely move the operated arm's frequencies but set its
+    damping: with damping targets they are recovered; from frequencies alone the fit is
+    exact on noise-free data yet the targets' 1 % cannot determine joint 2's gain."""
+    factors = {"joints[1].motor.velocity_gain": 1.3, "joints[2].motor.velocity_gain": 0.8}
+    truth = _perturbed(gifu, factors)
+    cond = {"name": "op", "tip": [0.0, 0.8, 0.5], "loop": "operated", "kp": 3.0,
+            "band_hz": [1.0, 20.0], "frequencies_hz": [1.0] * 4, "damping": [1.0] * 4}
+    comp = model_targets(truth, [cond])
+    measured = {**cond,
+                "frequencies_hz": [t.model for t in comp.targets if t.kind == "frequency"],
+                "damping": [t.model for t in comp.targets if t.kind == "damping"]}
+    res = calibrate(gifu, [measured], list(factors))
+    assert res.success
+    for p in factors:
+        assert res.parameters[p] == pytest.approx(get_value(truth, p), rel=5e-3)
+    freq_only = calibrate(gifu, [{**measured, "damping": []}], list(factors))
+    assert freq_only.condition_number <= 1e3 and not freq_only.identifiable
+    kv2 = "joints[1].motor.velocity_gain"
+    assert freq_only.uncertainty[kv2] > freq_only.parameters[kv2]  # more than +-100 %
+    assert any("joints[1].motor.velocity_gain is determined only to" in w
+               for w in freq_only.warnings)
+
+
+def test_tip_mass_from_the_static_sag(gifu):
+    truth = _perturbed(gifu, {"joints[2].link.payload.mass": 1.25})
+    cond = {"tip": [0.0, 0.8, 0.5], "loop": "held", "static_tip_deflection_m": 1.0}
+    sag = model_targets(truth, [cond]).targets[0].model
+    res = calibrate(gifu, [{**cond, "static_tip_deflection_m": sag}],
+                    "joints[2].link.payload.mass")
+    assert res.success and res.targets[0].kind == "static_tip_deflection"
+    assert res.parameters["joints[2].link.payload.mass"] == pytest.approx(0.75, rel=5e-3)
+
+
 # ---------------------------------------------------------------------- DMA link example
 def _exact_hub_fit():
     """Independent fit: least squares on the exact pinned-link frequencies (flexarm.link)."""

@@ -61,12 +61,16 @@ def _table(res) -> None:
         t.add_row(k, f"{res.initial[k]:.6g}", f"{v:.6g}", f"{res.uncertainty[k]:.3g}")
     con.print(t)
     t = Table(title="targets")
-    for col in ("target", "measured", "initial model", "model", "residual", "tolerance"):
+    for col in ("target", "measured", "initial", "model", "residual", "tol.", "mode", "MAC"):
         t.add_column(col, justify="left" if col == "target" else "right")
     init = {x.name: x.model for x in res.initial_targets}
+    pairs = {(p.condition, p.measured_mode): p for p in res.pairing}
     for x in res.targets:
+        p = pairs.get((x.condition, x.mode))
+        mode = "" if p is None or p.model_mode is None else str(p.model_mode + 1)
+        mac = "" if p is None or p.mac is None else f"{p.mac:.3f}"
         t.add_row(x.name, f"{x.measured:.5g}", f"{init[x.name]:.5g}", f"{x.model:.5g}",
-                  f"{100 * x.residual:+.2f} %", f"{100 * x.tolerance:g} %")
+                  f"{100 * x.residual:+.2f} %", f"{100 * x.tolerance:g} %", mode, mac)
     con.print(t)
     kappa = "inf" if not math.isfinite(res.condition_number) else f"{res.condition_number:.3g}"
     con.print(f"cost {res.cost:.4g} (initial {res.initial_cost:.4g}), condition number "
