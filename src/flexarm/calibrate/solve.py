@@ -34,6 +34,7 @@ its tolerance.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -131,8 +132,6 @@ def calibrate(description, targets, free, actuator: str | None = None,
     criteria of ``success``). Raises :class:`FlexarmError` for bad inputs, or when the
     initial description cannot be evaluated against the targets.
     """
-    import os
-
     from flexarm.robot import load_robot
 
     desc = load_robot(description)
