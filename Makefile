@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean venv
+.PHONY: demo test lint bench clean venv vendor-three
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -28,6 +28,10 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m benchmarks
+
+# Rebuild the committed three.js bundle of the 3D view from npm (needs Node.js; see the script).
+vendor-three:
+	tools/vendor_three.sh
 
 clean:
 	rm -rf $(VENV) out build *.egg-info src/*.egg-info

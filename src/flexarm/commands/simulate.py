@@ -37,6 +37,8 @@ def add_parser(sub) -> None:
                    help="rk4 (default, 1 kHz), dopri5, or a scipy method (DOP853, Radau, ...)")
     p.add_argument("--absolute", action="store_true", help="inputs are absolute, not offsets")
     p.add_argument("--format", choices=("csv", "npz"), default="csv", help="log file format")
+    p.add_argument("--view", action="store_true",
+                   help="also write OUT/view.html: the run in 3D (see flexarm view)")
     add_out(p)
     add_json(p)
     p.set_defaults(func=run)
@@ -113,8 +115,12 @@ def run(args: argparse.Namespace) -> int:
             exc.log.save(out)
         raise FlexarmError(f"{exc} (partial log written to {out})") from None
     log.save(out)
-    summary = {
-        "log": str(out),
+    summary = {"log": str(out)}
+    if args.view:
+        from flexarm.report.view import write_view
+
+        summary["view"] = str(write_view(model, log, out.parent / "view.html"))
+    summary |= {
         "samples": len(log),
         "final_tip_m": log.tip[-1],
         "max_abs_strain": float(np.max(np.abs(log.strain))) if log.strain.size else 0.0,
@@ -124,5 +130,7 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary)
     else:
         print(f"wrote {out} ({len(log)} samples, {duration:g} s)")
+        if args.view:
+            print(f"wrote {summary['view']} (3D view)")
         print("final tip [m]: " + ", ".join(f"{v:.5f}" for v in log.tip[-1]))
     return 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -88,9 +89,50 @@ class SimulationLog:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> SimulationLog:
-        """Read a log written by :meth:`save` in NPZ form."""
-        with np.load(path) as z:
-            return cls(
-                t=z["t"], q=z["q"], qd=z["qd"], tip=z["tip"], strain=z["strain"], u=z["u"],
-                n_joints=int(z["n_joints"]),
-            )
+        """Read a log written by :meth:`save` (``.npz``, or ``.csv`` with its header of
+        named columns: t, theta*, delta*, their rates, tip_*, strain*, u*)."""
+        path = Path(path)
+        if not path.is_file():
+            raise FlexarmError(f"log file {str(path)!r} not found")
+        if path.suffix == ".csv":
+            return cls._load_csv(path)
+        try:
+            with np.load(path) as z:
+                return cls(
+                    t=z["t"], q=z["q"], qd=z["qd"], tip=z["tip"], strain=z["strain"], u=z["u"],
+                    n_joints=int(z["n_joints"]),
+                )
+        except (OSError, ValueError, KeyError) as exc:
+            raise FlexarmError(f"log file {str(path)!r} is not a flexarm log (.npz with t, q, "
+                               f"qd, tip, strain, u, n_joints): {exc}") from None
+
+    @classmethod
+    def _load_csv(cls, path: Path) -> SimulationLog:
+        try:
+            with open(path, encoding="utf-8") as fh:
+                names = fh.readline().strip().split(",")
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise FlexarmError(f"log file {str(path)!r} is not a numeric CSV log: {exc}") from None
+        col = {n: k for k, n in enumerate(names)}
+        theta = [n for n in names if re.fullmatch(r"theta\d+", n)]
+        delta = [n for n in names if re.fullmatch(r"delta\d+", n)]
+        need = ["t", *theta, *delta, *(f"{n}_dot" for n in theta + delta),
+                "tip_x", "tip_y", "tip_z"]
+        missing = [n for n in need if n not in col]
+        if not theta or missing or data.shape[1] != len(names):
+            raise FlexarmError(f"log file {str(path)!r} is not a flexarm log: header "
+                               f"{','.join(names[:6])}... lacks "
+                               f"{', '.join(missing) or 'joint-angle columns theta1..'}")
+
+        def cols(keys):
+            return data[:, [col[k] for k in keys]] if keys else np.zeros((len(data), 0))
+
+        n_links = len([n for n in names if re.fullmatch(r"strain\d+_in", n)])
+        strain = cols([f"strain{j + 1}_{k}" for j in range(n_links)
+                       for k in ("in", "out", "tors")]).reshape(len(data), n_links, 3)
+        u = cols([n for n in names if re.fullmatch(r"u\d+", n)])
+        return cls(t=data[:, col["t"]], q=cols(theta + delta),
+                   qd=cols([f"{n}_dot" for n in theta + delta]),
+                   tip=cols(["tip_x", "tip_y", "tip_z"]), strain=strain, u=u,
+                   n_joints=len(theta))

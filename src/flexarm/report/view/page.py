@@ -1,0 +1,128 @@
+"""The self-contained HTML of the 3D view: styles, the vendored three.js, the player, data.
+
+Nothing is loaded from the network: three.js (MIT, :file:`assets/LICENSE.three`, its notice
+kept in the page) and the player are inlined as classic scripts, the arm tracks as
+base64 float32 arrays inside a JSON block. ``view_head()`` holds what a page needs once;
+``fragment_html`` one view, so a report can carry several views on one copy of three.js.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import re
+from functools import cache
+from importlib import resources
+
+import numpy as np
+
+from flexarm.report.view.scene import ArmGeometry, ArmTrack
+
+ARM_COLOURS = ("#3b6ea5", "#c0392b", "#2e8b57", "#8e44ad", "#d35400")
+"""Colours of the arms, in order (one arm: the first)."""
+
+_CSS = """
+.flexarm-view{position:relative;height:560px;min-height:320px;border:1px solid #d5dbe1;
+font:13px/1.35 system-ui,-apple-system,Segoe UI,Roboto,sans-serif;color:#1d2329;
+background:#f4f6f8;display:flex;flex-direction:column;outline:none}
+.flexarm-view .fv-stage{flex:1;position:relative;overflow:hidden;min-height:0}
+.flexarm-view .fv-stage canvas{display:block;width:100%;height:100%}
+.flexarm-view .fv-hud{position:absolute;left:10px;top:8px;pointer-events:none;max-width:70%}
+.flexarm-view .fv-title{font-weight:600;font-size:14px}
+.flexarm-view .fv-info{white-space:pre;font-variant-numeric:tabular-nums}
+.flexarm-view .fv-legend{pointer-events:auto;margin-top:4px}
+.flexarm-view .fv-item{margin-right:12px;cursor:pointer}
+.flexarm-view .fv-swatch{display:inline-block;width:12px;height:12px;margin:0 2px -2px 4px;
+border-radius:2px}
+.flexarm-view .fv-help{color:#66707a;font-size:11.5px;margin-top:4px}
+.flexarm-view .fv-bar{display:flex;gap:10px;align-items:center;padding:6px 10px;
+background:#e9edf1;border-top:1px solid #d5dbe1}
+.flexarm-view .fv-time{flex:1}
+.flexarm-view .fv-scale{width:140px;vertical-align:middle}
+.flexarm-view .fv-scale-text{display:inline-block;min-width:110px;margin-left:4px}
+.flexarm-view .fv-note{padding:2rem;color:#b3261e}
+"""
+
+_PAGE_CSS = """html,body{margin:0;height:100%}
+body>.flexarm-view{height:100vh;border:0}"""
+
+
+@cache
+def _asset(name: str) -> str:
+    return resources.files("flexarm.report.view").joinpath("assets", name).read_text("utf-8")
+
+
+def _script(js: str) -> str:
+    # a script body must not close its own element
+    return "<script>" + re.sub(r"</(script)", r"<\\/\1", js, flags=re.I) + "</script>"
+
+
+def view_head() -> str:
+    """Styles and scripts a page needs once before any :func:`fragment_html`: the
+    vendored three.js bundle (with its MIT notice) and the player."""
+    notice = _asset("LICENSE.three").strip().replace("*/", "* /")
+    three = f"/*! three.js licence:\n{notice}\n*/\n" + _asset("three.bundle.min.js")
+    return f"<style>{_CSS}</style>\n{_script(three)}\n{_script(_asset('player.js'))}"
+
+
+def _b64(a: np.ndarray | None, dtype) -> str | None:
+    if a is None:
+        return None
+    return base64.b64encode(np.ascontiguousarray(a, dtype=dtype).tobytes()).decode("ascii")
+
+
+def scene_json(tracks: list[ArmTrack], geo: ArmGeometry, model, scale: float,
+               title: str = "") -> dict:
+    """The JSON object the player mounts (arrays base64: float64 times, float32 rest)."""
+    pts = np.concatenate([tr.links.reshape(-1, 3) for tr in tracks]
+                         + [tr.reference for tr in tracks if tr.reference is not None])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    lo = np.minimum(lo, 0.0)
+    hi = np.maximum(hi, 0.0)
+    centre = 0.5 * (lo + hi)
+    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 0.05)
+    r = geo.reach
+    arms = []
+    for k, tr in enumerate(tracks):
+        arms.append({
+            "label": tr.label, "color": ARM_COLOURS[k % len(ARM_COLOURS)],
+            "t": _b64(tr.t, "<f8"), "truncated_at": tr.truncated_at, "stride": tr.stride,
+            "frames": int(tr.t.size), "samples": int(tr.meta.get("samples", tr.t.size)),
+            **{name: _b64(getattr(tr, name), "<f4") for name in (
+                "links", "links_d", "link_e2", "joints", "joints_d", "joint_axis", "bodies",
+                "bodies_d", "tip", "tip_d", "reference")},
+        })
+    return {
+        "title": title, "scale": float(scale), "n_links": int(model.n_links),
+        "n_joints": int(model.n_joints), "n_points": int(tracks[0].links.shape[2]),
+        # drawn sections: the real ones, at least 1 % of the reach thick to stay visible
+        "sections": [[max(h, 0.01 * r), max(b, 0.01 * r)] for h, b in geo.link_sections],
+        "bodies": [{"kind": b["kind"], "joint": b["joint"], "radius": b["radius"]}
+                   for b in geo.bodies],
+        "joint_size": 0.025 * r, "tip_size": 0.008 * r,
+        "centre": centre.tolist(), "radius": radius, "floor": float(lo[2]),
+        "arms": arms,
+    }
+
+
+def fragment_html(data: dict, dom_id: str = "flexarm-view") -> str:
+    """One view: its container, its data block and the call that mounts it (needs
+    :func:`view_head` earlier on the page)."""
+    if not re.fullmatch(r"[A-Za-z][\w-]*", dom_id):
+        raise ValueError(f"dom_id must be an HTML id, got {dom_id!r}")
+    blob = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    return (f'<div id="{dom_id}" class="flexarm-view"></div>\n'
+            f'<script type="application/json" id="{dom_id}-data">{blob}</script>\n'
+            f"<script>FlexarmView.mount(document.getElementById({json.dumps(dom_id)}), "
+            f"JSON.parse(document.getElementById({json.dumps(dom_id + '-data')})"
+            ".textContent));</script>")
+
+
+def page_html(data: dict, title: str) -> str:
+    """A whole page holding one full-window view."""
+    return ("<!DOCTYPE html>\n<html lang=en>\n<head>\n<meta charset=utf-8>\n"
+            f"<title>{html.escape(title)}</title>\n"
+            '<meta name=viewport content="width=device-width, initial-scale=1">\n'
+            f"<style>{_PAGE_CSS}</style>\n{view_head()}\n</head>\n<body>\n"
+            f"{fragment_html(data)}\n</body>\n</html>\n")
