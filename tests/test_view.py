@@ -1,0 +1,304 @@
+"""The 3D view: its data from the model, the command line, and the page in headless
+Chromium (scene contents, tip read back from the scene, screenshots)."""
+
+import base64
+import io
+import json
+import re
+
+import numpy as np
+import pytest
+
+from flexarm.cli import main
+from flexarm.dynamics import load_model
+from flexarm.errors import FlexarmError
+from flexarm.report.view import FRAME_BUDGET, build_scene, view_fragment, view_head, write_view
+from flexarm.report.view.page import page_html, scene_json
+from flexarm.report.view.scene import arm_track, default_scale, geometry
+from flexarm.sim.simulator import ArmSimulator
+from tests._browser import browser_context, playwright_missing
+
+DT = 0.01
+
+
+@pytest.fixture(scope="module")
+def gifu():
+    return load_model("gifu-3dof")
+
+
+def _step_run(model, seconds, joint=1, rate=0.4, t_step=0.2):
+    """The servo arm from rest with a velocity-command step on one joint (it swings and
+    sways)."""
+    sim = ArmSimulator(model)
+    K = int(round(seconds / DT))
+    q0 = sim.rest_state()[: model.nq]
+    U = np.zeros((K, model.n_joints)) + model.rest_input(q0)[None, :]
+    U[int(round(t_step / DT)):, joint] += rate
+    return sim.run(U, DT)
+
+
+@pytest.fixture(scope="module")
+def step_log(gifu):
+    return _step_run(gifu, 2.0)
+
+
+@pytest.fixture(scope="module")
+def circle_loop():
+    """A short piece of the paper's circle under IK + P: a LoopLog and its tip path."""
+    from flexarm.control import JointPController
+    from flexarm.experiments import _circle
+    from flexarm.trajectory import DelayedTrajectory
+
+    s = _circle.setup("gifu-3dof", periods=0.2, settle=0.3)
+    log = _circle.simulate(s, JointPController(s.reference, kp=3.0), _circle.sensors(s))
+    return s.model, log, DelayedTrajectory(s.circle, s.settle)
+
+
+def _arrays(arm):
+    return {k: np.frombuffer(base64.b64decode(arm[k]), "<f8" if k == "t" else "<f4")
+            for k in ("t", "links", "tip", "tip_d", "reference") if arm[k] is not None}
+
+
+# ---------------------------------------------------------------- data (no browser)
+def test_track_is_the_models_arm(gifu, step_log):
+    tr = arm_track(gifu, step_log)
+    assert tr.t.size == len(step_log) and tr.stride == 1
+    k = 150
+    q = step_log.q[k]
+    assert np.linalg.norm(tr.tip[k] - gifu.tip_position(q)) < 1e-12
+    rigid = gifu.tip_position(gifu.join(q[:3]))
+    assert np.linalg.norm(tr.tip_d[k] - (gifu.tip_position(q) - rigid)) < 1e-12
+    assert np.linalg.norm(tr.links[k, -1, -1] - tr.tip[k]) < 1e-12  # link 2 ends at the tip
+    assert np.linalg.norm(tr.tip_d[k]) > 1e-3  # the arm bends (mm), the view shows it
+    # the payload sits on the tip, joint 3 (elbow) on the end of link 1
+    kinds = [b["kind"] for b in geometry(gifu).bodies]
+    assert kinds == ["counterweight", "hub", "counterweight", "payload"]
+    assert np.allclose(tr.bodies[k, 3], tr.tip[k])
+    assert np.allclose(tr.joints[k, 2], tr.links[k, 0, -1])
+
+
+def test_loop_log_and_simulation_log_give_the_same_view(circle_loop):
+    """A LoopLog keeps theta in q and the modal coordinates in delta; the view reads both."""
+    model, log, ref = circle_loop
+    a = build_scene(model, log, reference=ref, scale=5)
+    b = build_scene(model, log.to_simulation_log(), reference=ref, scale=5)
+    assert a["arms"][0]["links"] == b["arms"][0]["links"]
+    arr = _arrays(a["arms"][0])
+    assert np.allclose(arr["reference"].reshape(-1, 3), ref.sample(log.t)[0], atol=1e-6)
+
+
+def test_wrong_robot_is_refused_naming_both(gifu, step_log):
+    with pytest.raises(FlexarmError, match=r"11 coordinates.*'planar-2link' has nq = 6"):
+        build_scene(load_model("planar-2link"), step_log)
+    bad = _step_run(gifu, 0.1)
+    bad.tip[5] += [0.0, 0.0, 0.002]  # same nq, but not this robot's tip
+    with pytest.raises(FlexarmError, match="tip column differs.*2 mm"):
+        build_scene(gifu, bad)
+
+
+def test_default_magnification_makes_the_largest_deflection_a_tenth_of_the_reach(gifu,
+                                                                                   step_log):
+    tr = arm_track(gifu, step_log)
+    reach = geometry(gifu).reach
+    assert abs(reach - (0.569 + 0.57)) < 1e-12
+    K = default_scale([tr], reach)
+    d = np.max(np.linalg.norm(tr.links_d, axis=-1))
+    steps = [m * 10.0**e for e in range(-1, 5) for m in (1, 2, 5)]
+    nxt = min(s for s in steps if s > K)
+    assert K in steps and K * d <= 0.1 * reach < nxt * d
+    assert build_scene(gifu, step_log)["scale"] == K
+    rigid = arm_track(gifu, _zero_modes(step_log))
+    assert default_scale([rigid], reach) == 1.0
+
+
+def _zero_modes(log):
+    from dataclasses import replace
+
+    q = log.q.copy()
+    q[:, log.n_joints:] = 0.0
+    return replace(log, q=q, tip=None)
+
+
+def test_long_logs_are_decimated_and_the_page_stays_small(gifu):
+    from dataclasses import replace
+
+    log = _step_run(gifu, 10.0)  # 10 s at 100 Hz
+    tr = arm_track(gifu, log, max_frames=FRAME_BUDGET // 2)
+    assert tr.t.size == 1001  # two such logs on a page are kept in full
+    page = page_html(scene_json([tr, replace(tr, label="again")], geometry(gifu), gifu, 10.0),
+                     "two runs")
+    assert len(page.encode()) < 5e6  # two arms; one arm is smaller still
+    dec = build_scene(gifu, log, max_frames=250)["arms"][0]
+    t = _arrays(dec)["t"]
+    assert dec["stride"] == 4 and t[-1] == log.t[-1] and np.allclose(np.diff(t)[:-1], 0.04)
+    # self-contained: nothing fetched from anywhere
+    assert not re.search(r"""(src|href)=["']?(https?:|//)""", page)
+    assert "<script src" not in page and "import(" not in page
+
+
+def test_log_that_ends_in_nan_is_shown_up_to_there(gifu, step_log):
+    from dataclasses import replace
+
+    q = step_log.q.copy()
+    q[120:] = np.nan
+    tr = arm_track(gifu, replace(step_log, q=q, tip=None))
+    assert tr.t.size == 120 and tr.truncated_at == pytest.approx(step_log.t[120])
+
+
+def test_bad_scale_and_reference(gifu, step_log):
+    with pytest.raises(FlexarmError, match="scale"):
+        build_scene(gifu, step_log, scale=0.5)
+    with pytest.raises(FlexarmError, match=r"\(201, 3\)"):
+        build_scene(gifu, step_log, reference=np.zeros((10, 3)))
+
+
+# ---------------------------------------------------------------- command line
+def test_cli_view_writes_the_page(step_log, tmp_path, capsys):
+    log = step_log.save(tmp_path / "run.csv")
+    ref = tmp_path / "ref.csv"
+    np.savetxt(ref, np.column_stack([step_log.t, step_log.tip]), delimiter=",",
+               header="t,x,y,z", comments="")
+    out = tmp_path / "v.html"
+    rc = main(["view", str(log), "--out", str(out), "--reference", str(ref), "--json"])
+    assert rc == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["view"] == str(out) and out.stat().st_size == s["bytes"]
+    assert s["logs"][0]["frames"] == len(step_log) and s["scale"] >= 1
+    rc = main(["view", str(log), "--compare", str(step_log.save(tmp_path / "run.npz")),
+               "--scale", "7", "--out", str(tmp_path), "--json"])
+    s = json.loads(capsys.readouterr().out)
+    assert rc == 0 and s["scale"] == 7 and [a["label"] for a in s["logs"]] == ["run.csv",
+                                                                               "run.npz"]
+    assert (tmp_path / "view.html").is_file()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--robot", "planar-2link"], "robot 'planar-2link' has nq = 6"),
+    (["--out", "FILE/v.html"], "is a file, not a folder"),
+    (["--scale", "0.5"], "--scale must be in"),
+    (["--reference", "nope.csv"], "--reference 'nope.csv': file not found"),
+])
+def test_cli_view_user_errors_exit_2_with_one_line(step_log, tmp_path, capsys, argv, message):
+    log = step_log.save(tmp_path / "run.npz")
+    (tmp_path / "FILE").write_text("x")
+    argv = [a.replace("FILE", str(tmp_path / "FILE")) for a in argv]
+    rc = main(["view", str(log), *argv])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and message in err and len(err.splitlines()) == 1
+
+
+def test_simulate_view_writes_the_view_beside_the_log(tmp_path, capsys):
+    rc = main(["simulate", "--step", "2:0.3@0.1", "--duration", "0.5", "--out", str(tmp_path),
+               "--view", "--json"])
+    s = json.loads(capsys.readouterr().out)
+    assert rc == 0 and s["view"] == str(tmp_path / "view.html")
+    page = (tmp_path / "view.html").read_text()
+    data = json.loads(re.search(r'id="flexarm-view-data">(.*?)</script>', page).group(1))
+    assert data["arms"][0]["frames"] == s["samples"] == 51
+
+
+# ---------------------------------------------------------------- in the browser
+SKIP = playwright_missing()
+
+
+def browser(test):
+    """Mark a test as needing headless Chromium; skip it with the reason when absent."""
+    return pytest.mark.browser(pytest.mark.skipif(SKIP is not None, reason=SKIP or "")(test))
+
+
+def _open(ctx, url):
+    page = ctx.new_page()
+    errors = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url)
+    page.wait_for_function("window.flexarmViews && window.flexarmViews.length > 0 && "
+                           "window.flexarmViews.every(v => v.ready)")
+    return page, errors
+
+
+def _canvas(page, t):
+    """Canvas pixels (H, W, 3) after seeking to t, and the tip's pixel position."""
+    from PIL import Image
+
+    url, xy = page.evaluate("""t => { const v = window.flexarmViews[0]; v.seek(t); v.render();
+        const p = v.arms[0].tipMarker.position.clone().project(v.camera);
+        const c = v.renderer.domElement;
+        const xy = [(p.x + 1) / 2 * c.width, (1 - p.y) / 2 * c.height];
+        return [c.toDataURL('image/png'), xy]; }""", t)
+    img = Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB")
+    return np.asarray(img, dtype=int), np.array(xy)
+
+
+@browser
+def test_page_in_headless_chromium(gifu, step_log, tmp_path):
+    path = write_view(gifu, step_log, tmp_path / "view.html")
+    with browser_context(tmp_path / "profile") as ctx:
+        page, errors = _open(ctx, path.as_uri())
+        v = "window.flexarmViews[0]"
+        assert page.evaluate(f"{v}.webgl")
+        counts = page.evaluate(f"""['link', 'joint', 'hub', 'counterweight', 'payload', 'tip']
+            .map(k => {v}.meshes(k).length)""")
+        assert counts == [gifu.n_links, gifu.n_joints, 1, 2, 1, 1]
+        # scrubbing to a logged time puts the scene's tip where the model puts it
+        page.evaluate(f"{v}.setScale(1)")
+        for k in (0, 37, 120, 200):
+            tip = page.evaluate(f"{v}.seek({float(step_log.t[k])!r}); {v}.tip(0)")
+            assert np.linalg.norm(np.array(tip) - gifu.tip_position(step_log.q[k])) < 1e-6
+        # between two samples: linear interpolation in time
+        tm = 0.5 * (step_log.t[80] + step_log.t[81])
+        tip = np.array(page.evaluate(f"{v}.seek({float(tm)!r}); {v}.tip(0)"))
+        expect = 0.5 * (gifu.tip_position(step_log.q[80]) + gifu.tip_position(step_log.q[81]))
+        assert np.linalg.norm(tip - expect) < 1e-6
+        # magnified: tip + (K - 1) (tip - rigid tip), the true error and time on screen
+        K = 25.0
+        q = step_log.q[150]
+        page.evaluate(f"{v}.setScale({K})")
+        tip = np.array(page.evaluate(f"{v}.seek({float(step_log.t[150])!r}); {v}.tip(0)"))
+        true, rigid = gifu.tip_position(q), gifu.tip_position(gifu.join(q[:3]))
+        assert np.linalg.norm(tip - (true + (K - 1) * (true - rigid))) < 1e-6 * K
+        text = page.inner_text(".fv-info") + page.inner_text(".fv-scale-text")
+        assert "t = 1.500 s" in text and "\u00d725.0" in text
+        assert f"tip deflection {np.linalg.norm(true - rigid) * 1e3:.2f} mm" in text
+        # a screenshot at two times differs where the arm moved, not elsewhere
+        page.evaluate(f"{v}.setScale(1)")
+        a, pa = _canvas(page, 0.0)
+        b, pb = _canvas(page, 2.0)
+        changed = np.any(np.abs(a - b) > 30, axis=2)
+        assert np.linalg.norm(pa - pb) > 40  # the tip moved on screen
+        for p in (pa, pb):
+            x, y = np.round(p).astype(int)
+            assert changed[y - 6:y + 7, x - 6:x + 7].mean() > 0.3
+        assert changed.mean() < 0.1
+        assert errors == []
+
+
+@browser
+def test_compare_and_fragments_in_headless_chromium(gifu, step_log, circle_loop, tmp_path):
+    other = _step_run(gifu, 1.5, joint=2, rate=-0.3)
+    path = write_view(gifu, {"up": step_log, "down": other}, tmp_path / "cmp.html")
+    model, loop, ref = circle_loop
+    # two views on one page, the way a report embeds them
+    doc = ("<!DOCTYPE html><html><head>" + view_head() + "</head><body>"
+           + view_fragment(model, loop, dom_id="ik", reference=ref)
+           + view_fragment(gifu, step_log, dom_id="step") + "</body></html>")
+    (tmp_path / "two.html").write_text(doc)
+    with browser_context(tmp_path / "profile") as ctx:
+        page, errors = _open(ctx, path.as_uri())
+        v = "window.flexarmViews[0]"
+        assert page.evaluate(f"{v}.meshes('link').length") == 2 * gifu.n_links
+        # the second arm ends earlier and holds its last frame
+        page.evaluate(f"{v}.setScale(1)")
+        tip = page.evaluate(f"{v}.seek(2.0); {v}.tip(1)")
+        assert np.linalg.norm(np.array(tip) - gifu.tip_position(other.q[-1])) < 1e-6
+        assert page.locator(".fv-legend input").count() == 2
+        page.locator(".fv-legend input").nth(1).uncheck()
+        assert page.evaluate(f"{v}.arms[1].group.visible") is False
+        page2, errors2 = _open(ctx, (tmp_path / "two.html").as_uri())
+        assert page2.evaluate("window.flexarmViews.map(v => v.root.id)") == ["ik", "step"]
+        st = page2.evaluate("window.flexarmViews[0].seek(0.35); window.flexarmViews[0].status(0)")
+        k = int(np.argmin(np.abs(loop.t - 0.35)))
+        assert abs(loop.t[k] - 0.35) < 1e-9
+        assert st["error"] == pytest.approx(
+            np.linalg.norm(loop.tip[k] - ref.sample(loop.t[k])[0]), abs=1e-6)
+        assert errors == [] and errors2 == []
