@@ -11,13 +11,14 @@ from flexarm.cli import COMMANDS, build_parser, main
 def test_help_lists_every_command(capsys):
     assert main(["--help"]) == 0
     text = capsys.readouterr().out
-    for name in ("link", "modes", "simulate", "identify", "experiment", "reproduce", "bench"):
+    for name in ("link", "modes", "simulate", "identify", "experiment", "reproduce", "bench",
+                 "view"):
         assert name in text
     assert set(COMMANDS) == {"link", "modes", "simulate", "identify", "experiment",
-                             "reproduce", "bench"}
+                             "reproduce", "bench", "view"}
 
 
-@pytest.mark.parametrize("command", ["modes", "simulate", "experiment", "reproduce"])
+@pytest.mark.parametrize("command", ["modes", "simulate", "experiment", "reproduce", "view"])
 def test_shared_options_spelled_the_same(command):
     sub = build_parser()._subparsers._group_actions[0].choices[command]
     opts = {o for a in sub._actions for o in a.option_strings}

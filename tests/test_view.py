@@ -87,6 +87,14 @@ def test_loop_log_and_simulation_log_give_the_same_view(circle_loop):
     assert np.allclose(arr["reference"].reshape(-1, 3), ref.sample(log.t)[0], atol=1e-6)
 
 
+def test_one_reference_per_log(circle_loop):
+    model, log, ref = circle_loop
+    data = build_scene(model, {"P": log, "other": log}, reference={"P": ref}, max_frames=20)
+    assert [a["reference"] is not None for a in data["arms"]] == [True, False]
+    with pytest.raises(FlexarmError, match=r"unknown logs \['Q'\]"):
+        build_scene(model, {"P": log}, reference={"Q": ref})
+
+
 def test_wrong_robot_is_refused_naming_both(gifu, step_log):
     with pytest.raises(FlexarmError, match=r"11 coordinates.*'planar-2link' has nq = 6"):
         build_scene(load_model("planar-2link"), step_log)
@@ -240,6 +248,12 @@ def test_page_in_headless_chromium(gifu, step_log, tmp_path):
         counts = page.evaluate(f"""['link', 'joint', 'hub', 'counterweight', 'payload', 'tip']
             .map(k => {v}.meshes(k).length)""")
         assert counts == [gifu.n_links, gifu.n_joints, 1, 2, 1, 1]
+        page.click(".fv-play")  # plays in real time
+        page.wait_for_function(f"{v}.time() > 0.2")
+        page.click(".fv-play")
+        t_paused = page.evaluate(f"{v}.time()")
+        page.wait_for_timeout(150)
+        assert page.evaluate(f"{v}.time()") == t_paused
         # scrubbing to a logged time puts the scene's tip where the model puts it
         page.evaluate(f"{v}.setScale(1)")
         for k in (0, 37, 120, 200):
@@ -270,6 +284,22 @@ def test_page_in_headless_chromium(gifu, step_log, tmp_path):
             x, y = np.round(p).astype(int)
             assert changed[y - 6:y + 7, x - 6:x + 7].mean() > 0.3
         assert changed.mean() < 0.1
+        # the mouse orbits the camera (drag) and zooms (wheel)
+        cam = f"{v}.camera.position.toArray()"
+        c0 = np.array(page.evaluate(cam))
+        box = page.locator("canvas").bounding_box()
+        cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+        page.mouse.move(cx, cy)
+        page.mouse.down()
+        page.mouse.move(cx + 120, cy + 30, steps=5)
+        page.mouse.up()
+        c1 = np.array(page.evaluate(cam))
+        target = np.array(page.evaluate(f"{v}.controls.target.toArray()"))
+        assert np.linalg.norm(c1 - c0) > 0.05
+        assert np.linalg.norm(c1 - target) == pytest.approx(np.linalg.norm(c0 - target))
+        page.mouse.wheel(0, -400)
+        page.wait_for_timeout(100)
+        assert np.linalg.norm(np.array(page.evaluate(cam)) - target) < np.linalg.norm(c1 - target)
         assert errors == []
 
 

@@ -18,6 +18,7 @@ per view (each a ``<div>`` that mounts itself; several views share one three.js)
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
 
 from flexarm.errors import FlexarmError
@@ -45,7 +46,8 @@ def build_scene(model, log, *, reference=None, scale: float | None = None, compa
         The robot the log was made with (a log of another nq is refused).
     log : SimulationLog, LoopLog, a list of them, or a mapping label -> log
     reference : tip path: a trajectory (``sample(t)``, n = 3) or callable ``t -> (3,)``
-        [m], or a (K, 3) array aligned with the first log's samples; optional.
+        [m], or a (K, 3) array aligned with the first log's samples; or a mapping
+        label -> such a path, one per log (logs without one get none); optional.
     scale : deflection magnification K >= 1 (default: from the data).
     compare : a second log (or several), drawn ghosted with the first.
     labels : legend names, one per log.
@@ -58,8 +60,14 @@ def build_scene(model, log, *, reference=None, scale: float | None = None, compa
         max_frames = max(FRAME_BUDGET // len(arms), 2)
     tracks: list[ArmTrack] = []
     t_first = None
+    if isinstance(reference, Mapping):
+        unknown = set(reference) - {lab for lab, _ in arms}
+        if unknown:
+            raise FlexarmError(f"references for unknown logs {sorted(unknown)}; the logs are "
+                               f"{[lab for lab, _ in arms]}")
     for label, lg in arms:
-        tr = arm_track(model, lg, label=label, reference=reference, max_frames=max_frames,
+        ref = reference.get(label) if isinstance(reference, Mapping) else reference
+        tr = arm_track(model, lg, label=label, reference=ref, max_frames=max_frames,
                        n_points=n_points, t_first=t_first)
         if t_first is None:
             t_first = getattr(lg, "t", None)

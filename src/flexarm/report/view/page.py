@@ -75,8 +75,8 @@ def _b64(a: np.ndarray | None, dtype) -> str | None:
 def scene_json(tracks: list[ArmTrack], geo: ArmGeometry, model, scale: float,
                title: str = "") -> dict:
     """The JSON object the player mounts (arrays base64: float64 times, float32 rest)."""
-    pts = np.concatenate([tr.links.reshape(-1, 3) for tr in tracks]
-                         + [tr.reference for tr in tracks if tr.reference is not None])
+    pts = np.concatenate([a.reshape(-1, 3) for tr in tracks for a in (
+        tr.links, tr.joints, tr.tip, tr.reference) if a is not None])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     lo = np.minimum(lo, 0.0)
     hi = np.maximum(hi, 0.0)

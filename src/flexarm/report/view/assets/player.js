@@ -233,7 +233,7 @@
     var camera = new T.PerspectiveCamera(40, 1.6, R / 100, R * 100);
     camera.up.set(0, 0, 1);
     var dir = new T.Vector3(0.9, -1.6, 0.7).normalize();
-    camera.position.set(c[0], c[1], c[2]).addScaledVector(dir, 2.9 * R);
+    camera.position.set(c[0], c[1], c[2]).addScaledVector(dir, 2.4 * R);
     var renderer = null, controls = null, note = null;
     try {
       renderer = new T.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
@@ -248,7 +248,8 @@
     }
     var state = { t: t0, K: spec.scale, speed: 1, playing: false, last: null };
     var view = {
-      root: root, scene: scene, camera: camera, renderer: renderer, arms: arms, ready: false,
+      root: root, scene: scene, camera: camera, renderer: renderer, controls: controls,
+      arms: arms, ready: false,
       time: function () { return state.t; },
       scale: function () { return state.K; },
       seek: function (t) { state.t = Math.min(Math.max(+t, t0), t1); refresh(); return state.t; },
