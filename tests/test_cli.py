@@ -12,14 +12,14 @@ def test_help_lists_every_command(capsys):
     assert main(["--help"]) == 0
     text = capsys.readouterr().out
     for name in ("link", "modes", "calibrate", "simulate", "identify", "experiment",
-                 "reproduce", "bench"):
+                 "reproduce", "bench", "view"):
         assert name in text
     assert set(COMMANDS) == {"link", "modes", "calibrate", "simulate", "identify",
-                             "experiment", "reproduce", "bench"}
+                             "experiment", "reproduce", "bench", "view"}
 
 
 @pytest.mark.parametrize("command", ["modes", "calibrate", "simulate", "experiment",
-                                     "reproduce"])
+                                     "reproduce", "view"])
 def test_shared_options_spelled_the_same(command):
     sub = build_parser()._subparsers._group_actions[0].choices[command]
     opts = {o for a in sub._actions for o in a.option_strings}

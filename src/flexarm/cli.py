@@ -16,7 +16,7 @@ import sys
 from flexarm.errors import FlexarmError
 
 COMMANDS = ("link", "modes", "calibrate", "simulate", "identify", "experiment", "reproduce",
-            "bench")
+            "bench", "view")
 
 
 class _Parser(argparse.ArgumentParser):
