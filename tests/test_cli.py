@@ -11,10 +11,10 @@ from flexarm.cli import COMMANDS, build_parser, main
 def test_help_lists_every_command(capsys):
     assert main(["--help"]) == 0
     text = capsys.readouterr().out
-    for name in ("link", "modes", "calibrate", "simulate", "identify", "experiment",
+    for name in ("link", "modes", "calibrate", "simulate", "identify", "model", "experiment",
                  "reproduce", "bench", "view"):
         assert name in text
-    assert set(COMMANDS) == {"link", "modes", "calibrate", "simulate", "identify",
+    assert set(COMMANDS) == {"link", "modes", "calibrate", "simulate", "identify", "model",
                              "experiment", "reproduce", "bench", "view"}
 
 

@@ -15,8 +15,8 @@ import sys
 
 from flexarm.errors import FlexarmError
 
-COMMANDS = ("link", "modes", "calibrate", "simulate", "identify", "experiment", "reproduce",
-            "bench", "view")
+COMMANDS = ("link", "modes", "calibrate", "simulate", "identify", "model", "experiment",
+            "reproduce", "bench", "view")
 
 
 class _Parser(argparse.ArgumentParser):
