@@ -15,7 +15,7 @@ import sys
 
 from flexarm.errors import FlexarmError
 
-COMMANDS = ("link", "modes", "simulate", "identify", "experiment", "reproduce", "bench")
+COMMANDS = ("link", "modes", "simulate", "identify", "experiment", "reproduce", "bench", "sweep")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -26,6 +26,8 @@ def add_parser(sub) -> None:
                    help="circle experiments: motor turns per joint turn seen by the 1000 "
                    "pulse/rev encoders (default 1: 1.57 mrad at the joint; the preset's 50 "
                    "puts them on the motor shafts, 31 urad)")
+    p.add_argument("--kp", type=float, default=None, metavar="GAIN",
+                   help="circle experiments: joint P gain [(rad/s)/rad] (default the paper's 3)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -36,14 +38,16 @@ def run(args: argparse.Namespace) -> int:
 
     info = registry.get(args.name)
     kwargs = {}
-    if args.encoder_gear_ratio is not None:
+    for flag, key in (("--encoder-gear-ratio", "encoder_gear_ratio"), ("--kp", "kp")):
+        if getattr(args, key) is None:
+            continue
         if not info.needs_robot:
             from flexarm.errors import FlexarmError
 
-            raise FlexarmError("--encoder-gear-ratio applies to the circle experiments ("
+            raise FlexarmError(f"{flag} applies to the circle experiments ("
                                + ", ".join(e.name for e in registry.EXPERIMENTS if e.needs_robot)
                                + f"), not to {args.name!r}")
-        kwargs["encoder_gear_ratio"] = args.encoder_gear_ratio
+        kwargs[key] = getattr(args, key)
     out = Path(args.out) / args.name
     result = registry.run(info, robot=args.robot, out=out, seed=args.seed, quick=args.quick,
                           **kwargs)
