@@ -11,10 +11,11 @@ from flexarm.cli import COMMANDS, build_parser, main
 def test_help_lists_every_command(capsys):
     assert main(["--help"]) == 0
     text = capsys.readouterr().out
-    for name in ("link", "modes", "simulate", "identify", "experiment", "reproduce", "bench"):
+    for name in ("link", "modes", "simulate", "identify", "experiment", "reproduce", "bench",
+                 "sweep"):
         assert name in text
     assert set(COMMANDS) == {"link", "modes", "simulate", "identify", "experiment",
-                             "reproduce", "bench"}
+                             "reproduce", "bench", "sweep"}
 
 
 @pytest.mark.parametrize("command", ["modes", "simulate", "experiment", "reproduce"])

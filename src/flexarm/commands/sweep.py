@@ -42,6 +42,7 @@ def _interrupt(signum, frame):  # a plain `kill` ends the sweep as Ctrl-C does
 
 def run(args: argparse.Namespace) -> int:
     from rich.console import Console
+    from rich.markup import escape
 
     from flexarm.errors import require_positive
     from flexarm.sweep import run_sweep
@@ -60,16 +61,18 @@ def run(args: argparse.Namespace) -> int:
         print_json({k: s[k] for k in ("points", "ok", "failed", "results", "wall_s",
                                       "skipped", "report")})
     else:
-        console.print(f"{s['points']} points: {s['ok']} ok, {s['failed']} failed"
+        console.print(f"{s['points']} point{'s' * (s['points'] != 1)}: {s['ok']} ok, "
+                      f"{s['failed']} failed"
                       + (f" ({s['skipped']} from an earlier run)" if s["skipped"] else "")
-                      + f", {s['wall_s']:.1f} s")
+                      + f", {s['wall_s']:.1f} s", soft_wrap=True)
         for r in res.failures[:10]:
             vals = ", ".join(f"{k}={v}" for k, v in r["values"].items())
-            console.print(f"  [red]failed[/] point {r['index']} ({vals}): {r['error']}",
-                          highlight=False, markup=True)
+            console.print(f"  [red]failed[/] point {r['index']} ({escape(vals)}): "
+                          f"{escape(r['error'] or '')}", highlight=False, soft_wrap=True)
         if len(res.failures) > 10:
             console.print(f"  ... {len(res.failures) - 10} more in the report")
-        console.print(f"table: {s['results']}   report: {s['report']}")
+        console.print(f"table: {s['results']}   report: {s['report']}", soft_wrap=True,
+                      highlight=False)
     if s["missing_metrics"]:
         print("flexarm: warning: no run's JSON has the metric(s) "
               + ", ".join(s["missing_metrics"]), file=sys.stderr)

@@ -31,6 +31,29 @@ def _first_line(exc: BaseException) -> str:
     return text[0] if text else type(exc).__name__
 
 
+def probe(address: str, timeout: float) -> None:
+    """Open and close one connection to ``address``; :class:`FlexarmError` if that fails.
+
+    Done before creating the :class:`distributed.Client`, whose failed construction leaves
+    an object that blocks for 20 s and prints a traceback when it is collected.
+    """
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+
+    from distributed.comm import connect
+
+    async def once():
+        comm = await connect(address, timeout=timeout)
+        await comm.close()
+
+    try:  # in a thread of its own: run_sweep may be called where an event loop runs
+        with ThreadPoolExecutor(1) as pool:
+            pool.submit(asyncio.run, once()).result()
+    except (OSError, ValueError, TypeError, TimeoutError) as exc:
+        raise FlexarmError(f"--scheduler {address}: cannot connect: {_first_line(exc)}") \
+            from None
+
+
 @contextmanager
 def open_client(scheduler: str | None = None, workers: int | None = None,
                 connect_timeout: float = 10.0):
@@ -46,6 +69,7 @@ def open_client(scheduler: str | None = None, workers: int | None = None,
         if workers is not None:
             raise FlexarmError("--workers sizes the local cluster; a running cluster "
                                "(--scheduler) has its own workers")
+        probe(scheduler, connect_timeout)
         try:
             client = Client(scheduler, timeout=connect_timeout, set_as_default=False)
         except (OSError, ValueError, TypeError, TimeoutError) as exc:

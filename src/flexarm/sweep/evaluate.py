@@ -90,11 +90,23 @@ class CommandEvaluator:
                           out=str(point.workdir / "out"))
 
     def warm(self, robot: Any = None) -> dict:
-        """Load the parser, the model and the compiled kernels in this process."""
+        """Load the parser, matplotlib, the experiments and what they import (for
+        ``experiment NAME``), the model and the compiled kernels in this process."""
+        import importlib
+        import pkgutil
+
+        import flexarm.experiments
         from flexarm.sweep.command import parser
 
+        t0 = time.perf_counter()
         parser()
-        return warm_kernels(robot)
+        import matplotlib.pyplot  # noqa: F401  (the first figure of a run costs its import)
+
+        if self.command.name == "experiment":  # what a first run would import
+            for m in pkgutil.iter_modules(flexarm.experiments.__path__,
+                                          "flexarm.experiments."):
+                importlib.import_module(m.name)
+        return warm_kernels(robot) | {"import_s": time.perf_counter() - t0}
 
     def __call__(self, point: Point) -> dict:
         from flexarm.sweep.command import run_command_captured
@@ -127,9 +139,10 @@ class CallableEvaluator:
         return {"callable": self.name}
 
     def warm(self, robot: Any = None) -> dict:
+        t0 = time.perf_counter()
         if self.warm_fn is not None:
             self.warm_fn()
-        return {}
+        return {"warm_s": time.perf_counter() - t0}
 
     def __call__(self, point: Point) -> dict:
         result = self.fn(point)

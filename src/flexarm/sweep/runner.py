@@ -229,12 +229,17 @@ def run_sweep(spec: str | os.PathLike[str] | dict | SweepSpec, out: str | os.Pat
     row, not an exception.
     """
     t_start = time.perf_counter()
+    if client is not None and (scheduler is not None or workers is not None):
+        raise FlexarmError("give a client, or scheduler / workers, not both")
+    if scheduler is not None and workers is not None:
+        raise FlexarmError("--workers sizes the local cluster; a running cluster "
+                           "(--scheduler) has its own workers")
+    if workers is not None and workers < 1:
+        raise FlexarmError(f"--workers must be >= 1, got {workers}")
     spec_obj, base_dir = load_spec(spec)
     plan = make_plan(spec_obj, base_dir, evaluate)
     out_dir = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="flexarm-sweep-"))
     _check_out(out_dir)
-    if client is not None and (scheduler is not None or workers is not None):
-        raise FlexarmError("give a client, or scheduler / workers, not both")
     run_id = uuid.uuid4().hex[:12]
     files = out_dir / "files" if spec_obj.keep_files else None
     existing = read_records(out_dir, plan.keys) if resume else {}
@@ -244,8 +249,6 @@ def run_sweep(spec: str | os.PathLike[str] | dict | SweepSpec, out: str | os.Pat
     bar = _Progress(len(jobs), len(existing), console, enabled=progress and bool(jobs))
     try:
         if jobs:
-            if workers is not None and workers < 1:
-                raise FlexarmError(f"--workers must be >= 1, got {workers}")
             n_local = None if scheduler is not None else min(
                 workers if workers is not None else _cores(), len(jobs))
             from flexarm.sweep.cluster import open_client
