@@ -118,6 +118,10 @@ def test_spread_about_the_nominal_and_for_each():
     ({"run": "modes", "parameters": {MASS: {"values": [1]}}, "extra": 1}, ["extra"]),
     ({"run": "modes", "options": {"out": "x"}, "parameters": {MASS: {"values": [1]}}},
      ["--out is set by"]),
+    ({"run": "modes", "parameters": {MASS: {"valus": [1]}}}, ["valus", "unknown field"]),
+    ({"run": "modes", "parameters": {MASS: {"values": [[1]]}}},
+     ["values.0", "expected a number"]),
+    ({"run": "modes", "parameters": {MASS: {"values": ["heavy"]}}}, ["takes numbers"]),
 ])
 def test_spec_errors_name_the_field(data, words):
     with pytest.raises(FlexarmError) as err:
@@ -208,3 +212,20 @@ def test_resolve_command_reads_the_parser():
     assert cmd.option("encoder-gear-ratio", "x").dest == "encoder_gear_ratio"
     with pytest.raises(FlexarmError, match="positional"):
         resolve_command("modes extra")
+
+
+def test_experiment_kp_reaches_the_circle_experiments_only(tmp_path, capsys, monkeypatch):
+    from flexarm.experiments import registry
+    from flexarm.experiments.result import ExperimentResult
+
+    seen = {}
+
+    def fake_run(info, **kwargs):
+        seen.update(kwargs)
+        return ExperimentResult(info.name, {"kp": kwargs.get("kp")}, {}, [])
+
+    monkeypatch.setattr(registry, "run", fake_run)
+    assert main(["experiment", "ik", "--kp", "2.5", "--out", str(tmp_path), "--json"]) == 0
+    assert seen["kp"] == 2.5 and json.loads(capsys.readouterr().out) == {"kp": 2.5}
+    assert main(["experiment", "link", "--kp", "2", "--out", str(tmp_path)]) == 2
+    assert "--kp applies to the circle experiments" in capsys.readouterr().err

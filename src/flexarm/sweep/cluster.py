@@ -2,7 +2,8 @@
 
 Local: :class:`distributed.LocalCluster` with ``workers`` processes of one thread each
 (default: the cores this process may use), BLAS and OpenMP pinned to one thread in the
-workers (:data:`~flexarm.sweep.evaluate.THREAD_ENV`), no dashboard. Remote: a running
+workers (:data:`~flexarm.sweep.evaluate.THREAD_ENV`), the scheduler's HTTP endpoint on a
+free port of 127.0.0.1 (not 8787, which another cluster may hold). Remote: a running
 scheduler (``tcp://HOST:PORT``) whose workers can import flexarm (the same version) and
 whose nanny sets the same thread variables (``dask worker`` does by default, config
 ``distributed.nanny.pre-spawn-environ``).
@@ -89,7 +90,7 @@ def open_client(scheduler: str | None = None, workers: int | None = None,
     if n < 1:
         raise FlexarmError(f"--workers must be >= 1, got {workers}")
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR,
+                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
                            env=dict(THREAD_ENV, MPLBACKEND="Agg"))
     try:
         client = Client(cluster, set_as_default=False)

@@ -1,0 +1,155 @@
+"""Cost of the sweep engine (``flexarm sweep`` on a Dask LocalCluster).
+
+Measured side by side in one run:
+
+- the engine's own cost: a 200-point sweep of a Python callable that does nothing, on one
+  warm worker (scheduling, transfer, the record, the table);
+- overhead per point beyond the run itself: a 40-point ``modes`` sweep (planar-2link,
+  payload mass) on one warm worker against the same 40 command lines run in-process in a
+  loop here (the run itself); the difference per point is what the engine adds, including
+  the point's description YAML;
+- throughput of 40 short simulations (``simulate``, gifu-3dof, 5 s, a joint step, payload
+  mass swept) on 1 and 2 workers, warm workers, beside the same runs in-process;
+
+each repeated in 3 alternating rounds (minimum reported, every round printed);
+- the same 40 simulations as a loop of ``flexarm simulate ... --json`` processes (what a
+  shell script would do: every call pays the start-up and the kernels' cache load).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+MASS_2LINK = "joints[1].link.payload.mass"
+MASS_GIFU = "joints[2].link.payload.mass"
+N = 40
+
+
+def _spec(kind: str, n: int = N) -> dict:
+    if kind == "modes":
+        return {"run": "modes", "robot": "planar-2link",
+                "parameters": {MASS_2LINK: {"range": [0.1, 1.0], "num": n}}}
+    return {"run": "simulate", "robot": "gifu-3dof",
+            "options": {"duration": 5.0, "step": ["1:0.05@0.5"], "format": "npz"},
+            "parameters": {MASS_GIFU: {"range": [0.3, 0.9], "num": n}}}
+
+
+def _plan_argvs(kind: str, tmp: Path) -> list[list[str]]:
+    """The spec's command lines with their robot YAMLs written (not timed)."""
+    from flexarm.robot.paths import save_robot, with_values
+    from flexarm.sweep import make_plan, parse_spec
+    from flexarm.sweep.command import build_argv
+
+    plan = make_plan(parse_spec(_spec(kind)))
+    tmp.mkdir(parents=True, exist_ok=True)
+    argvs = []
+    for job in plan.jobs(None, ""):
+        y = save_robot(with_values(plan.robot, job.description), tmp / f"{job.key}.yaml")
+        argvs.append(build_argv(plan.evaluator.command, job.options, robot=str(y),
+                                out=str(tmp / "o")))
+    return argvs
+
+
+def _direct_loop(argvs: list[list[str]]) -> float:
+    """Wall time of the command lines run in-process, one after the other (the runs
+    themselves, without the engine)."""
+    from flexarm.sweep.command import run_command
+
+    t0 = time.perf_counter()
+    for a in argvs:
+        run_command(a)
+    return time.perf_counter() - t0
+
+
+def _noop(point) -> dict:
+    return {"x": point.values["x"]}
+
+
+def _sweep_wall(client, spec: dict, out: Path, evaluate=None) -> float:
+    from flexarm.sweep import run_sweep
+
+    t0 = time.perf_counter()
+    res = run_sweep(spec, out, client=client, report=False, evaluate=evaluate)
+    wall = time.perf_counter() - t0
+    if res.summary["failed"]:
+        raise RuntimeError(f"benchmark sweep {out.name}: {res.summary}")
+    return wall
+
+
+def main() -> dict:
+    from flexarm.sweep.cluster import open_client
+    from flexarm.sweep.command import run_command
+
+    tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
+    argv_modes = _plan_argvs("modes", tmp / "d-modes")
+    argv_sim = _plan_argvs("simulate", tmp / "d-sim")
+    run_command(argv_modes[0])
+    run_command(argv_sim[0])  # warm this process
+    noop = {"parameters": {"x": {"range": [0.0, 1.0], "num": 200}}}
+    rounds = 3
+    t: dict[str, list[float]] = {k: [] for k in ("noop", "modes_direct", "modes_sweep",
+                                                 "sim_direct", "sim_1", "sim_2")}
+    with open_client(workers=1) as c1, open_client(workers=2) as c2:
+        for c in (c1, c2):  # warm the workers (imports, kernels): not timed
+            _sweep_wall(c, _spec("simulate", 4), tmp / f"warm-{len(c.nthreads())}")
+            _sweep_wall(c, _spec("modes", 4), tmp / f"warm-m-{len(c.nthreads())}")
+            _sweep_wall(c, {"parameters": {"x": {"values": [0.0]}}}, tmp / "warm-noop",
+                        evaluate=_noop)
+        # side by side, alternating: the machine's load varies from minute to minute
+        for r in range(rounds):
+            t["noop"].append(_sweep_wall(c1, noop, tmp / f"noop-{r}", evaluate=_noop))
+            t["modes_direct"].append(_direct_loop(argv_modes))
+            t["modes_sweep"].append(_sweep_wall(c1, _spec("modes"), tmp / f"modes-{r}"))
+            t["sim_direct"].append(_direct_loop(argv_sim))
+            t["sim_1"].append(_sweep_wall(c1, _spec("simulate"), tmp / f"sim1-{r}"))
+            t["sim_2"].append(_sweep_wall(c2, _spec("simulate"), tmp / f"sim2-{r}"))
+    exe = [sys.executable, "-m", "flexarm.cli"]
+    t0 = time.perf_counter()
+    for a in argv_sim:
+        proc = subprocess.run(exe + a, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(proc.stderr)
+        json.loads(proc.stdout)
+    cli_loop = time.perf_counter() - t0
+    best = {k: min(v) for k, v in t.items()}
+    res = {
+        "points": N, "rounds": rounds, "wall_s": t,
+        "noop_overhead_per_point_ms": 1e3 * best["noop"] / 200,
+        "modes_direct_per_point_ms": 1e3 * best["modes_direct"] / N,
+        "modes_sweep_per_point_ms": 1e3 * best["modes_sweep"] / N,
+        "overhead_per_point_ms": 1e3 * (best["modes_sweep"] - best["modes_direct"]) / N,
+        "sim_direct_points_per_s": N / best["sim_direct"],
+        "sim_points_per_s_1worker": N / best["sim_1"],
+        "sim_points_per_s_2workers": N / best["sim_2"],
+        "speedup_2_vs_1": best["sim_1"] / best["sim_2"],
+        "speedup_2_vs_1_per_round": [a / b for a, b in zip(t["sim_1"], t["sim_2"])],
+        "cli_loop_wall_s": cli_loop,
+        "cli_loop_points_per_s": N / cli_loop,
+        "speedup_2workers_vs_cli_loop": cli_loop / best["sim_2"],
+    }
+
+    def fmt(v):
+        return ", ".join(f"{x:.2f}" for x in v)
+
+    print(f"engine overhead, no-op callable: {res['noop_overhead_per_point_ms']:.1f} ms per "
+          f"point (200 points, 1 worker; {fmt(t['noop'])} s)")
+    print(f"overhead per point beyond the run (modes, planar-2link, {N} points, 1 worker): "
+          f"{res['overhead_per_point_ms']:.1f} ms ({res['modes_sweep_per_point_ms']:.1f} ms "
+          f"in the sweep vs {res['modes_direct_per_point_ms']:.1f} ms in an in-process loop; "
+          f"sweep {fmt(t['modes_sweep'])} s, loop {fmt(t['modes_direct'])} s)")
+    print(f"{N} simulations (gifu-3dof, 5 s): in-process loop {fmt(t['sim_direct'])} s; "
+          f"sweep 1 worker {fmt(t['sim_1'])} s, 2 workers {fmt(t['sim_2'])} s -> "
+          f"{res['speedup_2_vs_1']:.2f}x (per round {fmt(res['speedup_2_vs_1_per_round'])}); "
+          f"loop of CLI calls {cli_loop:.1f} s ({res['speedup_2workers_vs_cli_loop']:.1f}x "
+          "the 2-worker sweep's time)")
+    print(json.dumps(res))
+    return res
+
+
+if __name__ == "__main__":
+    main()
