@@ -19,6 +19,7 @@ each repeated in 3 alternating rounds (minimum reported, every round printed);
 from __future__ import annotations
 
 import json
+import multiprocessing
 import subprocess
 import sys
 import tempfile
@@ -66,6 +67,16 @@ def _direct_loop(argvs: list[list[str]]) -> float:
     return time.perf_counter() - t0
 
 
+def _pool_loop(argvs: list[list[str]], pool) -> float:
+    """Wall time of the command lines over a plain process pool (no Dask): what the
+    machine gives two processes at this moment, the control for the 2-worker sweep."""
+    from flexarm.sweep.command import run_command
+
+    t0 = time.perf_counter()
+    pool.map(run_command, argvs, chunksize=1)
+    return time.perf_counter() - t0
+
+
 def _noop(point) -> dict:
     return {"x": point.values["x"]}
 
@@ -93,8 +104,10 @@ def main() -> dict:
     noop = {"parameters": {"x": {"range": [0.0, 1.0], "num": 200}}}
     rounds = 3
     t: dict[str, list[float]] = {k: [] for k in ("noop", "modes_direct", "modes_sweep",
-                                                 "sim_direct", "sim_1", "sim_2")}
-    with open_client(workers=1) as c1, open_client(workers=2) as c2:
+                                                 "sim_direct", "sim_pool2", "sim_1", "sim_2")}
+    ctx = multiprocessing.get_context("spawn")
+    with open_client(workers=1) as c1, open_client(workers=2) as c2, \
+            ctx.Pool(2, initializer=run_command, initargs=(argv_sim[0],)) as pool:
         for c in (c1, c2):  # warm the workers (imports, kernels): not timed
             _sweep_wall(c, _spec("simulate", 4), tmp / f"warm-{len(c.nthreads())}")
             _sweep_wall(c, _spec("modes", 4), tmp / f"warm-m-{len(c.nthreads())}")
@@ -106,6 +119,7 @@ def main() -> dict:
             t["modes_direct"].append(_direct_loop(argv_modes))
             t["modes_sweep"].append(_sweep_wall(c1, _spec("modes"), tmp / f"modes-{r}"))
             t["sim_direct"].append(_direct_loop(argv_sim))
+            t["sim_pool2"].append(_pool_loop(argv_sim, pool))
             t["sim_1"].append(_sweep_wall(c1, _spec("simulate"), tmp / f"sim1-{r}"))
             t["sim_2"].append(_sweep_wall(c2, _spec("simulate"), tmp / f"sim2-{r}"))
     exe = [sys.executable, "-m", "flexarm.cli"]
@@ -128,6 +142,7 @@ def main() -> dict:
         "sim_points_per_s_2workers": N / best["sim_2"],
         "speedup_2_vs_1": best["sim_1"] / best["sim_2"],
         "speedup_2_vs_1_per_round": [a / b for a, b in zip(t["sim_1"], t["sim_2"])],
+        "pool_2_vs_1": best["sim_direct"] / best["sim_pool2"],
         "cli_loop_wall_s": cli_loop,
         "cli_loop_points_per_s": N / cli_loop,
         "speedup_2workers_vs_cli_loop": cli_loop / best["sim_2"],
@@ -145,6 +160,8 @@ def main() -> dict:
     print(f"{N} simulations (gifu-3dof, 5 s): in-process loop {fmt(t['sim_direct'])} s; "
           f"sweep 1 worker {fmt(t['sim_1'])} s, 2 workers {fmt(t['sim_2'])} s -> "
           f"{res['speedup_2_vs_1']:.2f}x (per round {fmt(res['speedup_2_vs_1_per_round'])}); "
+          f"plain 2-process pool {fmt(t['sim_pool2'])} s -> {res['pool_2_vs_1']:.2f}x the "
+          "in-process loop (the machine's own 2-vs-1 now); "
           f"loop of CLI calls {cli_loop:.1f} s ({res['speedup_2workers_vs_cli_loop']:.1f}x "
           "the 2-worker sweep's time)")
     print(json.dumps(res))
