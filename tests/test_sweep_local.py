@@ -26,6 +26,9 @@ def test_workers_are_processes_with_one_thread_and_blas_pinned(client):
     assert len(set(pids.values())) == 2
     env = client.run(lambda: {k: __import__("os").environ.get(k) for k in THREAD_ENV})
     assert all(e == THREAD_ENV for e in env.values())
+    # Ctrl-C in the terminal reaches the workers too: they leave it to the client
+    sigint = client.run(lambda: __import__("signal").getsignal(2) == __import__("signal").SIG_IGN)
+    assert all(sigint.values())
 
 
 def test_payload_sweep_of_modes_with_one_bad_point(client, tmp_path):

@@ -91,7 +91,8 @@ def open_client(scheduler: str | None = None, workers: int | None = None,
         raise FlexarmError(f"--workers must be >= 1, got {workers}")
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                            dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
-                           env=dict(THREAD_ENV, MPLBACKEND="Agg"))
+                           env=dict(THREAD_ENV, MPLBACKEND="Agg"),
+                           preload=["flexarm.sweep.worker_setup"])
     try:
         client = Client(cluster, set_as_default=False)
         try:
