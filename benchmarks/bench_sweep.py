@@ -5,9 +5,11 @@ Measured side by side in one run:
 - the engine's own cost: a 200-point sweep of a Python callable that does nothing, on one
   warm worker (scheduling, transfer, the record, the table);
 - overhead per point beyond the run itself: a 40-point ``modes`` sweep (planar-2link,
-  payload mass) on one warm worker against the same 40 command lines run in-process in a
-  loop here (the run itself); the difference per point is what the engine adds, including
-  the point's description YAML;
+  payload mass) and the 40-point simulation sweep below on one warm worker: the sweep's
+  wall time less the commands' own time (each record's ``run_s``, timed in the worker
+  around the command), per point: what the engine adds, including the point's description
+  YAML, the transfer, the record and the table; beside it the same command lines in a loop
+  in this process (which also hosts the clusters' schedulers, so it is no clean baseline);
 - throughput of 40 short simulations (``simulate``, gifu-3dof, 5 s, a joint step, payload
   mass swept) on 1 and 2 workers, warm workers, beside the same runs in-process;
 
@@ -81,7 +83,9 @@ def _noop(point) -> dict:
     return {"x": point.values["x"]}
 
 
-def _sweep_wall(client, spec: dict, out: Path, evaluate=None) -> float:
+def _sweep_wall(client, spec: dict, out: Path, evaluate=None, runs: list | None = None) -> float:
+    """Wall time of one sweep; ``runs`` gets the summed time of the commands themselves
+    (each record's ``run_s``, measured in the worker around the command)."""
     from flexarm.sweep import run_sweep
 
     t0 = time.perf_counter()
@@ -89,6 +93,8 @@ def _sweep_wall(client, spec: dict, out: Path, evaluate=None) -> float:
     wall = time.perf_counter() - t0
     if res.summary["failed"]:
         raise RuntimeError(f"benchmark sweep {out.name}: {res.summary}")
+    if runs is not None:
+        runs.append(sum(r.get("run_s", 0.0) for r in res.records))
     return wall
 
 
@@ -104,7 +110,8 @@ def main() -> dict:
     noop = {"parameters": {"x": {"range": [0.0, 1.0], "num": 200}}}
     rounds = 3
     t: dict[str, list[float]] = {k: [] for k in ("noop", "modes_direct", "modes_sweep",
-                                                 "sim_direct", "sim_pool2", "sim_1", "sim_2")}
+                                                 "modes_runs", "sim_direct", "sim_pool2",
+                                                 "sim_1", "sim_1_runs", "sim_2")}
     ctx = multiprocessing.get_context("spawn")
     with open_client(workers=1) as c1, open_client(workers=2) as c2, \
             ctx.Pool(2, initializer=run_command, initargs=(argv_sim[0],)) as pool:
@@ -117,10 +124,12 @@ def main() -> dict:
         for r in range(rounds):
             t["noop"].append(_sweep_wall(c1, noop, tmp / f"noop-{r}", evaluate=_noop))
             t["modes_direct"].append(_direct_loop(argv_modes))
-            t["modes_sweep"].append(_sweep_wall(c1, _spec("modes"), tmp / f"modes-{r}"))
+            t["modes_sweep"].append(_sweep_wall(c1, _spec("modes"), tmp / f"modes-{r}",
+                                                runs=t["modes_runs"]))
             t["sim_direct"].append(_direct_loop(argv_sim))
             t["sim_pool2"].append(_pool_loop(argv_sim, pool))
-            t["sim_1"].append(_sweep_wall(c1, _spec("simulate"), tmp / f"sim1-{r}"))
+            t["sim_1"].append(_sweep_wall(c1, _spec("simulate"), tmp / f"sim1-{r}",
+                                          runs=t["sim_1_runs"]))
             t["sim_2"].append(_sweep_wall(c2, _spec("simulate"), tmp / f"sim2-{r}"))
     exe = [sys.executable, "-m", "flexarm.cli"]
     t0 = time.perf_counter()
@@ -136,7 +145,12 @@ def main() -> dict:
         "noop_overhead_per_point_ms": 1e3 * best["noop"] / 200,
         "modes_direct_per_point_ms": 1e3 * best["modes_direct"] / N,
         "modes_sweep_per_point_ms": 1e3 * best["modes_sweep"] / N,
-        "overhead_per_point_ms": 1e3 * (best["modes_sweep"] - best["modes_direct"]) / N,
+        "overhead_per_point_ms": 1e3 * min(w - x for w, x in zip(t["modes_sweep"],
+                                                                  t["modes_runs"])) / N,
+        "overhead_per_point_ms_sim": 1e3 * min(w - x for w, x in zip(t["sim_1"],
+                                                                      t["sim_1_runs"])) / N,
+        "modes_sweep_minus_loop_per_point_ms":
+            1e3 * (best["modes_sweep"] - best["modes_direct"]) / N,
         "sim_direct_points_per_s": N / best["sim_direct"],
         "sim_points_per_s_1worker": N / best["sim_1"],
         "sim_points_per_s_2workers": N / best["sim_2"],
@@ -153,10 +167,12 @@ def main() -> dict:
 
     print(f"engine overhead, no-op callable: {res['noop_overhead_per_point_ms']:.1f} ms per "
           f"point (200 points, 1 worker; {fmt(t['noop'])} s)")
-    print(f"overhead per point beyond the run (modes, planar-2link, {N} points, 1 worker): "
-          f"{res['overhead_per_point_ms']:.1f} ms ({res['modes_sweep_per_point_ms']:.1f} ms "
-          f"in the sweep vs {res['modes_direct_per_point_ms']:.1f} ms in an in-process loop; "
-          f"sweep {fmt(t['modes_sweep'])} s, loop {fmt(t['modes_direct'])} s)")
+    print(f"overhead per point beyond the run, 1 worker, {N} points: "
+          f"{res['overhead_per_point_ms']:.1f} ms for modes (planar-2link), "
+          f"{res['overhead_per_point_ms_sim']:.1f} ms for simulate (gifu-3dof): the sweep's "
+          "wall time less the commands' own time measured in the worker (modes sweep "
+          f"{fmt(t['modes_sweep'])} s, commands {fmt(t['modes_runs'])} s; the same 40 "
+          f"commands in a loop in this process {fmt(t['modes_direct'])} s)")
     print(f"{N} simulations (gifu-3dof, 5 s): in-process loop {fmt(t['sim_direct'])} s; "
           f"sweep 1 worker {fmt(t['sim_1'])} s, 2 workers {fmt(t['sim_2'])} s -> "
           f"{res['speedup_2_vs_1']:.2f}x (per round {fmt(res['speedup_2_vs_1_per_round'])}); "

@@ -74,6 +74,20 @@ def test_resume_runs_only_what_is_missing(client, tmp_path):
         assert p.read_bytes() == before[p.name]  # the points kept were not run again
 
 
+def test_keep_files_keeps_each_points_description(client, tmp_path):
+    from flexarm.robot import load_robot
+    from flexarm.robot.paths import get_value
+
+    res = run_sweep({"run": "modes", "robot": "planar-2link", "keep_files": True,
+                     "parameters": {"joints[1].link.payload.mass": {"values": [0.25, 0.75]}}},
+                    tmp_path, client=client, report=False)
+    for rec in res.records:
+        (yaml_file,) = (tmp_path / "files" / rec["key"]).glob("robot-*.yaml")
+        assert get_value(load_robot(yaml_file), "joints[1].link.payload.mass") == \
+            rec["values"]["joints[1].link.payload.mass"]
+    assert not (tmp_path / "report.html").exists()
+
+
 def _tip_model(point):
     """A Python callable swept like a command: a closed-form 'metric' of the point."""
     v = point.values

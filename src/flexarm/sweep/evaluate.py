@@ -18,7 +18,7 @@ import tempfile
 import time
 import traceback
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -111,8 +111,10 @@ class CommandEvaluator:
     def __call__(self, point: Point) -> dict:
         from flexarm.sweep.command import run_command_captured
 
-        out = run_command_captured(self.argv(point))
-        extra = {}
+        argv = self.argv(point)
+        t0 = time.perf_counter()
+        out = run_command_captured(argv)
+        extra = {"run_s": time.perf_counter() - t0}  # the command alone (wall_s: the point)
         if out.stderr.strip():
             extra["stderr"] = out.stderr[-2000:]
         if out.warnings:
@@ -213,7 +215,6 @@ class Job:
     seed: int | None
     files: str | None = None  # keep the run's files here (None: a temporary folder)
     run_id: str = ""
-    extra: dict = field(default_factory=dict)
 
 
 def run_point(evaluator, robot: Any, job: Job) -> dict:

@@ -47,7 +47,7 @@ def _num(v: Any) -> bool:
 
 def _png(fig) -> str:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+    fig.savefig(buf, format="png", dpi=90)  # tight_layout already: one render, not two
     data = base64.b64encode(buf.getvalue()).decode("ascii")
     return f'<img alt="figure" src="data:image/png;base64,{data}">'
 
@@ -133,7 +133,8 @@ def render_report(plan, table, records: list[dict], summary: dict) -> str:
             f"<b class={'err' if s['failed'] else 'ok'}>{s['failed']}</b> failed"
             + (f", {s['skipped']} from an earlier run" if s["skipped"] else "")
             + f"; wall time {s['wall_s']:.1f} s on {s['workers']} worker(s).<br>"
-            f"run: <code>{_esc(run)}</code>; robot: <code>{_esc(plan.robot_label)}</code>; "
+            f"run: <code>{_esc(run)}</code>; "
+            f"robot: <code>{_esc(plan.robot_label or 'none')}</code>; "
             f"fixed options: {_esc(opts)}; sampling: {_esc(spec.samples.kind)}"
             + (f" (n = {spec.samples.n}, seed {spec.samples.seed})" if histogram else "")
             + (f"; {plan.duplicates} duplicate point(s) merged" if plan.duplicates else "")
