@@ -98,7 +98,7 @@ def _sweep_wall(client, spec: dict, out: Path, evaluate=None, runs: list | None 
     return wall
 
 
-def main() -> dict:
+def main(cli_loop: bool = True) -> dict:
     from flexarm.sweep.cluster import open_client
     from flexarm.sweep.command import run_command
 
@@ -133,12 +133,12 @@ def main() -> dict:
             t["sim_2"].append(_sweep_wall(c2, _spec("simulate"), tmp / f"sim2-{r}"))
     exe = [sys.executable, "-m", "flexarm.cli"]
     t0 = time.perf_counter()
-    for a in argv_sim:
+    for a in argv_sim if cli_loop else ():
         proc = subprocess.run(exe + a, capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(proc.stderr)
         json.loads(proc.stdout)
-    cli_loop = time.perf_counter() - t0
+    cli_loop = time.perf_counter() - t0 if cli_loop else float("nan")
     best = {k: min(v) for k, v in t.items()}
     res = {
         "points": N, "rounds": rounds, "wall_s": t,
@@ -184,5 +184,5 @@ def main() -> dict:
     return res
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # --no-cli-loop: skip the 40 command-line processes
+    main(cli_loop="--no-cli-loop" not in sys.argv)
