@@ -12,10 +12,10 @@ def test_help_lists_every_command(capsys):
     assert main(["--help"]) == 0
     text = capsys.readouterr().out
     for name in ("link", "modes", "calibrate", "simulate", "identify", "model", "experiment",
-                 "reproduce", "bench", "view"):
+                 "reproduce", "bench", "view", "sweep"):
         assert name in text
     assert set(COMMANDS) == {"link", "modes", "calibrate", "simulate", "identify", "model",
-                             "experiment", "reproduce", "bench", "view"}
+                             "experiment", "reproduce", "bench", "view", "sweep"}
 
 
 @pytest.mark.parametrize("command", ["modes", "calibrate", "simulate", "experiment",

@@ -16,7 +16,7 @@ import sys
 from flexarm.errors import FlexarmError
 
 COMMANDS = ("link", "modes", "calibrate", "simulate", "identify", "model", "experiment",
-            "reproduce", "bench", "view")
+            "reproduce", "bench", "view", "sweep")
 
 
 class _Parser(argparse.ArgumentParser):
