@@ -231,8 +231,8 @@ def test_free_loop_dma_modes_converge_to_the_exact_link():
 
 
 def test_held_loop_and_sag_are_what_flexarm_modes_reports(gifu):
-    theta = circle_centre_pose()
     model = load_model(gifu)
+    theta = circle_centre_pose(model)
     ref = modal_analysis(model, theta)
     comp = model_targets(gifu, [{"tip": [0.0, 0.8, 0.5], "loop": "held",
                                  "frequencies_hz": [1.0, None, 1.0],
@@ -246,8 +246,8 @@ def test_held_loop_and_sag_are_what_flexarm_modes_reports(gifu):
 
 
 def test_operated_loop_poles_match_python_control(gifu):
-    theta = circle_centre_pose()
     model = load_model(gifu)
+    theta = circle_centre_pose(model)
     lin = model.linearize(theta, outputs=("joints",))
     cl = control.feedback(lin, 3.0 * np.eye(3))
     lam = cl.poles()
@@ -270,8 +270,8 @@ def test_operated_loop_poles_match_python_control(gifu):
 
 
 def test_mac_pairing_finds_shuffled_modes(gifu):
-    theta = circle_centre_pose()
     model = load_model(gifu)
+    theta = circle_centre_pose(model)
     ref = modal_analysis(model, theta)
     C = model.linearize(theta, outputs=("strain",)).C[:, : model.nq]
     shapes = (C @ ref.shapes)[:, [2, 0, 1]]  # modes 3, 1, 2 of the model, in that order

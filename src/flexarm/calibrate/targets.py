@@ -248,12 +248,12 @@ def _value(m: Measured, tol: float) -> tuple[float, float] | None:
 def _tip_pose(desc, tip, elbow: str, where: str) -> np.ndarray:
     """Joint angles for a rigid tip target by the paper's IK (eq. 3.13) with the
     description's link lengths."""
-    from flexarm.trajectory import inverse_kinematics
+    from flexarm.trajectory import arm_link_lengths, inverse_kinematics
 
     if desc.n_joints != 3 or desc.joints[1].link is None or desc.joints[2].link is None:
         raise FlexarmError(f"{where}.tip: needs a 3-joint arm with links on joints 2 and 3 "
                            f"like gifu-3dof; give pose (joint angles) instead")
-    a1, a2 = desc.joints[1].link.length, desc.joints[2].link.length
+    a1, a2 = arm_link_lengths(desc)
     try:
         return np.asarray(inverse_kinematics(np.asarray(tip, float), a1=a1, a2=a2,
                                              elbow=elbow), float)

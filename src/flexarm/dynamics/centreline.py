@@ -1,6 +1,6 @@
 """The deformed centre line of every link, as points in the base frame.
 
-Same kinematic map as :mod:`flexarm.dynamics.kinematics` (lecture seed, "Kinematics:
+Same kinematic map as :mod:`flexarm.dynamics.frames` (lecture seed, "Kinematics:
 planar robots with multiple flexible links", here in space): a point of link i at abscissa
 x lies at
 
