@@ -71,5 +71,5 @@ def test_figures_and_findings(result):
         assert path.exists() and path.stat().st_size > 1000
     n_preset = 1 if result.metrics["multilink_iteration_preset"]["available"] else 0
     assert len(result.findings) == 10 + n_preset
-    assert all(f.source.startswith("lecture") for f in result.findings)
+    assert all(f.where.startswith("lecture") for f in result.findings)
     assert result.all_match, [f.claim for f in result.findings if not f.match]

@@ -22,15 +22,18 @@ def _result(tmp_path):
         "ik",
         {"controllers": {"IK + P": {"radius_error_m": 0.004, "rms_error_m": 0.006}}},
         {"tip path": png},
-        [Finding("radius error < 1 cm", "4.0 mm", True, "paper, sec. 3"),
-         Finding("3 Hz resonance", "2.1 Hz", False, "paper, Fig. 4b")],
+        [Finding.check("radius error < 1 cm", "4.0 mm", True, "paper, sec. 3"),
+         Finding.check("3 Hz resonance", "2.1 Hz", False, "paper, Fig. 4b",
+                       reason="no peak 5x above the floor"),
+         Finding("7 Hz peak", "paper, Fig. 7", "0.3 mm", "partly", held_fraction=0.6, runs=20)],
     )
 
 
 def test_report_holds_findings_figures_and_controller_table(tmp_path):
     page = render_report([_result(tmp_path)], {"ik": "Experiment 1"}, {"dsfb": "boom"})
-    assert "1 of 2</b> reported findings reproduced" in page
-    assert "radius error &lt; 1 cm" in page and "matches" in page and "differs" in page
+    assert "1 reproduced, 1 partly, 1 not, of 3</b>" in page
+    assert "radius error &lt; 1 cm" in page and "no peak 5x above the floor" in page
+    assert "partly (60 % of 20 runs)" in page
     assert page.count("data:image/png;base64,") == 1
     assert "<td class=num>4.00</td>" in page  # radius error in mm
     assert "This stage failed: boom" in page
@@ -49,7 +52,7 @@ def quick_report(tmp_path_factory):
 def test_reproduce_writes_report_and_metrics(quick_report):
     metrics = json.loads((quick_report / "metrics.json").read_text())
     assert "link" in metrics and metrics["errors"] == {}
-    assert all(f["match"] for f in metrics["findings"]["link"])
+    assert all(f["verdict"] == "reproduced" for f in metrics["findings"]["link"])
     page = (quick_report / "report.html").read_text()
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
 

@@ -51,9 +51,10 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) / args.name
     result = registry.run(info, robot=args.robot, out=out, seed=args.seed, quick=args.quick,
                           **kwargs)
-    write_json(out / "metrics.json", result.metrics)
+    record = {**result.metrics, "findings": result.findings_json()}
+    write_json(out / "metrics.json", record)
     if args.json:
-        print_json(result.metrics)
+        print_json(record)
         return 0
     from flexarm.report.console import print_findings
 

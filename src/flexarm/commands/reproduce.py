@@ -93,13 +93,7 @@ def run(args: argparse.Namespace) -> int:
     ordered = [results[i.name] for i in infos if i.name in results]
     titles = {i.name: i.title for i in registry.EXPERIMENTS}
     metrics = {r.name: r.metrics for r in ordered}
-    metrics["findings"] = {
-        r.name: [
-            {"claim": f.claim, "ours": f.ours, "match": f.match, "source": f.source}
-            for f in r.findings
-        ]
-        for r in ordered
-    }
+    metrics["findings"] = {r.name: r.findings_json() for r in ordered}
     metrics["errors"] = errors | user_errors
     write_json(out / "metrics.json", metrics)
     write_text(out / "report.html", render_report(ordered, titles, errors | user_errors, robot))

@@ -164,16 +164,16 @@ def findings_dsfb(m: dict) -> list[Finding]:
     keeps = all(d < 1 and (1 - c) >= 0.5 * (1 - d) for c, d in zip(r3c, r3))  # a reduction to keep
     fmt = lambda v: ", ".join(f"link {i + 1}: {x:.2f}" for i, x in enumerate(v))
     return [
-        Finding("DSFB at least halves the ~3 Hz root-strain peaks (ratio <= 0.5)",
+        Finding.check("DSFB at least halves the ~3 Hz root-strain peaks (ratio <= 0.5)",
                 fmt(r3), all(x <= 0.5 for x in r3), SOURCE + ", Fig. 7"),
-        Finding("the ~7 Hz peak is reduced much less than the 3 Hz peak",
+        Finding.check("the ~7 Hz peak is reduced much less than the 3 Hz peak",
                 fmt(r7), all(b > a for a, b in zip(r3, r7)), SOURCE + ", Fig. 7"),
-        Finding("the tip path is worse than with IK alone (steady strain fed back)",
+        Finding.check("the tip path is worse than with IK alone (steady strain fed back)",
                 f"rms {runs['dsfb']['rms_error_m'] * 1e3:.2f} mm vs "
                 f"{runs['p']['rms_error_m'] * 1e3:.2f} mm", worse, SOURCE + ", Fig. 8a"),
-        Finding("compensated DSFB keeps >= half the 3 Hz reduction",
+        Finding.check("compensated DSFB keeps >= half the 3 Hz reduction",
                 fmt(r3c), keeps, SOURCE + " (steady-strain subtraction)"),
-        Finding("compensated DSFB tracks within 2 mm of the IK run",
+        Finding.check("compensated DSFB tracks within 2 mm of the IK run",
                 "radius/centre/rms differences " + ", ".join(
                     f"{abs(runs['dsfb_comp'][k] - runs['p'][k]) * 1e3:.2f}"
                     for k in ("radius_error_m", "centre_deviation_m", "rms_error_m")) + " mm",

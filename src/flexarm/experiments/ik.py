@@ -84,11 +84,11 @@ def findings_ik(m: dict) -> list[Finding]:
     r = m["resonance_hz"]
     res_ok = all(abs(r[ax] - 3.0) <= 0.5 for ax in "xyz")  # NaN (no peak above noise) fails
     return [
-        Finding("radius error of the circle < 1 cm", f"{m['radius_error_m'] * 1e3:.2f} mm",
+        Finding.check("radius error of the circle < 1 cm", f"{m['radius_error_m'] * 1e3:.2f} mm",
                 m["radius_error_m"] < 0.01, SOURCE + "a"),
-        Finding("deviation of the centre < 1 cm", f"{m['centre_deviation_m'] * 1e3:.2f} mm",
+        Finding.check("deviation of the centre < 1 cm", f"{m['centre_deviation_m'] * 1e3:.2f} mm",
                 m["centre_deviation_m"] < 0.01, SOURCE + "a"),
-        Finding("resonance at about 3 Hz in x, y and z (3.0 +- 0.5 Hz)",
+        Finding.check("resonance at about 3 Hz in x, y and z (3.0 +- 0.5 Hz)",
                 ", ".join(f"{ax}: {r[ax]:.2f} Hz" if r[ax] == r[ax] else f"{ax}: no peak above "
                           "the noise floor" for ax in "xyz"), res_ok, SOURCE + "b"),
     ]

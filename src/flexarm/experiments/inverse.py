@@ -407,19 +407,19 @@ def findings_inverse(m: dict) -> list[Finding]:
     out = []
     for kind, name in (("paper", "paper's model"), ("deviation", "deviation model")):
         fit = m["models"][kind]["fit_percent"]
-        out.append(Finding(f"identified model ({name}) fits the validation data (>= 90 %)",
+        out.append(Finding.check(f"identified model ({name}) fits the validation data (>= 90 %)",
                            ", ".join(f"{a}: {v:.1f} %" for a, v in
                                      zip(m["models"][kind]["output_names"], fit)),
                            min(fit) >= FIT_MIN, SOURCE + ", Fig. 5"))
     for kind, name in (("paper", "paper's model"), ("deviation", "deviation model")):
         ax = m["models"][kind]["sim_error_axis_max_m"]
-        out.append(Finding(f"filtered inverse + identified model ({name}) reproduce the "
+        out.append(Finding.check(f"filtered inverse + identified model ({name}) reproduce the "
                            "circle within 5 mm in x, y and z",
                            ", ".join(f"{a}: {v * 1e3:.2f} mm" for a, v in ax.items()),
                            max(ax.values()) <= SIM_ERROR_MAX, SOURCE + ", Fig. 13"))
     for kind in ("paper", "deviation"):
         r = c[LABELS[kind]]
-        out.append(Finding(f"{LABELS[kind]} on the arm: RMS error at most half of IK's",
+        out.append(Finding.check(f"{LABELS[kind]} on the arm: RMS error at most half of IK's",
                            f"{r['rms_error_m'] * 1e3:.2f} mm vs {ik['rms_error_m'] * 1e3:.2f} mm",
                            r["rms_error_m"] <= 0.5 * ik["rms_error_m"], SOURCE + ", Fig. 14a"))
         run = m["runs"][kind]
@@ -434,11 +434,11 @@ def findings_inverse(m: dict) -> list[Finding]:
                      f"shafts ({max(qf['encoder_resolution_rad']) * 1e6:.0f} urad or finer, "
                      f"quantisation negligible): {qf['tip_peak_3hz_m'] * 1e3:.3f} vs "
                      f"{qi['tip_peak_3hz_m'] * 1e3:.3f} mm")
-        out.append(Finding(f"{LABELS[kind]} on the arm: 3 Hz tip peak below IK's", ours,
+        out.append(Finding.check(f"{LABELS[kind]} on the arm: 3 Hz tip peak below IK's", ours,
                            r["peak_3hz"] < ik["peak_3hz"], SOURCE + ", Fig. 14b"))
     mp = m["models"]["paper"]
     ok = mp["inverse_poles_vs_model_zeros"] < 1e-3 and mp["inverse_zeros_vs_model_poles"] < 1e-3
-    out.append(Finding("the inverse's poles are the model's zeros (and its zeros the poles)",
+    out.append(Finding.check("the inverse's poles are the model's zeros (and its zeros the poles)",
                        f"relative mismatch {mp['inverse_poles_vs_model_zeros']:.1e} / "
                        f"{mp['inverse_zeros_vs_model_poles']:.1e}", ok, SOURCE + ", Fig. 9"))
     return out

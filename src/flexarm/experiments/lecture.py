@@ -111,14 +111,14 @@ def worked_example(quick: bool) -> ExperimentPart:
         "Gamma_error_max": max(r["Gamma_error"] for r in rows),
     }
     findings = [
-        Finding(
+        Finding.check(
             "bounded x(0) = (-a/(a+1), -a/(a+1)), u_d = a(a-2)/(a+1) exp(-a t)",
             f"max error {max(we['x0_error_max'], we['u_error_max']):.1e} over a = "
             f"{list(alphas)}",
             max(we["x0_error_max"], we["u_error_max"]) < 1e-8,
             f"{SRC}, 'Stable inversion of non-minimum phase system'",
         ),
-        Finding(
+        Finding.check(
             "Pi = [[-1, 1/(a+1)], [0, -a/(a+1)]], Gamma = (0, a(a-2)/(a+1))",
             f"max error {max(we['Pi_error_max'], we['Gamma_error_max']):.1e}",
             max(we["Pi_error_max"], we["Gamma_error_max"]) < 1e-8,
@@ -165,7 +165,7 @@ def tip_inversion(m3, h: float, n_fft: int) -> ExperimentPart:
         "freq_vs_time_rel": fvt,
     }
     findings = [
-        Finding(
+        Finding.check(
             "stable inversion: bounded state, exact tip trajectory (non-causal: pre/post "
             "action)",
             f"tip error {tip_err:.1e} (rel), |x| <= {np.max(np.abs(si.x)):.2f}; causal inverse "
@@ -173,7 +173,7 @@ def tip_inversion(m3, h: float, n_fft: int) -> ExperimentPart:
             tip_err < 1e-6 and np.max(np.abs(Xc)) > 1e3 * np.max(np.abs(si.x)),
             f"{SRC}, 'End-effector trajectory tracking', 'Stable inversion'",
         ),
-        Finding(
+        Finding.check(
             "frequency-domain inversion recast in the time domain (stable/antistable "
             "dynamics)",
             f"FFT vs time-domain torque: {fvt:.1e} (rel)",
@@ -228,7 +228,7 @@ def regulation(m3, quick: bool) -> ExperimentPart:
         "tip_error_max": float(np.max(np.abs(reg["tip"] - reg["yd"]))),
         "Gamma": ctl.Gamma,
     }
-    findings = [Finding(
+    findings = [Finding.check(
         "single link (3.2, 8.9, 16.1 Hz) tracks (pi/2) sin(2 pi t/3) at the tip, "
         "eigenvalues at -10",
         f"modes {', '.join(f'{f:.2f}' for f in m3.freq_hz)} Hz; tip error after 5 s "
@@ -281,7 +281,7 @@ def rest_to_rest(m3, m5, quick: bool) -> ExperimentPart:
         "mismatch_tip_error_pd": pdr.tip_error,
     }
     findings = [
-        Finding(
+        Finding.check(
             "rest-to-rest 90 deg in T = 2 s, 3 modes, 19th-degree polynomial: no residual "
             "vibration",
             f"residual {rr['residual_designed_max']:.1e}, joint error "
@@ -290,7 +290,7 @@ def rest_to_rest(m3, m5, quick: bool) -> ExperimentPart:
             rr["residual_designed_max"] < 1e-6 and rr["theta_final_error_rad"] < 1e-6,
             f"{SRC}, 'Rest-to-rest motion — numerical results'",
         ),
-        Finding(
+        Finding.check(
             "feedforward made more robust by a PD action on the clamped-joint reference",
             f"hub 10x heavier than designed: tip error after T {ff.tip_error:.2e} rad "
             f"(feedforward) vs {pdr.tip_error:.2e} rad (with PD {kp:g}, {kd:g})",
@@ -323,7 +323,7 @@ def bang_bang_fft(tip: ExperimentPart, n_fft: int) -> ExperimentPart:
         "peak_torque": float(np.max(np.abs(fb.tau))),
     }
     zeros = tip.metrics["tip_zeros"]
-    findings = [Finding(
+    findings = [Finding.check(
         "bang-bang 0.5 s profile: torque lasts about 0.95 s, starting before and ending after",
         f"support [{s0:.3f}, {s1:.3f}] s = {s1 - s0:.2f} s on the J0 = 0.002 link (the "
         f"lecture's link is not specified; slowest tip zero here "

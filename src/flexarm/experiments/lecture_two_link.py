@@ -66,7 +66,7 @@ def two_link_flat(quick: bool):
         "tracking_error_rad": float(np.max(np.abs(X[:3] - qd))),
         "model": "rigid upper arm + flexible forearm, one clamped mode, horizontal",
     }
-    findings = [Finding(
+    findings = [Finding.check(
         "two flat outputs (relative degrees 4 + 4 after dynamic extension, state dim 6); "
         "11th-order polynomials (0,0) -> (pi/2, pi/2) in T = 2 s",
         f"residual deflection after T {m['residual_deflection']:.1e}, joint "
@@ -97,7 +97,7 @@ def multilink_iteration(arm, quick: bool):
         "iterations": len(it.torque_change),
         "peak_torque": np.max(np.abs(it.tau), axis=1),
     }
-    findings = [Finding(
+    findings = [Finding.check(
         "iterations along the nominal trajectory converge exponentially (linear in log scale)",
         f"{len(it.eom_residual)} iterations, residual {it.eom_residual[0]:.1e} -> "
         f"{it.eom_residual[-1]:.1e}, ratio {it.rate:.1e}",
@@ -165,7 +165,7 @@ def multilink_iteration_preset(quick: bool):
     keys.update(large_motion_deg=90.0, large_motion_converged=itb.converged,
                 large_motion_eom_residual=itb.eom_residual)
     pre = keys
-    findings = [Finding(
+    findings = [Finding.check(
         "iterated FFT inversion on the multi-link assumed-modes model",
         f"planar-2link-horizontal (zeta = {pre['added_damping']} added), "
         f"{pre['amplitude_deg']:.0f} deg in {pre['T_s']:.0f} s: "

@@ -58,25 +58,25 @@ def run(config: LinkConfig | None = None, out: str | Path | None = None) -> Expe
         "config": config_record(config),
     }
     findings = [
-        Finding(
+        Finding.check(
             "Ω² = diag{421.585, 3122.603, 10273.194, 31562.286, 82049.350}",
             f"max |Δ| = {om2_err:.1e} (printed digits truncated)",
             bool(np.all((om2_diff >= 0) & (om2_diff < 1e-3))),
             SOURCE,
         ),
-        Finding(
+        Finding.check(
             "Φ' = [7.8259, 14.6803, 12.1284, 6.4761, 3.7648]",
             f"max |Δ| = {dphi_err:.1e}",
             dphi_err <= 5e-5,
             SOURCE,
         ),
-        Finding(
+        Finding.check(
             "Φ_ℓ = [−2.6954, 2.3268, −2.4970, 2.7380, −2.7982] (alternating signs)",
             f"max |Δ| = {phil_err:.1e}",
             phil_err <= 5e-5,
             SOURCE,
         ),
-        Finding(
+        Finding.check(
             "f = 3.2678, 8.8936, 16.1314, 28.2751 Hz",
             ", ".join(f"{f:.4f}" for f in m.freq_hz[:4]) + " Hz",
             bool(
@@ -85,13 +85,13 @@ def run(config: LinkConfig | None = None, out: str | Path | None = None) -> Expe
             ),
             "lecture, 'Mode shapes'",
         ),
-        Finding(
+        Finding.check(
             "P_c zeros interlace with poles on the imaginary axis",
             "all 5 zero pairs imaginary, interlaced",
             metrics["clamped_zeros_on_imaginary_axis"],
             "lecture, 'Control-oriented remarks'",
         ),
-        Finding(
+        Finding.check(
             "P_t has zeros in the right half-plane (non-minimum phase)",
             f"{metrics['tip_zeros_in_rhp']} RHP zeros",
             metrics["tip_zeros_in_rhp"] > 0,

@@ -6,27 +6,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from flexarm.experiments.findings import Finding, count, summary_line
 
-@dataclass(frozen=True)
-class Finding:
-    """One reported result of a seed set beside ours.
-
-    Attributes
-    ----------
-    claim : str
-        What the seed reports, in words (e.g. "radius error < 1 cm").
-    ours : str
-        Our number, formatted with its unit.
-    match : bool
-        Whether our number satisfies the claim.
-    source : str
-        Where the seed says it (e.g. "paper, section 3, Fig. 4a").
-    """
-
-    claim: str
-    ours: str
-    match: bool
-    source: str = ""
+__all__ = ["ExperimentPart", "ExperimentResult", "Finding", "output_dir"]
 
 
 @dataclass
@@ -47,6 +29,18 @@ class ExperimentResult:
     def all_match(self) -> bool:
         """True when every finding is reproduced."""
         return all(f.match for f in self.findings)
+
+    def findings_json(self) -> list[dict[str, Any]]:
+        """The findings as JSON objects (:meth:`Finding.to_dict`)."""
+        return [f.to_dict() for f in self.findings]
+
+    def verdict_counts(self) -> dict[str, int]:
+        """How many findings are reproduced, partly, not (and the total)."""
+        return count(self.findings)
+
+    def summary(self) -> str:
+        """``"k reproduced, m partly, j not, of n"``."""
+        return summary_line(self.findings)
 
 
 @dataclass(frozen=True)

@@ -127,9 +127,9 @@ def run(config: ShapingConfig | None = None, out: str | Path | None = None) -> E
     metrics["config"] = config_record(config)
     how = "mm (simulated tip, RMS near the mode, first 4 s)"
     findings = [
-        Finding(f"ZV shaping lowers the tip vibration at the {freqs[0]:.2f} Hz mode",
+        Finding.check(f"ZV shaping lowers the tip vibration at the {freqs[0]:.2f} Hz mode",
                 f"{p3['zv'] * 1e3:.4f} vs {p3['p'] * 1e3:.4f} {how}", p3["zv"] < p3["p"], SOURCE),
-        Finding(f"ZVD shaping lowers the tip vibration at the {freqs[0]:.2f} Hz mode",
+        Finding.check(f"ZVD shaping lowers the tip vibration at the {freqs[0]:.2f} Hz mode",
                 f"{p3['zvd'] * 1e3:.4f} vs {p3['p'] * 1e3:.4f} {how}", p3["zvd"] < p3["p"],
                 SOURCE),
     ]

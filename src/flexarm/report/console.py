@@ -9,15 +9,27 @@ from flexarm.experiments.result import ExperimentResult
 
 
 def print_findings(title: str, result: ExperimentResult, console: Console | None = None) -> None:
-    """One table: what the seed reports, ours, and whether it matches."""
+    """One table: what the seed reports, ours, and the verdict (with the fraction of runs
+    in which it held, for Monte Carlo findings), then the verdict count."""
     c = console or Console()
     t = Table(title=title)
     t.add_column("seed reports")
     t.add_column("ours", justify="right")
-    t.add_column("match", justify="center")
+    t.add_column("verdict", justify="center")
     for f in result.findings:
-        t.add_row(f.claim, f.ours, "[green]yes[/]" if f.match else "[red]no[/]")
+        t.add_row(f.claim, f.ours, verdict_cell(f))
     c.print(t)
+    if result.findings:
+        c.print(f"{title}: {result.summary()}")
+
+
+_COLOURS = {"reproduced": "green", "partly": "yellow", "not": "red"}
+
+
+def verdict_cell(f) -> str:
+    """Rich markup of a finding's verdict, e.g. ``reproduced (90 %)``."""
+    held = "" if f.held_fraction is None else f" ({f.held_fraction * 100:.0f} %)"
+    return f"[{_COLOURS[f.verdict]}]{f.verdict}{held}[/]"
 
 
 def print_controllers(results, console: Console | None = None) -> None:

@@ -29,7 +29,8 @@ table{border-collapse:collapse;margin:.6rem 0;font-size:.92rem}
 th,td{border:1px solid #d5dbe1;padding:.3rem .6rem}
 th{background:#f2f5f8;text-align:left}
 td.num{text-align:right;font-variant-numeric:tabular-nums}
-.yes{color:#0a7a33;font-weight:600} .no{color:#b3261e;font-weight:600}
+.yes{color:#0a7a33;font-weight:600} .partly{color:#9a6700;font-weight:600}
+.no{color:#b3261e;font-weight:600}
 .fig{display:inline-block;margin:.4rem;vertical-align:top;text-align:center;font-size:.85rem;
 color:#555}
 .fig img{max-width:520px;border:1px solid #e3e7eb}
@@ -57,17 +58,28 @@ def _img(path: Path) -> str:
     return f'<img alt="{html.escape(Path(path).stem)}" src="data:image/png;base64,{data}">'
 
 
+def _verdict(f) -> str:
+    held = "" if f.held_fraction is None else (
+        f" ({f.held_fraction * 100:.0f} % of {f.runs} runs)" if f.runs else
+        f" ({f.held_fraction * 100:.0f} %)")
+    why = f"<br><small>{html.escape(f.reason)}</small>" if f.reason else ""
+    return f"<td class={_VERDICT_CLASS[f.verdict]}>{f.verdict}{held}{why}</td>"
+
+
+_VERDICT_CLASS = {"reproduced": "yes", "partly": "partly", "not": "no"}
+
+
 def _findings_table(result: ExperimentResult) -> str:
     if not result.findings:
         return ""
     rows = "".join(
-        f"<tr><td>{html.escape(f.claim)}</td><td>{html.escape(f.source)}</td>"
-        f"<td class=num>{html.escape(f.ours)}</td>"
-        f"<td class={'yes' if f.match else 'no'}>{'matches' if f.match else 'differs'}</td></tr>"
+        f"<tr><td>{html.escape(f.claim)}</td><td>{html.escape(f.where)}</td>"
+        f"<td class=num>{html.escape(f.ours)}</td>{_verdict(f)}</tr>"
         for f in result.findings
     )
     return (
-        "<table><tr><th>the seed reports</th><th>where</th><th>ours</th><th>match</th></tr>"
+        f"<p class=count>{html.escape(result.summary())}</p>"
+        "<table><tr><th>the seed reports</th><th>where</th><th>ours</th><th>verdict</th></tr>"
         f"{rows}</table>"
     )
 
@@ -115,8 +127,9 @@ def render_report(
     from flexarm import __version__
 
     errors = errors or {}
-    n_find = sum(len(r.findings) for r in results)
-    n_ok = sum(f.match for r in results for f in r.findings)
+    from flexarm.experiments.findings import summary_line
+
+    every = [f for r in results for f in r.findings]
     nav = "".join(
         f'<a href="#{html.escape(r.name)}">{html.escape(titles.get(r.name, r.name))}</a>'
         for r in results
@@ -127,7 +140,7 @@ def render_report(
         f"<title>flexarm report — {html.escape(robot)}</title><style>{_CSS}</style></head><body>",
         "<h1>flexarm: reproduction of the seeds</h1>",
         f"<p>Robot <b>{html.escape(robot)}</b> · flexarm {__version__}</p>",
-        f"<div class=summary><b>{n_ok} of {n_find}</b> reported findings reproduced."
+        f"<div class=summary>Findings of the seeds: <b>{html.escape(summary_line(every))}</b>."
         f"{' ' + html.escape(headline) if headline else ''}</div>",
         f"<nav>{nav}</nav>",
         _controller_table(results),
