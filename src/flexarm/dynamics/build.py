@@ -183,6 +183,34 @@ def _downstream_axial(desc: RobotDescription, i: int) -> float:
     return J
 
 
+def foreshortening_moments(modes, x, wq, L: float, rhoA: float, mp: float,
+                            A: int) -> np.ndarray:
+    """The three (A, A) moments of the axial shortening of one link, stacked (3, A, A).
+
+    A section at abscissa x of a link bent by w(x) = Σ ψ_a(x) η_a moves back along the
+    axis by f(x) = -½ ηᵀ H(x) η, H_ab(x) = ∫_0^x ψ_a' ψ_b' ds (inextensible centre line,
+    modes of different planes orthogonal here). Returned: H(ℓ) (the tip's shortening,
+    carried by everything downstream), Hm = ∫ρA H dx + m_p H(ℓ) (F0 = -½ ηᵀHmη is the
+    shift of the link's first moment along its axis) and Hx = ∫ρA x H dx + m_p ℓ H(ℓ)
+    (2 F1 = -ηᵀHxη the change of its second moment). By parts,
+    ∫_0^ℓ ρ H dx = ρ ∫_0^ℓ (ℓ - s) ψ_a'ψ_b' ds and ∫_0^ℓ ρ x H dx = ρ ∫_0^ℓ ½(ℓ² - s²) ψ_a'ψ_b' ds.
+    ``modes``: (LinkModes, EI) per bending plane in the link's mode order; (x, wq) a
+    quadrature rule on [0, ℓ]; m_p the tip payload mass [kg].
+    """
+    out = np.zeros((3, A, A))
+    off = 0
+    weights = (np.ones_like(x), rhoA * (L - x), 0.5 * rhoA * (L * L - x * x))
+    tipw = (0.0, mp, mp * L)
+    for m, _ in modes:
+        d1 = m.phi(x, 1)
+        HL = (d1 * wq) @ d1.T
+        sl = slice(off, off + m.n)
+        for k in range(3):
+            out[k, sl, sl] = (d1 * (weights[k] * wq)) @ d1.T + tipw[k] * HL
+        off += m.n
+    return out
+
+
 def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96) -> BuiltArm:
     """Precompute the kernel data of ``desc`` (see the module docstring).
 
@@ -260,6 +288,7 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
     G = np.zeros((N, Kb, Kb))
     hubI = np.zeros((N, 3, 3))
     tipI = np.zeros((N, 3, 3))
+    Hf = np.zeros((N, 3, A, A))
     Kk = np.zeros((nq, nq))
     Dk = np.zeros((nq, nq))
     Jm = np.zeros(nq)
@@ -337,6 +366,7 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
         Gi[: len(basis), : len(basis)] += pm * np.outer(bL, bL)
         tipI[i] = np.diag(ln.payload.inertia)
         slopes = np.concatenate([m.dphiL for m, _ in modes]) if modes else np.zeros(0)
+        Hf[i] = foreshortening_moments(modes, x, wq, L, rhoA, pm, A)
         psiL[i, : a_in + a_out] = bL[2:]
         dpsiL[i, : a_in + a_out] = slopes
         # stiffness and modal damping per plane
@@ -401,7 +431,7 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
         ncol, psiL, dpsiL, G, hubI, tipI, Kk, Dk, Jm, visc,
         np.asarray(desc.gravity_vector, dtype=float),
         np.array([1 if act == "servo" else 0], dtype=np.int64), Kv, tau_max, flags,
-        nt, tidx, Pt, tL, Ki, M0,
+        nt, tidx, Pt, tL, Ki, M0, Hf,
     )
     K_pub = Kk[np.ix_(perm, perm)][N:, N:].copy()
     D_pub = Dk[np.ix_(perm, perm)][N:, N:].copy()

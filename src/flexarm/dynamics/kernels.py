@@ -87,6 +87,7 @@ class KernelData(NamedTuple):
     tL: np.ndarray  # (N,T) torsion mode values at the tip φ_b(ℓ)
     Ki: np.ndarray  # (N,) servo velocity-loop integral gains [N m/rad] (0: P loop)
     M0: np.ndarray  # (n,n) constant part of M: G, P between a link's modes of one plane
+    Hf: np.ndarray  # (N,3,A,A) foreshortening moments H(ℓ), Hm, Hx (build.foreshortening_moments)
 
 
 @njit(cache=True, inline="always")
@@ -396,6 +397,15 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
         gy0 = gz0 = gy1 = gz1 = dy0 = dz0 = dy1 = dz1 = 0.0  # rows 0, 1 of Gh and its rate
         t22 = t33 = t23 = 0.0  # Gt_22, Gt_33, Gt_23
         y0 = y1 = y2 = z0 = z1 = z2 = 0.0  # sum_a eta_a s_2+a, in-plane (y), out-of-plane (z)
+        # axial shortening f(x) = -1/2 eta^T H(x) eta (see build.foreshortening_moments):
+        # tip fL, first moment F0, second moment 2 F1, their rates and the eta-dot bias terms
+        fL = fLd = fLb = F0 = F0d = F0b = F1 = F1d = 0.0
+        Hf = d.Hf[i]
+        ww = w0 * w0 + w1 * w1 + w2 * w2
+        wn = w0 * R00 + w1 * R10 + w2 * R20
+        wperp = ww - wn * wn  # |w x n1|^2
+        an1 = a00 * R00 + a01 * R10 + a02 * R20  # n1 . (bias acceleration of r)
+        gn1 = gv[0] * R00 + gv[1] * R10 + gv[2] * R20
         for a in range(nm):
             ca = _midx[i, a]
             dd = _mdir[i, a]
@@ -404,15 +414,40 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
             gk0 = _G[i, 2 + a, 0]
             gk1 = _G[i, 2 + a, 1]
             gy = gz = dy = dz = 0.0
+            hl = hm = hx = hld = hmd = 0.0
             for b in range(nm):
                 cb = _midx[i, b]
                 gab = _G[i, 2 + a, 2 + b]
+                qb = q[cb]
+                qdb = qd[cb]
                 if _mdir[i, b] == 0:
-                    gy += gab * q[cb]
-                    dy += gab * qd[cb]
+                    gy += gab * qb
+                    dy += gab * qdb
                 else:
-                    gz += gab * q[cb]
-                    dz += gab * qd[cb]
+                    gz += gab * qb
+                    dz += gab * qdb
+                h0 = Hf[0, a, b]
+                h1 = Hf[1, a, b]
+                hl += h0 * qb
+                hld += h0 * qdb
+                hm += h1 * qb
+                hmd += h1 * qdb
+                hx += Hf[2, a, b] * qb
+            fL -= 0.5 * eta * hl
+            fLd -= etd * hl
+            fLb -= etd * hld
+            F0 -= 0.5 * eta * hm
+            F0d -= etd * hm
+            F0b -= etd * hmd
+            F1 -= 0.5 * eta * hx
+            F1d -= etd * hx
+            # the shortening's own-mode forces: -hm n1 . (r-double-dot bias - g) against the
+            # base acceleration and gravity, hx |w x n1|^2 the centrifugal stiffening
+            c[ca] += hx * wperp - hm * an1
+            g[ca] += hm * gn1
+            Jv[ca, 0] = -hl * R00  # the tip moves back along n1 (set again at the tip)
+            Jv[ca, 1] = -hl * R10
+            Jv[ca, 2] = -hl * R20
             sa0 = gk0 * a00 + gk1 * a10 + gy * a20 + gz * a30 + dy * fy0 + dz * fz0
             sa1 = gk0 * a01 + gk1 * a11 + gy * a21 + gz * a31 + dy * fy1 + dz * fz1
             sa2 = gk0 * a02 + gk1 * a12 + gy * a22 + gz * a32 + dy * fy2 + dz * fz2
@@ -449,6 +484,10 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
             # own deformation against the rigid columns: the wrench (kappa_w + r x nd, nd),
             # nd = Gh_a0 n_d, kappa_w = R kappa
             nd0, nd1, nd2 = gk0 * e0, gk0 * e1, gk0 * e2
+            # the shortening adds the force -hm n1 at r (first moment F0 n1)
+            nd0 -= hm * R00
+            nd1 -= hm * R10
+            nd2 -= hm * R20
             x0, x1, x2 = _cross(r0, r1, r2, nd0, nd1, nd2)
             fo = Fo[ca]
             fo[0] = kw0 + x0
@@ -461,7 +500,7 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
         # inertia tensor Theta = tr(Gamma) I - Gamma (+ hub), Gamma = int rho u u^T
         G0 = _G[i]
         mass = G0[0, 0]
-        g11 = G0[1, 1]
+        g11 = G0[1, 1] + 2.0 * F1
         trg = g11 + t22 + t33
         # h = R X R^T with X = Theta (body frame, symmetric: upper triangle), in registers
         H = _hubI[i]
@@ -486,7 +525,7 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
         p1 = R20 * x01 + R21 * x11 + R22 * x12
         p2 = R20 * x02 + R21 * x12 + R22 * x22
         h22 = p0 * R20 + p1 * R21 + p2 * R22
-        g01 = G0[0, 1]
+        g01 = G0[0, 1] + F0
         S0 = R00 * g01 + R01 * gy0 + R02 * gz0
         S1 = R10 * g01 + R11 * gy0 + R12 * gz0
         S2 = R20 * g01 + R21 * gy0 + R22 * gz0
@@ -515,6 +554,14 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
         s10 = g01 * a00 + g11 * a10 + gy1 * a20 + gz1 * a30 + dy1 * fy0 + dz1 * fz0
         s11 = g01 * a01 + g11 * a11 + gy1 * a21 + gz1 * a31 + dy1 * fy1 + dz1 * fz1
         s12 = g01 * a02 + g11 * a12 + gy1 * a22 + gz1 * a32 + dy1 * fy2 + dz1 * fz2
+        if nm > 0:  # rates of the shortening's moments: F0-dot, F1-dot (2 w x n1), F0 bias
+            fx0, fx1, fx2 = _cross(w0, w1, w2, 2.0 * R00, 2.0 * R10, 2.0 * R20)
+            s00 += F0d * fx0 + F0b * R00
+            s01 += F0d * fx1 + F0b * R10
+            s02 += F0d * fx2 + F0b * R20
+            s10 += F1d * fx0
+            s11 += F1d * fx1
+            s12 += F1d * fx2
         t0, t1, t2 = _cross(R00, R10, R20, s10, s11, s12)
         x0, x1, x2 = _cross(R01, R11, R21, y0, y1, y2)
         t0 += x0
@@ -561,9 +608,10 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
             _torsion(d.tidx[i], d.P[i], ntb, R, w, alb, qd, Ib[i], Wb[i], Fo, c)
         # ---- tip of the link: position, then slope rotations
         L = _length[i]
-        u0 = L
+        u0 = L + fL
         u1 = 0.0
         u2 = 0.0
+        ud0 = fLd
         ud1 = 0.0
         ud2 = 0.0
         for a in range(nm):
@@ -578,9 +626,9 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
             Ru0 = R[0, 0] * u0 + R[0, 1] * u1 + R[0, 2] * u2
             Ru1 = R[1, 0] * u0 + R[1, 1] * u1 + R[1, 2] * u2
             Ru2 = R[2, 0] * u0 + R[2, 1] * u1 + R[2, 2] * u2
-            Rd0 = R[0, 1] * ud1 + R[0, 2] * ud2
-            Rd1 = R[1, 1] * ud1 + R[1, 2] * ud2
-            Rd2 = R[2, 1] * ud1 + R[2, 2] * ud2
+            Rd0 = R[0, 0] * ud0 + R[0, 1] * ud1 + R[0, 2] * ud2
+            Rd1 = R[1, 0] * ud0 + R[1, 1] * ud1 + R[1, 2] * ud2
+            Rd2 = R[2, 0] * ud0 + R[2, 1] * ud1 + R[2, 2] * ud2
             r[0] += Ru0
             r[1] += Ru1
             r[2] += Ru2
@@ -595,9 +643,9 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
             f0, f1, f2 = _cross(w[0], w[1], w[2], Ru0, Ru1, Ru2)
             h0, h1, h2 = _cross(w[0], w[1], w[2], f0, f1, f2)
             k0, k1, k2 = _cross(w[0], w[1], w[2], Rd0, Rd1, Rd2)
-            ab[0] += e0 + h0 + 2.0 * k0
-            ab[1] += e1 + h1 + 2.0 * k1
-            ab[2] += e2 + h2 + 2.0 * k2
+            ab[0] += e0 + h0 + 2.0 * k0 + fLb * R[0, 0]
+            ab[1] += e1 + h1 + 2.0 * k1 + fLb * R[1, 0]
+            ab[2] += e2 + h2 + 2.0 * k2 + fLb * R[2, 0]
         # slopes: in-plane about local z (angle w_y'), out-of-plane about local y (-w_z')
         for dd in range(2):
             e1 = 1.0 if dd == 1 else 0.0

@@ -3,7 +3,8 @@
 Same kinematic map as the kernels (lecture seed, "Kinematics: planar robots with multiple
 flexible links", here in space): for body i the base frame is
 ``F_i = F_{i-1}^{out} · T_pre · Rot(axis, θ_i + offset) · T_post``, a point of the link at
-abscissa x is ``r_i + R_i (x e1 + w_y(x) e2 + w_z(x) e3)`` and the next frame is the tip
+abscissa x is ``r_i + R_i ((x + f(x)) e1 + w_y(x) e2 + w_z(x) e3)`` with the axial shortening
+of the inextensible centre line ``f(x) = -½ ∫_0^x (w_y'² + w_z'²) ds`` and the next frame is the tip
 frame rotated by ``Rz(w_y'(ℓ)) Ry(-w_z'(ℓ)) Rx(τ(ℓ))`` (τ: torsion) then ``T_tip``
 (DH: Rx(α)).
 """
@@ -41,6 +42,27 @@ def _deflection(model, qk: np.ndarray, i: int, x: float, deriv: int) -> tuple[fl
     return out[0], out[1]
 
 
+def _shortening(model, qk: np.ndarray, i: int, x: float) -> float:
+    """Axial shortening f(x) = -½ ∫_0^x (w_y'² + w_z'²) ds at x on body i [m]."""
+    info = next((ln for ln in model.built.links if ln.joint == i), None)
+    if info is None or x <= 0.0:
+        return 0.0
+    t, wq = np.polynomial.legendre.leggauss(64)
+    s = 0.5 * x * (t + 1.0)
+    wq = 0.5 * x * wq
+    d = model.data
+    total = 0.0
+    a0 = 0
+    for modes in (info.modes_in, info.modes_out):
+        if modes is None:
+            continue
+        eta = np.array([qk[d.midx[i, a0 + k]] for k in range(modes.n)])
+        slope = eta @ modes.phi(s, 1)
+        total += float(slope**2 @ wq)
+        a0 += modes.n
+    return -0.5 * total
+
+
 def _twist(model, qk: np.ndarray, i: int, x: float, deriv: int = 0) -> float:
     """Torsion angle (or its derivative) at x on body i [rad]."""
     info = next((ln for ln in model.built.links if ln.joint == i), None)
@@ -72,7 +94,7 @@ def _walk(model, qk, stop=None):
         L = d.length[i]
         wy, wz = _deflection(model, qk, i, L, 0)
         sy, sz = _deflection(model, qk, i, L, 1)
-        r = r + R @ np.array([L, wy, wz])
+        r = r + R @ np.array([L + _shortening(model, qk, i, L), wy, wz])
         R = R @ _rot(np.array([0, 0, 1.0]), sy) @ _rot(np.array([0, 1.0, 0]), -sz)
         R = R @ _rot(np.array([1.0, 0, 0]), _twist(model, qk, i, L))
         r = r + R @ d.tip_p[i]
@@ -93,7 +115,7 @@ def point_pose(model, q: np.ndarray, link: int, x: float) -> tuple[np.ndarray, n
     _, (R, r) = _walk(model, qk, stop=info.joint)
     wy, wz = _deflection(model, qk, info.joint, x, 0)
     sy, sz = _deflection(model, qk, info.joint, x, 1)
-    p = r + R @ np.array([x, wy, wz])
+    p = r + R @ np.array([x + _shortening(model, qk, info.joint, x), wy, wz])
     Rx = R @ _rot(np.array([0, 0, 1.0]), sy) @ _rot(np.array([0, 1.0, 0]), -sz)
     Rx = Rx @ _rot(np.array([1.0, 0, 0]), _twist(model, qk, info.joint, x))
     return p, Rx
