@@ -29,22 +29,25 @@ def _bare_links_model():
     return load_model(parse_robot(d), actuator="torque")
 
 
+def _strain_scaled(model, rng, strain):
+    """Random modal coordinates scaled so that the largest root surface strain is ``strain``."""
+    d = rng.normal(0, 1.0, model.n_modes)
+    return d * strain / np.abs(model.strain_matrix @ d).max()
+
+
 def test_mass_matrix_spd_along_random_states(gifu):
+    """M is symmetric and positive definite over the elastic range: root strains up to 1 %
+    (five times the yield strain of SUS304; the kinetic energy of the axial shortening is
+    kept to second order in the deflection, see flexarm.dynamics.kernels)."""
     rng = np.random.default_rng(1)
     for _ in range(25):
-        q = gifu.join(rng.uniform(-np.pi, np.pi, 3), rng.normal(0, 0.01, gifu.n_modes))
+        q = gifu.join(rng.uniform(-np.pi, np.pi, 3), _strain_scaled(gifu, rng, 0.01))
         M = gifu.mass_matrix(q)
         assert np.allclose(M, M.T, atol=1e-14 * np.abs(M).max())
         assert np.linalg.eigvalsh(M).min() > 0
 
 
-def test_kinetic_and_potential_energy_match_independent_kinematics():
-    """T = ½ q̇ᵀMq̇ and U_g from the kernels equal ½∫ρA|ṗ|² and -g·∫ρA p computed by
-    quadrature over the separately written point kinematics (point_pose)."""
-    m = _bare_links_model()
-    rng = np.random.default_rng(2)
-    q = m.join([0.4, 0.3, 0.9], rng.normal(0, 0.02, m.n_modes))
-    qd = np.concatenate([[0.7, -0.4, 1.1], rng.normal(0, 0.3, m.n_modes)])
+def _energies_by_quadrature(m, q, qd):
     T_ref = 0.0
     U_ref = 0.0
     eps = 1e-6
@@ -60,9 +63,31 @@ def test_kinetic_and_potential_energy_match_independent_kinematics():
                 2 * eps)
             T_ref += 0.5 * rhoA * wi * v @ v
             U_ref -= rhoA * wi * g @ p
-    E = m.energy(q, qd)
-    assert E["kinetic"] == pytest.approx(T_ref + _hub1_energy(m, q, qd), rel=1e-7)
-    assert E["gravity"] == pytest.approx(U_ref, rel=1e-9)
+    return T_ref + _hub1_energy(m, q, qd), U_ref
+
+
+def test_kinetic_and_potential_energy_match_independent_kinematics():
+    """T = ½ q̇ᵀMq̇ and U_g from the kernels against ½∫ρA|ṗ|² and -g·∫ρA p by quadrature over
+    the separately written point kinematics (point_pose, with the exact axial shortening
+    f(x) = -½∫w'²). U_g is exact; T is exact to second order in the deflection: its error
+    falls as the square of the deflection (halving it quarters the error)."""
+    m = _bare_links_model()
+    rng = np.random.default_rng(2)
+    d = _strain_scaled(m, rng, 2e-3)
+    qd = np.concatenate([[0.7, -0.4, 1.1], rng.normal(0, 0.3, m.n_modes)])
+    errors = []
+    for scale in (1.0, 0.5, 0.25):
+        q = m.join([0.4, 0.3, 0.9], scale * d)
+        T_ref, U_ref = _energies_by_quadrature(m, q, qd)
+        E = m.energy(q, qd)
+        assert E["gravity"] == pytest.approx(U_ref, rel=1e-9)
+        errors.append(abs(E["kinetic"] - T_ref) / T_ref)
+    assert errors[0] < 1e-3
+    assert 3.0 < errors[0] / errors[1] < 5.0 and 3.0 < errors[1] / errors[2] < 5.0
+    # without deflection the two agree to rounding
+    q = m.join([0.4, 0.3, 0.9])
+    T_ref, _ = _energies_by_quadrature(m, q, qd)
+    assert m.energy(q, qd)["kinetic"] == pytest.approx(T_ref, rel=1e-8)
 
 
 def _hub1_energy(m, q, qd):
