@@ -15,6 +15,6 @@ joints:
       length: 0.8
       material: A2017
       section: {shape: tube, outer_diameter: 0.025, inner_diameter: 0.021}
-      modes: {in_plane: 3, out_of_plane: 2}
+      modes: {in_plane: 3, out_of_plane: 3, torsion: 1}
       damping: 0.02
       payload: {mass: 0.3, inertia: [0.0002, 0.0002, 0.0002]}

@@ -88,11 +88,16 @@ Section = Annotated[Rectangle | Tube | RawSection, Field(discriminator="shape")]
 
 class Modes(_Strict):
     """Number of assumed modes per bending plane (0 = rigid in that plane) and of torsion
-    modes about the link axis (0 = torsionally rigid)."""
+    modes about the link axis (0 = torsionally rigid; left out: one mode where the section
+    has a finite torsional stiffness GJ and polar inertia ρI_p, i.e. every rectangle and
+    tube and a raw section that gives both, else 0).
 
-    in_plane: Annotated[int, Field(ge=0, le=12)] = 2
-    out_of_plane: Annotated[int, Field(ge=0, le=12)] = 2
-    torsion: Annotated[int, Field(ge=0, le=12)] = 0
+    The defaults (3, 3, one torsion mode) keep the first four locked-joint frequencies of
+    every preset within 0.5 % of their converged values (tests/test_fem_reference.py)."""
+
+    in_plane: Annotated[int, Field(ge=0, le=12)] = 3
+    out_of_plane: Annotated[int, Field(ge=0, le=12)] = 3
+    torsion: Annotated[int, Field(ge=0, le=12)] | None = None
 
 
 class Inertia(_Strict):
@@ -140,6 +145,11 @@ class Link(_Strict):
     def _material_needed(self) -> Link:
         if self.section.shape != "raw" and self.material is None:
             raise ValueError("material is required unless section.shape is 'raw'")
+        if self.modes.torsion is None:
+            s = self.section
+            finite = not isinstance(s, RawSection) or (bool(s.GJ) and s.rhoIp > 0)
+            object.__setattr__(self, "modes",
+                               self.modes.model_copy(update={"torsion": int(finite)}))
         return self
 
 

@@ -30,7 +30,7 @@ joints:
       length: 0.569
       material: SUS304
       section: {shape: rectangle, height: 0.020, width: 0.0065}   # 20 x 6.5 mm flat bar
-      modes: {in_plane: 2, out_of_plane: 2}
+      modes: {in_plane: 3, out_of_plane: 3, torsion: 1}
       damping: 0.01
   - name: joint3            # elbow elevation
     dh: {alpha: 0.0, d: 0.0}
@@ -42,6 +42,6 @@ joints:
       length: 0.57
       material: A2017
       section: {shape: rectangle, height: 0.016, width: 0.011}    # 16 x 11 mm bar
-      modes: {in_plane: 2, out_of_plane: 2}
+      modes: {in_plane: 3, out_of_plane: 3, torsion: 1}
       damping: 0.01
       payload: {mass: 0.6, inertia: [0.0001, 0.0001, 0.0001]}   # the tip weight

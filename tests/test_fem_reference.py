@@ -1,0 +1,165 @@
+"""The finite-element frame reference (flexarm.fem) on textbook cases, and flexarm's
+assumed-modes arm held against it: first four locked frequencies and static sag within 1 %
+on every preset and examples/my_arm.yaml at several poses, with gravity; convergence of
+the assumed modes with their number."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from flexarm.dynamics import circle_centre_pose, load_model, static_tip_deflection
+from flexarm.fem import analyse, buckling_factor, frame_model, reference_modes
+from flexarm.robot import load_robot, parse_robot
+
+MY_ARM = str(Path(__file__).resolve().parents[1] / "examples" / "my_arm.yaml")
+
+
+def _one_link(rhoA=1.0, EI=2.0, L=0.8, mp=0.0, gravity=False, GJ=None, rhoIp=0.0, Jx=0.0,
+              modes=None):
+    sec = {"shape": "raw", "rhoA": rhoA, "EI_in": EI, "EI_out": EI}
+    if GJ is not None:
+        sec.update(GJ=GJ, rhoIp=rhoIp)
+    link = {"length": L, "section": sec, "payload": {"mass": mp, "inertia": [Jx, 0, 0]},
+            "modes": modes or {"in_plane": 4, "out_of_plane": 0, "torsion": 0}}
+    return parse_robot({"name": "one", "gravity": gravity, "joints": [
+        {"dh": {"alpha": 0.0}, "link": link}]})
+
+
+# ------------------------------------------------------------------ textbook cases
+def test_cantilever_with_tip_mass_matches_the_frequency_equation():
+    """Clamped-free beam with tip mass m: 1 + cos z cosh z + (m z/ρAℓ)(cos z sinh z -
+    sin z cosh z) = 0, z = βℓ, ω = β² sqrt(EI/ρA)."""
+    rhoA, EI, L, m = 1.3, 2.0, 0.8, 0.4
+    r = m / (rhoA * L)
+    f = lambda z: 1 + math.cos(z) * math.cosh(z) + r * z * (
+        math.cos(z) * math.sinh(z) - math.sin(z) * math.cosh(z))
+    zs = [brentq(f, a, b) for a, b in ((0.5, 2.5), (2.5, 6.0), (6.0, 9.0))]
+    exact = [(z / L) ** 2 * math.sqrt(EI / rhoA) / (2 * math.pi) for z in zs]
+    fem = reference_modes(_one_link(rhoA, EI, L, m), [0.0], n_elements=32).frequencies_hz
+    assert fem[:3] == pytest.approx(exact, rel=1e-5)
+
+
+def _tension_stiffness(P, EI, L):
+    """Lateral tip stiffness of a massless cantilever under the axial force P (tension > 0,
+    tip free to rotate): P / (ℓ - tanh(kℓ)/k), k = sqrt(P/EI); in compression
+    P / (tan(kℓ)/k - ℓ), k = sqrt(-P/EI)."""
+    k = math.sqrt(abs(P) / EI)
+    if P > 0:
+        return P / (L - math.tanh(k * L) / k)
+    return -P / (math.tan(k * L) / k - L)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_hanging_and_standing_tip_mass_gravity_stiffening(sign):
+    """A (nearly massless) link with a tip mass m hanging below (sign +1) or standing
+    above (sign -1) its clamp: ω² = k(P)/m with P = ±m g, from the beam-column stiffness.
+    Both the frame and flexarm's assumed modes reproduce it."""
+    EI, L, m, g = 2.0, 0.8, 0.4, 9.81  # standing: P = m g at half the Euler load
+    desc = _one_link(rhoA=1e-5, EI=EI, L=L, mp=m, gravity=[sign * g, 0.0, 0.0])
+    exact = math.sqrt(_tension_stiffness(sign * m * g, EI, L) / m) / (2 * math.pi)
+    unloaded = math.sqrt(3 * EI / L**3 / m) / (2 * math.pi)
+    assert abs(exact / unloaded - 1) > 0.05  # gravity moves it by more than 5 %
+    fem = reference_modes(desc, [0.0], n_elements=32)
+    assert fem.frequencies_hz[0] == pytest.approx(exact, rel=2e-4)
+    model = load_model(desc)
+    assert model.modal_analysis([0.0]).frequencies_hz[0] == pytest.approx(exact, rel=2e-4)
+
+
+def test_greenhill_heavy_column_and_euler_buckling():
+    """A column standing under its own weight buckles at q ℓ³/EI = 7.837 (Greenhill); a
+    massless one with a tip weight at P = π² EI/(4ℓ²) (Euler)."""
+    EI, L, rhoA, g = 2.0, 0.8, 1.3, 9.81
+    lam = buckling_factor(frame_model(_one_link(rhoA, EI, L, gravity=[-g, 0, 0]), [0.0], 32))
+    assert lam * rhoA * g * L**3 / EI == pytest.approx(7.837, rel=1e-3)
+    m = 0.7
+    lam = buckling_factor(frame_model(_one_link(1e-6, EI, L, m, gravity=[-g, 0, 0]), [0.0], 32))
+    assert lam * m * g == pytest.approx(math.pi**2 * EI / (4 * L**2), rel=5e-4)
+
+
+def test_torsion_of_a_shaft_with_a_disc():
+    """Clamped shaft (GJ, ρI_p, ℓ) with a disc J at its end: z tan z = ρI_p ℓ / J, z = βℓ,
+    ω = β sqrt(GJ/ρI_p). The frame and flexarm's torsion modes agree with it."""
+    GJ, rhoIp, L, J = 3.0, 0.02, 0.8, 0.05
+    z = brentq(lambda z: z * math.tan(z) - rhoIp * L / J, 1e-6, math.pi / 2 - 1e-9)
+    exact = z / L * math.sqrt(GJ / rhoIp) / (2 * math.pi)
+    desc = _one_link(EI=200.0, GJ=GJ, rhoIp=rhoIp, Jx=J,
+                     modes={"in_plane": 0, "out_of_plane": 0, "torsion": 3})
+    assert reference_modes(desc, [0.0], 32).frequencies_hz[0] == pytest.approx(exact, rel=1e-5)
+    assert load_model(desc).modal_analysis([0.0]).frequencies_hz[0] == pytest.approx(
+        exact, rel=1e-6)
+
+
+def test_frame_converges_with_elements():
+    desc = load_robot("gifu-3dof")
+    th = circle_centre_pose()
+    f16 = reference_modes(desc, th, 16).frequencies_hz[:4]
+    f32 = reference_modes(desc, th, 32).frequencies_hz[:4]
+    assert np.allclose(f16, f32, rtol=1e-4)
+
+
+# ------------------------------------------------------------------ flexarm vs the frame
+CASES = [
+    ("gifu-3dof", "centre"),
+    ("gifu-3dof", (0.3, 0.4, 0.8)),
+    ("gifu-3dof", (1.2, -0.6, 1.9)),
+    ("planar-2link", (-math.pi / 2, 0.0)),
+    ("planar-2link", (math.pi / 2, 0.0)),
+    ("planar-2link", (-1.27, 0.36)),
+    ("planar-2link-horizontal", (0.0, 0.0)),
+    ("planar-2link-horizontal", (0.5, 1.0)),
+    (MY_ARM, (0.3,)),
+    (MY_ARM, (1.2,)),
+    (MY_ARM, (-0.5,)),
+]
+
+
+@pytest.mark.parametrize("robot,pose", CASES, ids=[f"{Path(r).stem}-{p}" for r, p in CASES])
+def test_locked_frequencies_and_sag_agree_with_the_frame(robot, pose):
+    th = circle_centre_pose() if pose == "centre" else np.asarray(pose, float)
+    model = load_model(robot)
+    fem = reference_modes(robot, th, n_elements=24)
+    f = model.modal_analysis(th).frequencies_hz[:4]
+    assert f == pytest.approx(fem.frequencies_hz[:4], rel=0.01)
+    # abs: the frame's 'rigid' directions (1e6 x EI, axially 1e6 EI/l²) still give a few
+    # micrometres where flexarm's are exactly rigid (planar presets)
+    sag = static_tip_deflection(model, th)
+    assert sag == pytest.approx(fem.tip_sag_m, rel=0.01, abs=1e-5)
+
+
+def test_gravity_changes_the_planar_arm_by_more_than_the_tolerance():
+    """The agreement above is not trivial: gravity's geometric stiffness moves the hanging
+    planar arm's first frequency by 12 % (1.178 → 1.323 Hz, the values of an independent
+    geometrically exact reference) and the frame and flexarm both follow it."""
+    d = load_robot("planar-2link").model_dump()
+    d["gravity"] = False
+    off = reference_modes(parse_robot(d), (-math.pi / 2, 0.0), 24).frequencies_hz[0]
+    on = reference_modes("planar-2link", (-math.pi / 2, 0.0), 24).frequencies_hz[0]
+    assert off == pytest.approx(1.178, abs=6e-4)
+    assert on == pytest.approx(1.323, abs=6e-4)
+    fl = load_model("planar-2link").modal_analysis((-math.pi / 2, 0.0)).frequencies_hz[0]
+    assert fl == pytest.approx(1.323, abs=6e-4)
+
+
+@pytest.mark.parametrize("robot", ["gifu-3dof", "planar-2link", "planar-2link-horizontal",
+                                   MY_ARM])
+def test_default_mode_counts_converge_the_first_four(robot):
+    """With the description's mode counts the first four locked frequencies are within
+    0.5 % of those with 6 modes per plane and 2 torsion modes; fewer modes never lie
+    below more (Rayleigh-Ritz)."""
+    desc = load_robot(robot)
+    th = circle_centre_pose() if desc.name == "gifu-3dof" else np.asarray(desc.home, float)
+    d = desc.model_dump()
+    for j in d["joints"]:
+        if j["link"]:
+            md = j["link"]["modes"]
+            md.update(in_plane=6 if md["in_plane"] else 0, out_of_plane=6 if md["out_of_plane"]
+                      else 0, torsion=2 if md["torsion"] else 0)
+    f = load_model(desc).modal_analysis(th).frequencies_hz[:4]
+    f6 = load_model(parse_robot(d)).modal_analysis(th).frequencies_hz[:4]
+    assert f == pytest.approx(f6, rel=5e-3)
+    assert np.all(f >= f6 * (1 - 1e-9))
