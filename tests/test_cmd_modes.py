@@ -19,11 +19,22 @@ def test_modes_json_contract(capsys):
     res = _json(capsys, ["modes", "--json"])
     assert set(res) == {"frequencies_hz", "damping", "static_tip_deflection_m", "pose_rad"}
     f = np.array(res["frequencies_hz"])
-    assert len(res["damping"]) == f.size == 8
+    assert len(res["damping"]) == f.size == 14  # 2 links x (3 + 3 bending + 1 torsion)
     assert 2.7 <= f[0] <= 3.3 and np.any(np.abs(f - 7.0) <= 0.7)
     assert 0.003 <= res["static_tip_deflection_m"] <= 0.015
     assert res["pose_rad"][0] == pytest.approx(np.pi / 2)
     assert res["pose_rad"][2] > 0  # eq. 3.13 branch: theta3 = +acos(...)
+
+
+def test_modes_fem_reference(capsys):
+    res = _json(capsys, ["modes", "--json", "--robot", "planar-2link", "--reference", "fem",
+                         "--elements", "12"])
+    ref = res["reference"]
+    assert ref["method"] == "fem" and ref["elements_per_link"] == 12
+    assert ref["frequencies_hz"][0] == pytest.approx(1.323, abs=1e-3)
+    assert max(abs(d) for d in ref["frequency_rel_diff"]) < 0.01
+    assert main(["modes", "--reference", "fem", "--elements", "0"]) == 2
+    assert "--elements" in capsys.readouterr().err
 
 
 def test_modes_tip_and_pose_options(capsys):

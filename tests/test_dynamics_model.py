@@ -24,6 +24,7 @@ def _bare_links_model():
         j["motor"]["rotor_inertia"] = 0.0
         if j["link"]:
             j["link"]["payload"] = {"mass": 0.0, "inertia": [0.0, 0.0, 0.0]}
+            j["link"]["modes"]["torsion"] = 0  # the reference integrates only ½ρA|ṗ|²
     # give joint 1 a tiny hub so that M stays regular
     d["joints"][0]["hub"] = {"mass": 0.0, "inertia": [0.01, 0.01, 0.01]}
     return load_model(parse_robot(d), actuator="torque")

@@ -32,7 +32,7 @@ def test_arm_modes(capsys):
     out = _run("arm_modes.py", capsys)
     first = float(out.split("frequencies [Hz]: [")[1].split()[0])
     assert 2.7 < first < 3.3
-    assert "25 states, 3 inputs, 3 outputs" in out  # (q, qd) and 3 servo integrators
+    assert "37 states, 3 inputs, 3 outputs" in out  # (q, qd) and 3 servo integrators
 
 
 def test_identify_and_invert(capsys):

@@ -131,6 +131,7 @@ def test_planar_presets_match_the_lectures_link_frequencies(name, target):
     from flexarm.dynamics import load_model
 
     m = load_model(name)
-    f = np.concatenate([ln.modes_in.freq_hz for ln in m.built.links])
+    # the lecture's two modes per link (the preset carries a third for convergence)
+    f = np.concatenate([ln.modes_in.freq_hz[:2] for ln in m.built.links])
     assert np.allclose(f, target, rtol=2e-3)
-    assert m.n_modes == 4 and m.n_joints == 2
+    assert m.n_modes == 6 and m.n_joints == 2

@@ -28,6 +28,11 @@ def add_parser(sub) -> None:
     p.add_argument("--deg", action="store_true", help="--pose is in degrees")
     p.add_argument("--joints", choices=("held", "free"), default="held",
                    help="joints held by their servos (default) or torque-free")
+    p.add_argument("--reference", choices=("fem",), default=None,
+                   help="also solve the finite-element frame of the description (joints "
+                   "locked, gravity pre-load) and print its frequencies and sag beside")
+    p.add_argument("--elements", type=int, default=32,
+                   help="elements per link of the --reference frame (default 32)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -67,11 +72,37 @@ def compute(args: argparse.Namespace) -> dict:
     model = load_model(args.robot)
     theta = pose_of(model, args.pose, args.tip, args.deg)
     res = model.modal_analysis(theta, joints=args.joints)
-    return {
+    out = {
         "frequencies_hz": [float(f) for f in res.frequencies_hz],
         "damping": [float(z) for z in res.damping],
         "static_tip_deflection_m": static_tip_deflection(model, theta),
         "pose_rad": [float(t) for t in theta],
+    }
+    if getattr(args, "reference", None) == "fem":
+        out["reference"] = _fem_reference(model, theta, args, out)
+    return out
+
+
+def _fem_reference(model, theta, args, out: dict) -> dict:
+    """The finite-element frame's locked frequencies and sag, and flexarm's relative
+    differences to them (first four frequencies, the sag)."""
+    from flexarm.fem import reference_modes
+
+    if args.elements < 1:
+        raise FlexarmError(f"--elements must be >= 1, got {args.elements}")
+    if args.joints != "held":
+        raise FlexarmError("--reference fem locks the joints: use it with --joints held")
+    fem = reference_modes(model.description, theta, n_elements=args.elements)
+    f = np.asarray(out["frequencies_hz"][:4])
+    fr = fem.frequencies_hz[: f.size]
+    sag = out["static_tip_deflection_m"]
+    return {
+        "method": "fem",
+        "elements_per_link": args.elements,
+        "frequencies_hz": [float(v) for v in fem.frequencies_hz],
+        "static_tip_deflection_m": fem.tip_sag_m,
+        "frequency_rel_diff": [float(v) for v in f / fr - 1.0],
+        "sag_rel_diff": float(sag / fem.tip_sag_m - 1.0) if fem.tip_sag_m > 0 else None,
     }
 
 
@@ -95,4 +126,11 @@ def run(args: argparse.Namespace) -> int:
     con.print(f"pose (rad): {pose}")
     sag_mm = 1000 * result["static_tip_deflection_m"]
     con.print(f"static tip deflection under gravity: {sag_mm:.3f} mm")
+    ref = result.get("reference")
+    if ref:
+        fs = ", ".join(f"{f:.4g}" for f in ref["frequencies_hz"][:6])
+        diffs = ", ".join(f"{100 * d:+.2f}" for d in ref["frequency_rel_diff"])
+        con.print(f"FE frame ({ref['elements_per_link']} elements/link, joints locked): "
+                  f"{fs} Hz; sag {1000 * ref['static_tip_deflection_m']:.3f} mm")
+        con.print(f"flexarm - FE, first four: {diffs} %")
     return 0
