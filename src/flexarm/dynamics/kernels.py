@@ -34,6 +34,21 @@ of the sections joins its body's inertia tensor the same way.
 The next link's base frame is the tip frame rotated by ``Rz(w_y'(ℓ)) Ry(-w_z'(ℓ))``; each
 rotation is about a fixed local axis by an angle linear in q, so its angular-velocity map
 is exact and the whole model conserves energy exactly (up to the integrator).
+
+Geometric stiffness (axial loads): the centre line is inextensible, so a bent link's
+sections move back along its axis by ``f(x) = -½ ηᵀ H(x) η``, ``H_ab(x) = ∫_0^x ψ_a'ψ_b' ds``
+(:func:`flexarm.dynamics.build.foreshortening_moments`). The tip, and so everything
+downstream, moves by ``f(ℓ) n_1`` exactly (its Jacobian column ``-(H(ℓ)η)_a n_1`` and bias
+``-η̇ᵀH(ℓ)η̇ n_1``): the weight and the inertial forces of the carried bodies then do work on
+the shortening, which is the geometric stiffness ``∫ N(x) ψ_a'ψ_b' dx`` of the axial force
+N they cause, in statics, linearisation and the dynamics alike. For the link's own mass the
+kinetic energy keeps the terms of second order in the deflection,
+``ΔT = ṙ·d/dt(F_0 n_1) + F_1 |ω × n_1|²`` with the first and second moments of the
+shortening ``F_0 = ∫ρ f dx = -½ ηᵀH_mη``, ``F_1 = ∫ρ x f dx = -½ ηᵀH_xη`` (payload included),
+and the potential ``-g·F_0 n_1``: its own weight's axial force and the centrifugal
+stiffening ``(H_x η)_a |ω × n_1|²`` of a spinning link. The model is a Lagrangian system in
+these terms (energy conserved exactly); it is exact to second order in the deflection,
+and M stays positive definite over the elastic range (tested to 1 % root strain).
 """
 
 from __future__ import annotations
