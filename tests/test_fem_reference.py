@@ -13,7 +13,7 @@ import pytest
 from scipy.optimize import brentq
 
 from flexarm.dynamics import circle_centre_pose, load_model, static_tip_deflection
-from flexarm.fem import analyse, buckling_factor, frame_model, reference_modes
+from flexarm.fem import buckling_factor, frame_model, reference_modes
 from flexarm.robot import load_robot, parse_robot
 
 MY_ARM = str(Path(__file__).resolve().parents[1] / "examples" / "my_arm.yaml")

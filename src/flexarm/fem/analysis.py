@@ -104,7 +104,8 @@ def _load_stiffness(fm: FrameModel, u: np.ndarray) -> tuple[np.ndarray, np.ndarr
         for end, o, nd in ((0, e.o1, e.n1), (6, e.o2, e.n2)):
             if np.any(o):
                 F = -(e.E @ p[end : end + 3])  # what the element pushes on the offset point
-                KL[6 * nd + 3 : 6 * nd + 6, 6 * nd + 3 : 6 * nd + 6] += el.offset_load_stiffness(F, o)
+                r = slice(6 * nd + 3, 6 * nd + 6)
+                KL[r, r] += el.offset_load_stiffness(F, o)
     for b in fm.bodies:
         s = slice(6 * b.node + 3, 6 * b.node + 6)
         KL[s, s] += el.offset_load_stiffness(b.mass * g, b.d)
