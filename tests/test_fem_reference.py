@@ -163,3 +163,25 @@ def test_default_mode_counts_converge_the_first_four(robot):
     f6 = load_model(parse_robot(d)).modal_analysis(th).frequencies_hz[:4]
     assert f == pytest.approx(f6, rel=5e-3)
     assert np.all(f >= f6 * (1 - 1e-9))
+
+
+def test_rigid_joint_offsets_agree_with_the_frame():
+    """gifu-3dof in explicit frames with joint 3 set off link 1's tip by (5, 6, 4) cm: the
+    frame carries it through a rigid end offset (with the load stiffness of the force it
+    passes), flexarm through its fixed joint transform."""
+    d = load_robot("gifu-3dof").model_dump()
+    for j in d["joints"]:
+        j["dh"] = None
+    d["joints"][0]["frame"] = {"axis": [0, 0, 1]}
+    d["joints"][1]["frame"] = {"rpy": [math.pi / 2, 0, 0]}
+    d["joints"][2]["frame"] = {"xyz": [0.05, 0.06, 0.04]}
+    desc = parse_robot(d)
+    th = circle_centre_pose()
+    model = load_model(desc)
+    fem = reference_modes(desc, th, n_elements=24)
+    assert model.modal_analysis(th).frequencies_hz[:4] == pytest.approx(
+        fem.frequencies_hz[:4], rel=0.01)
+    assert static_tip_deflection(model, th) == pytest.approx(fem.tip_sag_m, rel=0.01)
+    # the offset changes the arm by more than the tolerance
+    plain = reference_modes("gifu-3dof", th, n_elements=24)
+    assert abs(fem.frequencies_hz[0] / plain.frequencies_hz[0] - 1) > 0.05
