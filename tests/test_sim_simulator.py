@@ -23,7 +23,7 @@ def test_plant_protocol_and_outputs(sim):
     assert isinstance(sim, Plant)
     out = sim.outputs()
     assert set(out) == {"q", "qd", "delta", "tip", "strain", "x"}
-    assert out["q"].shape == (3,) and out["delta"].shape == (8,) and out["strain"].shape == (2, 3)
+    assert out["q"].shape == (3,) and out["delta"].shape == (14,) and out["strain"].shape == (2, 3)
     assert np.allclose(out["q"], sim.model.description.home)
     # rest state is the static equilibrium: the tip hangs a few mm below the rigid target
     assert np.allclose(out["tip"][:2], [0.0, 0.8], atol=1e-2)
