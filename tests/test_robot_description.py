@@ -131,7 +131,8 @@ def test_planar_presets_match_the_lectures_link_frequencies(name, target):
     from flexarm.dynamics import load_model
 
     m = load_model(name)
-    # the lecture's two modes per link (the preset carries a third for convergence)
+    # the lecture's two modes per link (the horizontal preset carries a third: with two its
+    # fourth coupled frequency is 14 % high)
     f = np.concatenate([ln.modes_in.freq_hz[:2] for ln in m.built.links])
     assert np.allclose(f, target, rtol=2e-3)
-    assert m.n_modes == 6 and m.n_joints == 2
+    assert m.n_modes == (4 if name == "planar-2link" else 6) and m.n_joints == 2
