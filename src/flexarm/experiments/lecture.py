@@ -348,9 +348,11 @@ def compute(config: LectureConfig) -> list[ExperimentPart]:
     m3 = link_modes(LINK, n=3)
     m5 = link_modes(LINK, n=5)
     tip = tip_inversion(m3, h, n_fft)
+    from flexarm.experiments import lecture_multilink as multi
+
     return [worked_example(quick), tip, regulation(m3, quick), rest_to_rest(m3, m5, quick),
             bang_bang_fft(tip, n_fft), two.two_link_flat(quick),
-            two.multilink_iteration(config.arm, quick), two.multilink_iteration_preset(quick)]
+            two.multilink_iteration(config.arm, quick), multi.multilink_iteration_preset(quick)]
 
 
 def run(config: LectureConfig | None = None, out: str | Path | None = None) -> ExperimentResult:

@@ -130,20 +130,40 @@ def plot_two_link_flat(item) -> Figure:
 
 
 def plot_iterations(item) -> Figure:
-    """Torques of the iterated FFT inversion and its convergence."""
-    it = item.data["it"]
-    fig = Figure(figsize=(10, 3.6))
-    axes = fig.subplots(1, 2)
-    axes[0].plot(it.t, it.tau[0], label="τ_1")
-    axes[0].plot(it.t, it.tau[1], label="τ_2")
-    axes[0].set(xlabel="t [s]", ylabel="[N m]", title="Iterated FFT inversion: torques")
-    axes[0].legend(fontsize=7)
-    k = np.arange(1, len(it.eom_residual) + 1)
-    axes[1].semilogy(k, it.eom_residual, "o-", label="EOM residual [N m]")
-    axes[1].semilogy(k, it.torque_change, "s--", label="torque change (rel)")
-    axes[1].set(xlabel="iteration", title="convergence")
-    axes[1].legend(fontsize=7)
-    _grid(axes, legend=False)
+    """Torques of the iterated FFT inversion of both motions and its convergence."""
+    its = item.data["its"]
+    fig = Figure(figsize=(13, 3.6))
+    axes = fig.subplots(1, 3)
+    for ax, (name, it) in zip(axes[:2], its.items()):
+        ax.plot(it.t, it.tau[0], label="τ_1")
+        ax.plot(it.t, it.tau[1], label="τ_2")
+        ax.set(xlabel="t [s]", ylabel="[N m]", title=f"FLEXARM stand-in, {name}: torques")
+    for name, it in its.items():
+        k = np.arange(1, len(it.eom_residual) + 1)
+        axes[2].semilogy(k, it.eom_residual, "o-", label=f"{name}: EOM residual [N m]")
+    axes[2].set(xlabel="iteration", title="convergence (frozen-inertia iteration)")
+    _grid(axes)
+    return fig
+
+
+def plot_iterations_preset(item) -> Figure:
+    """Newton and frozen iterations on the assumed-modes two-link arm, and the torques."""
+    its, itf, fast = item.data["its"], item.data["frozen"], item.data["fast"]
+    fig = Figure(figsize=(13, 3.6))
+    axes = fig.subplots(1, 3)
+    for ax, (name, it) in zip(axes[:2], its.items()):
+        ax.plot(it.t, it.tau[0], label="τ_1")
+        ax.plot(it.t, it.tau[1], label="τ_2")
+        ax.set(xlabel="t [s]", ylabel="[N m]", title=f"two-link arm, {name} 90°: torques")
+    for name, it in its.items():
+        k = np.arange(len(it.eom_residual))
+        axes[2].semilogy(k, it.eom_residual, "o-", label=f"Newton, {name}")
+    axes[2].semilogy(np.arange(1, len(itf.eom_residual) + 1), itf.eom_residual, "s--", ms=3,
+                     label="frozen inertia, bang-bang")
+    f90 = fast["frozen_90deg"]["eom_residual"]
+    axes[2].semilogy(np.arange(1, len(f90) + 1), f90, "x:", label="frozen, 90° in 2 s")
+    axes[2].set(xlabel="iteration", ylabel="EOM residual [N m]", title="convergence")
+    _grid(axes)
     return fig
 
 
@@ -156,6 +176,8 @@ FIGURES = (
      plot_bang_bang_fft),
     ("two_link_flat", "two_link_flat", "lecture_two_link_flat.png", plot_two_link_flat),
     ("multilink_iteration", "multilink_iteration", "lecture_iterations.png", plot_iterations),
+    ("multilink_iteration_preset", "multilink_iteration_preset",
+     "lecture_iterations_two_link.png", plot_iterations_preset),
 )
 """(figure name, item key, file name, plot function) of every lecture figure."""
 

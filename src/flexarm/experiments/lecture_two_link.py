@@ -4,11 +4,14 @@ assumed-modes planar preset.
 - :func:`two_link_flat` — rest-to-rest on the flat outputs of
   :class:`~flexarm.dynamics.ForearmArm` from (0, 0) to (pi/2, pi/2) in 2 s, checked on the
   nonlinear model ("Rest-to-rest motion — numerical results on FLEXARM");
-- :func:`multilink_iteration` — the iterated FFT inversion of a smoothed bang-bang tip
-  motion and its convergence ("Inversion in the frequency domain — application to the
-  two-link FLEXARM");
-- :func:`multilink_iteration_preset` — the same iteration on flexarm's assumed-modes
-  planar-2link-horizontal preset ("Inversion in the frequency domain — remarks").
+- :func:`multilink_iteration` — the iterated FFT inversion (frozen inertia, the lecture's
+  iteration) of the lecture's two motions, bang-bang accelerations to (90, 90) deg and
+  sinusoidal accelerations to (90, -90) deg, and its convergence ("Inversion in the
+  frequency domain — application to the two-link FLEXARM");
+- :func:`multilink_iteration_preset` — the same motions on flexarm's assumed-modes
+  planar-2link-horizontal arm (the lecture's two modes per link), by the Newton iteration
+  that re-linearises along the current trajectory and by the frozen one; and the limit of
+  faster motions ("Inversion in the frequency domain — remarks").
 """
 
 from __future__ import annotations
@@ -20,8 +23,10 @@ from flexarm.dynamics.forearm import ForearmArm
 from flexarm.experiments.result import ExperimentPart, Finding
 from flexarm.inversion.flat_two_link import plan_forearm_rest_to_rest
 from flexarm.inversion.frequency_multilink import multilink_frequency_inversion
+from flexarm.inversion.frequency_newton import multilink_newton_inversion
 from flexarm.lti import second_order_system
 from flexarm.robot.description import load_robot
+from flexarm.trajectory import CycloidalTrajectory
 from flexarm.trajectory.rest_to_rest import bang_bang_profile, profile_values
 
 SRC = "lecture seeds/002"
@@ -78,104 +83,61 @@ def two_link_flat(quick: bool):
                  {"t": ts, "x": X, "tau_t": tg, "tau": tau, "q_plan": qd})
 
 
+def lecture_motions(T: float, scale: float = 1.0) -> dict[str, tuple]:
+    """The lecture's two motions of the FLEXARM inversion slide as ``(y, y', y'')``
+    callables: bang-bang accelerations (smoothed, phases of 10 % of T) from (0, 0) to
+    (90, 90) deg and sinusoidal accelerations (cycloid) from (0, 0) to (90, -90) deg, in
+    ``T`` s; ``scale`` multiplies the displacements."""
+    amp = scale * np.pi / 2
+    prof = [bang_bang_profile(0.0, amp, T, 2, 0.1) for _ in range(2)]
+    cyc = CycloidalTrajectory([0.0, 0.0], [amp, -amp], T)
+    return {
+        "bang_bang": _profile_callables(prof, T),
+        "sinusoidal": tuple((lambda t, k=k: cyc.sample(t)[k].T) for k in range(3)),
+    }
+
+
+def _log_linear(residuals) -> bool:
+    """Converging 'linearly in log scale': every iteration lowers the residual."""
+    r = np.asarray(residuals, dtype=float)
+    return bool(r.size >= 2 and np.all(np.isfinite(r)) and np.all(np.diff(np.log(r)) < 0))
+
+
+def _run_record(it) -> dict:
+    return {"converged": bool(it.converged), "iterations": len(it.eom_residual),
+            "eom_residual": list(it.eom_residual), "torque_change": list(it.torque_change),
+            "rate": it.rate, "peak_torque": np.max(np.abs(it.tau), axis=1)}
+
+
 def multilink_iteration(arm, quick: bool):
-    """Iterated FFT inversion of a 1.5 s smoothed bang-bang on both tip angles of ``arm``
-    (None: :class:`~flexarm.dynamics.ForearmArm`)."""
+    """Iterated FFT inversion (frozen inertia: the lecture's iteration) of both of the
+    lecture's motions in 1.5 s on both tip angles of ``arm`` (None:
+    :class:`~flexarm.dynamics.ForearmArm`, a FLEXARM stand-in: rigid upper arm, flexible
+    forearm with one mode at 4.7 Hz)."""
     arm = ForearmArm() if arm is None else arm
     Tm = 1.5
-    prof = [bang_bang_profile(0.0, np.pi / 2, Tm, 2, 0.1) for _ in range(2)]
-    ev = _profile_callables(prof, Tm)
-    it = multilink_frequency_inversion(arm, arm.tip_angle_matrix, *ev, (0.0, Tm),
-                                       n_samples=512 if quick else 2048, max_iter=30, tol=1e-11)
-    m = {
-        "T_s": Tm,
-        "outputs": "joint 1 angle, forearm tip angle",
-        "torque_change": it.torque_change,
-        "eom_residual": it.eom_residual,
-        "rate": it.rate,
-        "converged": it.converged,
-        "iterations": len(it.torque_change),
-        "peak_torque": np.max(np.abs(it.tau), axis=1),
-    }
+    runs, its = {}, {}
+    for name, ev in lecture_motions(Tm).items():
+        it = multilink_frequency_inversion(arm, arm.tip_angle_matrix, *ev, (0.0, Tm),
+                                           n_samples=512 if quick else 2048, max_iter=30,
+                                           tol=1e-11)
+        runs[name] = _run_record(it)
+        its[name] = it
+    m = {"T_s": Tm, "outputs": "joint 1 angle, forearm tip angle",
+         "motions": "bang-bang to (90, 90) deg; sinusoidal to (90, -90) deg", **runs}
+    parts = [runs[k]["converged"] and _log_linear(runs[k]["eom_residual"]) for k in runs]
+    text = "; ".join(
+        f"{k.replace('_', '-')}: {r['iterations']} iterations, residual "
+        f"{r['eom_residual'][0]:.1e} -> {r['eom_residual'][-1]:.1e} N m, ratio {r['rate']:.1e}"
+        for k, r in runs.items())
     findings = [Finding.check(
-        "iterations along the nominal trajectory converge exponentially (linear in log scale)",
-        f"{len(it.eom_residual)} iterations, residual {it.eom_residual[0]:.1e} -> "
-        f"{it.eom_residual[-1]:.1e}, ratio {it.rate:.1e}",
-        bool(it.converged and np.all(np.diff(np.log(it.eom_residual)) < 0)),
+        "iterations along the nominal trajectory (from the rigid motion) converge "
+        "exponentially, linear in log scale, for bang-bang (90, 90) deg and sinusoidal "
+        "(90, -90) deg motions",
+        text + " (FLEXARM stand-in: one forearm mode)", parts,
         f"{SRC}, 'Inversion in the frequency domain — application to the two-link FLEXARM'",
+        key="multilink_iteration",
+        reason="a motion whose residual did not fall at every iteration: "
+               + ", ".join(k for k, p in zip(runs, parts) if not p),
     )]
-    return ExperimentPart("multilink_iteration", m, findings, {"it": it})
-
-
-def _linear_tip_zeros(model, C_e) -> np.ndarray:
-    """Transmission zeros of the model linearised at rest at home, tip-angle outputs."""
-    from flexarm.inversion.stable_inversion import normal_form
-
-    N, n = model.n_joints, model.nq
-    Mq = model.mass_matrix(np.zeros(n))
-    K = np.zeros((n, n))
-    K[N:, N:] = model.stiffness
-    D = np.zeros((n, n))
-    D[N:, N:] = model.damping
-    sys = second_order_system(Mq, D, K, model.input_matrix, np.hstack([np.eye(N), C_e]))
-    z = normal_form(sys).zeros
-    return z[np.argsort(np.abs(z))]
-
-
-def multilink_iteration_preset(quick: bool):
-    """The iterated FFT inversion on flexarm.dynamics' planar-2link-horizontal preset
-    (modal damping 0.05 added: the undamped preset's tip outputs have zeros on the
-    imaginary axis)."""
-    keys = {
-        "available": True, "robot": "planar-2link-horizontal", "reason": "",
-        "added_damping": 0.05, "amplitude_deg": 10.0, "T_s": 2.0, "anderson": 5,
-        "tip_zeros_undamped": [], "converged": False, "iterations": 0, "eom_residual": [],
-        "torque_change": [], "rate": None, "large_motion_deg": 90.0,
-        "large_motion_converged": False, "large_motion_eom_residual": [],
-    }
-    desc = load_robot("planar-2link-horizontal")
-    undamped = ArmModel(desc)
-    joints = [
-        j.model_copy(update={"link": j.link.model_copy(update={"damping": 0.05})})
-        for j in desc.joints
-    ]
-    model = ArmModel(desc.model_copy(update={"joints": joints}))
-    C_e = model.tip_angle_matrix
-    keys["tip_zeros_undamped"] = _linear_tip_zeros(undamped, undamped.tip_angle_matrix)
-    keys["reason"] = (
-        "the undamped preset's tip outputs have zeros on the imaginary axis (r(omega) has "
-        "poles on the frequency axis): modal damping 0.05 added"
-    )
-    T = keys["T_s"]
-    amp = np.radians(keys["amplitude_deg"])
-    prof = [bang_bang_profile(0.0, amp, T, 2, 0.1) for _ in range(2)]
-    it = multilink_frequency_inversion(
-        model, C_e, *_profile_callables(prof, T), (0.0, T), period=20.0,
-        n_samples=512 if quick else 1024, max_iter=40, tol=1e-9, anderson=keys["anderson"],
-    )
-    keys.update(
-        converged=it.converged, iterations=len(it.eom_residual), eom_residual=it.eom_residual,
-        torque_change=it.torque_change, rate=it.rate,
-    )
-    big = [bang_bang_profile(0.0, np.pi / 2, T, 2, 0.1) for _ in range(2)]
-    itb = multilink_frequency_inversion(
-        model, C_e, *_profile_callables(big, T), (0.0, T), period=20.0, n_samples=512,
-        max_iter=10, tol=1e-9, anderson=keys["anderson"],
-    )
-    keys.update(large_motion_deg=90.0, large_motion_converged=itb.converged,
-                large_motion_eom_residual=itb.eom_residual)
-    pre = keys
-    findings = [Finding.check(
-        "iterated FFT inversion on the multi-link assumed-modes model",
-        f"planar-2link-horizontal (zeta = {pre['added_damping']} added), "
-        f"{pre['amplitude_deg']:.0f} deg in {pre['T_s']:.0f} s: "
-        f"{'converged' if pre['converged'] else 'not converged'} in "
-        f"{pre['iterations']} iterations (residual {pre['eom_residual'][-1]:.1e}); "
-        f"90 deg: {'converged' if pre['large_motion_converged'] else 'not converged'} "
-        f"(residual {pre['large_motion_eom_residual'][0]:.1e} -> "
-        f"{pre['large_motion_eom_residual'][-1]:.1e} after "
-        f"{len(pre['large_motion_eom_residual'])} iterations)",
-        bool(pre["converged"]),
-        f"{SRC}, 'Inversion in the frequency domain — remarks'",
-    )]
-    return ExperimentPart("multilink_iteration_preset", keys, findings)
+    return ExperimentPart("multilink_iteration", m, findings, {"its": its})

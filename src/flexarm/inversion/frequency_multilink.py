@@ -21,7 +21,29 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["MultilinkInversionResult", "multilink_frequency_inversion"]
+__all__ = ["MultilinkInversionResult", "model_terms", "multilink_frequency_inversion"]
+
+
+def model_terms(model, ws=None):
+    """``(q, qd) -> (M(q), c(q, qd) + g(q))`` in public order: one kernel evaluation for an
+    :class:`~flexarm.dynamics.ArmModel` (its ``evaluate``), the three methods otherwise.
+    ``ws``: the model's evaluation workspace (``model.create_data()``)."""
+    if hasattr(model, "evaluate") and hasattr(model, "perm"):
+        P = model.perm
+        ix = np.ix_(P, P)
+        Jm = np.diag(np.asarray(model.data.Jm, dtype=float)[P])
+
+        def terms(q, qd):
+            d = model.evaluate(q, qd, ws)
+            return d.M[ix] + Jm, d.c[P] + d.g[P]
+
+        return terms
+
+    def terms(q, qd):
+        return (model.mass_matrix(q, ws),
+                model.bias_forces(q, qd, ws) + model.gravity_forces(q, ws))
+
+    return terms
 
 
 @dataclass
@@ -41,6 +63,11 @@ class MultilinkInversionResult:
     eom_residual : list of float
         ``max_t |M q'' + c + g + D q' + K q - S tau|`` of each iterate [N m].
     converged : bool
+    method : str
+        ``"frozen"`` (fixed point with the frozen inertia) or ``"newton"``
+        (:func:`flexarm.inversion.frequency_newton.multilink_newton_inversion`).
+    linear_iterations : list of int
+        Newton: preconditioned GMRES iterations of each step.
     """
 
     t: np.ndarray
@@ -51,6 +78,8 @@ class MultilinkInversionResult:
     torque_change: list[float] = field(default_factory=list)
     eom_residual: list[float] = field(default_factory=list)
     converged: bool = False
+    method: str = "frozen"
+    linear_iterations: list[int] = field(default_factory=list)
 
     @property
     def rate(self) -> float:
@@ -167,20 +196,18 @@ def multilink_frequency_inversion(
 
     M0_box: list[np.ndarray] = []
     ws = model.create_data()  # evaluation workspace of this iteration
+    terms = model_terms(model, ws)
 
     def G(z):
         """One linear FFT inversion with the nonlinear remainder of iterate ``z``."""
         q, qd, qdd = unpack(z)
-        Ms = np.array([model.mass_matrix(q[:, k], ws) for k in range(Nn)])  # (K, nq, nq)
+        Ms = np.empty((Nn, nq, nq))
+        bias = np.empty((nq, Nn))
+        for k in range(Nn):
+            Ms[k], bias[:, k] = terms(q[:, k], qd[:, k])
         if not M0_box:
             M0_box.append(Ms[motion].mean(axis=0))  # frozen at the rigid motion
         M0 = M0_box[0]
-        bias = np.array(
-            [
-                model.bias_forces(q[:, k], qd[:, k], ws) + model.gravity_forces(q[:, k], ws)
-                for k in range(Nn)
-            ]
-        ).T
         F = np.einsum("ij,jk->ik", M0, qdd) - np.einsum("kij,jk->ik", Ms, qdd) - bias
         Fw = np.fft.rfft(F, axis=1)
         Tw = np.zeros((Nj, nf), dtype=complex)
@@ -220,7 +247,7 @@ def multilink_frequency_inversion(
         change = float(np.max(np.abs(tau_new - tau)) / max(np.max(np.abs(tau_new)), 1e-300))
         tau = tau_new
         changes.append(change)
-        residuals.append(_eom_residual(model, q, qd, qdd, tau, Kf, Df, S, ws))
+        residuals.append(_eom_residual(terms, q, qd, qdd, tau, Kf, Df, S))
         if change < tol:
             converged = True
             break
@@ -246,15 +273,10 @@ def multilink_frequency_inversion(
     )
 
 
-def _eom_residual(model, q, qd, qdd, tau, Kf, Df, S, ws=None) -> float:
+def _eom_residual(terms, q, qd, qdd, tau, Kf, Df, S) -> float:
     worst = 0.0
     for k in range(q.shape[1]):
-        lhs = (
-            model.mass_matrix(q[:, k], ws) @ qdd[:, k]
-            + model.bias_forces(q[:, k], qd[:, k], ws)
-            + model.gravity_forces(q[:, k], ws)
-            + Df @ qd[:, k]
-            + Kf @ q[:, k]
-        )
+        M, rest = terms(q[:, k], qd[:, k])
+        lhs = M @ qdd[:, k] + rest + Df @ qd[:, k] + Kf @ q[:, k]
         worst = max(worst, float(np.max(np.abs(lhs - S @ tau[:, k]))))
     return worst
