@@ -16,6 +16,7 @@ from flexarm.link.modes import LinkModes, link_modes
 from flexarm.link.parameters import LinkParameters
 from flexarm.link.transfer import (
     clamped_model,
+    interlacing,
     modal_model,
     output_row,
     state_space,
@@ -32,6 +33,7 @@ __all__ = [
     "characteristic_function",
     "characteristic_roots",
     "clamped_model",
+    "interlacing",
     "lecture_characteristic",
     "link_modes",
     "modal_model",

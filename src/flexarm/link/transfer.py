@@ -58,7 +58,9 @@ def clamped_model(
 def output_row(m: LinkModes, output: str | float) -> np.ndarray:
     """Row c with y = c·q for q = (θ, δ).
 
-    ``"clamped"``: θ_c = θ + Σφ_i'(0)δ_i; ``"tip"``: θ_t = θ + Σφ_i(ℓ)/ℓ δ_i; a number
+    ``"clamped"``: θ_c = θ + Σφ_i'(0)δ_i; ``"tip"``: θ_t = θ + Σφ_i(ℓ)/ℓ δ_i; ``"com"``:
+    θ itself, the angle of the centre-of-mass frame (no modal weights: P = 1/(J s²),
+    lecture, "Control-oriented remarks": total pole-zero cancellation at the CoM); a number
     x ∈ (0, ℓ]: θ_x = θ + Σφ_i(x)/x δ_i [rad].
     """
     if isinstance(output, str):
@@ -66,8 +68,11 @@ def output_row(m: LinkModes, output: str | float) -> np.ndarray:
             w = m.dphi0
         elif output == "tip":
             w = m.phiL / m.params.length
+        elif output == "com":
+            w = np.zeros(m.n)
         else:
-            raise FlexarmError(f"output must be 'clamped', 'tip' or a point x, got {output!r}")
+            raise FlexarmError(f"output must be 'clamped', 'tip', 'com' or a point x, got "
+                               f"{output!r}")
     else:
         x = float(output)
         if not 0.0 < x <= m.params.length:
@@ -180,9 +185,11 @@ def zero_free_point(m: LinkModes, tol: float = 1e-6) -> float | None:
 
     A candidate is a point of :func:`zero_crossings`; it is x* only if there every other
     non-constant coefficient of the undamped numerator vanishes too (relative size below
-    ``tol`` with s scaled by ω_n). This holds exactly for one mode. For n > 1 the pairs
-    escape at distinct points and there is no such x (None): the lecture's single x* is
-    the limit n → ∞ of those points ("Rest-to-rest motion: remarks").
+    ``tol`` with s scaled by ω_n). This holds exactly for one mode. For n > 1 the n pairs
+    escape at n distinct points spread along the link (on the lecture's link, 0.09 to
+    0.97 m for n = 10), so no point output has a relative degree above 4 and there is no
+    such x (None); the lecture's remark ("Control-oriented remarks", "Rest-to-rest motion:
+    remarks") holds for one mode (:mod:`flexarm.experiments.lecture_zeros` computes it).
     """
     for x in zero_crossings(m):
         if _relative_degree_defect(m, x) < tol:
@@ -198,3 +205,24 @@ def _relative_degree_defect(m: LinkModes, x: float) -> float:
     deg = num.size - 1
     scaled = num * m.omega[-1] ** np.arange(deg, -1, -1)
     return float(np.max(np.abs(scaled[:-1])) / abs(scaled[-1]))
+
+
+def interlacing(m: LinkModes, output: str | float = "clamped", rtol: float = 1e-9):
+    """Whether the zeros of the undamped P_output(s) lie on the imaginary axis and precede
+    and alternate with the flexible poles, ``0 < z_1 < ω_1 < z_2 < ω_2 < ... < z_n < ω_n``
+    (lecture, "Control-oriented remarks": the passivity of P_c).
+
+    Returns ``(holds, z, ω)``: ``z`` the zero magnitudes [rad/s] of the upper half-plane,
+    increasing (NaN-free only when every zero is imaginary), ``ω`` the mode frequencies.
+    A zero counts as imaginary when ``|Re z| <= rtol |z|``.
+    """
+    undamped = LinkModes(replace(m.params, damping=0.0), m.beta, m.coeffs)
+    z = transfer_zeros(undamped, output)
+    imaginary = bool(z.size == 2 * m.n and np.all(np.abs(z.real) <= rtol * np.abs(z)))
+    upper = np.sort(np.abs(z[z.imag > 0])) if imaginary else np.sort(np.abs(z))[::2]
+    w = np.sort(m.omega)
+    if not imaginary or upper.size != w.size:
+        return False, upper, w
+    seq = np.empty(2 * w.size)
+    seq[0::2], seq[1::2] = upper, w
+    return bool(np.all(np.diff(seq) > 0) and seq[0] > 0), upper, w

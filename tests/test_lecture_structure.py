@@ -1,0 +1,127 @@
+"""Structural properties the lecture states, checked on flexarm's models.
+
+- "Model properties" (planar robots with multiple flexible links): with the centrifugal and
+  Coriolis terms factorised by the Christoffel symbols of M, c = S(q, q̇) q̇ and M-dot - 2S
+  is skew-symmetric, also blockwise (e.g. M-dot_δδ - 2 S_δδ), along trajectories of every
+  preset. S here is built from finite differences of flexarm's M(q) alone; the model's
+  own c(q, q̇) (the kernels) must equal S q̇, and M-dot must be the time derivative of M
+  along the trajectory.
+- "Control-oriented remarks" (single link): the output at the centre of mass, θ, has no
+  finite zeros, P(s) = 1/(J s²) (total pole-zero cancellation), unlike the tip.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from flexarm.dynamics import load_model
+from flexarm.link import LinkParameters, link_modes, transfer_function, transfer_zeros
+from flexarm.robot.description import PRESETS
+
+EPS = 1e-6
+
+
+def _dM(model, q, data):
+    """∂M/∂q_k by central differences, shape (n, n, n) [k, i, j]."""
+    n = q.size
+    out = np.empty((n, n, n))
+    for k in range(n):
+        e = np.zeros(n)
+        e[k] = EPS
+        out[k] = (model.mass_matrix(q + e, data) - model.mass_matrix(q - e, data)) / (2 * EPS)
+    return out
+
+
+def _christoffel_S(dM, qd):
+    """S_ij = Σ_k Γ_ijk q̇_k, Γ_ijk = ½(∂M_ij/∂q_k + ∂M_ik/∂q_j - ∂M_jk/∂q_i)."""
+    a = np.einsum("kij,k->ij", dM, qd)  # Σ_k ∂M_ij/∂q_k q̇_k = M-dot
+    b = np.einsum("jik,k->ij", dM, qd)  # Σ_k ∂M_ik/∂q_j q̇_k
+    c = np.einsum("ijk,k->ij", dM, qd)  # Σ_k ∂M_jk/∂q_i q̇_k
+    return 0.5 * (a + b - c), a
+
+
+def _trajectory(model, seed):
+    """A smooth random trajectory: q(t) = q0 + a sin(w t + p) (joints ~1 rad, modes at a
+    fraction of their static scale) and its derivative."""
+    rng = np.random.default_rng(seed)
+    n, N = model.nq, model.n_joints
+    amp = np.r_[rng.uniform(0.3, 1.2, N), 0.02 * rng.uniform(0.2, 1.0, n - N)
+                / np.sqrt(np.diag(model.stiffness) / np.min(np.diag(model.stiffness)))]
+    q0 = np.r_[rng.uniform(-1.5, 1.5, N), np.zeros(n - N)]
+    w = rng.uniform(0.5, 3.0, n)
+    p = rng.uniform(0, 2 * np.pi, n)
+    return (lambda t: q0 + amp * np.sin(w * t + p)), (lambda t: amp * w * np.cos(w * t + p))
+
+
+
+
+@pytest.mark.parametrize("robot", PRESETS)
+def test_mdot_minus_2s_is_skew_symmetric_blockwise_along_random_trajectories(robot):
+    model = load_model(robot)
+    data = model.create_data()
+    N, n = model.n_joints, model.nq
+    q_of, qd_of = _trajectory(model, seed=sum(map(ord, robot)))
+    for t in np.linspace(0.0, 3.0, 4):
+        q, qd = q_of(t), qd_of(t)
+        dM = _dM(model, q, data)
+        S, Mdot = _christoffel_S(dM, qd)
+        Nmat = Mdot - 2 * S
+        scale = np.max(np.abs(Mdot))
+        assert scale > 0  # the inertia really varies along the trajectory
+        # skew-symmetric to rounding, and so each diagonal block (θθ, δδ) and the
+        # off-diagonal blocks are each other's negative transpose
+        assert np.max(np.abs(Nmat + Nmat.T)) <= 1e-12 * scale
+        for blk in (np.s_[:N, :N], np.s_[N:, N:]):
+            B = Nmat[blk]
+            assert np.max(np.abs(B + B.T)) <= 1e-12 * scale
+        assert np.max(np.abs(Nmat[:N, N:] + Nmat[N:, :N].T)) <= 1e-12 * scale
+        # the passivity identity q̇ᵀ(M-dot - 2S)q̇ = 0
+        assert abs(qd @ Nmat @ qd) <= 1e-12 * scale * (qd @ qd)
+        # the model's own Coriolis/centrifugal forces are S q̇ (finite-difference accuracy)
+        c = model.bias_forces(q, qd, data)
+        assert np.max(np.abs(c - S @ qd)) <= 1e-6 * max(np.max(np.abs(c)), 1e-12)
+        # M-dot is the time derivative of M along the trajectory
+        h = 1e-5
+        Mdot_t = (model.mass_matrix(q_of(t + h), data) - model.mass_matrix(q_of(t - h), data)) / (2 * h)
+        assert np.max(np.abs(Mdot_t - Mdot)) <= 1e-5 * scale
+
+
+def test_skew_check_detects_a_wrong_coriolis_term():
+    """The check can fail: dropping the velocity-product (q̇_j q̇_k, j != k) part of S q̇
+    leaves a residual far above the tolerance."""
+    model = load_model("planar-2link")
+    data = model.create_data()
+    q_of, qd_of = _trajectory(model, seed=3)
+    q, qd = q_of(0.4), qd_of(0.4)
+    S, _ = _christoffel_S(_dM(model, q, data), qd)
+    c = model.bias_forces(q, qd, data)
+    S_diag_only = np.diag(np.diag(S))
+    assert np.max(np.abs(c - S_diag_only @ qd)) > 1e-3 * np.max(np.abs(c))
+
+
+LINK = LinkParameters(length=1.0, rho=0.5, EI=1.0, J0=0.002)
+
+
+@pytest.mark.parametrize("n", [1, 3, 5])
+def test_centre_of_mass_output_has_no_finite_zeros(n):
+    m = link_modes(LINK, n)
+    # independent of the transfer-function code: the modes are orthogonal to the rigid
+    # rotation in the inertia inner product, so the angular momentum about the joint is
+    # J θ̇ and dH/dt = τ gives θ = τ / (J s²)
+    x, w = np.polynomial.legendre.leggauss(200)
+    x, w = 0.5 * (x + 1.0), 0.5 * w
+    moment = LINK.rho * (m.phi(x) * x * w).sum(axis=1) + LINK.J0 * m.dphi0
+    assert np.max(np.abs(moment)) < 1e-10 * np.max(np.abs(LINK.rho * (np.abs(m.phi(x)) * x * w).sum(axis=1)))
+    # the transfer function: all 2n zeros cancel the 2n flexible poles
+    P = control.minreal(transfer_function(m, "com"), tol=1e-6, verbose=False)
+    num, den = np.asarray(P.num[0][0]), np.asarray(P.den[0][0])
+    assert num.size == 1 and den.size == 3
+    assert den[1] == pytest.approx(0.0, abs=1e-9 * den[0]) and den[2] == pytest.approx(0.0, abs=1e-9 * den[0])
+    assert num[0] / den[0] == pytest.approx(1.0 / m.J, rel=1e-9)
+    z = transfer_zeros(m, "com")
+    assert np.allclose(np.sort(np.abs(z.imag)), np.sort(np.repeat(m.omega, 2)), rtol=1e-8)
+    # unlike the tip: its zeros do not cancel (real pairs, non-minimum phase)
+    zt = transfer_zeros(m, "tip")
+    assert zt.size == 2 * n and np.max(zt.real) > 1.0
