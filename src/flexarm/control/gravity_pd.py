@@ -107,7 +107,8 @@ class GravityBound:
 
 def gravity_gradient_bound(model, n_samples: int = 200, seed: int = 0, u_max: float | None = None,
                            theta_low=None, theta_high=None, energy_margin: float = 4.0,
-                           use_lambda_min: bool = False) -> GravityBound:
+                           use_lambda_min: bool = False,
+                           small_deformation: bool = False) -> GravityBound:
     """Estimate ``alpha >= ||dg/dq||`` over the workspace by sampling (lecture's bound).
 
     ``||dg/dq|| <= alpha0 + alpha1 ||delta|| <= alpha0 + alpha1 sqrt(2 U_e,max / lambda_max(K))``.
@@ -125,6 +126,11 @@ def gravity_gradient_bound(model, n_samples: int = 200, seed: int = 0, u_max: fl
         The lecture writes ``lambda_max(K)``; the strict implication
         ``0.5 delta^T K delta <= U => ||delta||^2 <= 2 U / lambda_min(K)`` needs
         ``lambda_min``. True uses the strict (larger) bound.
+    small_deformation : bool
+        The lecture's model ("Some model simplifications": small deformations imply
+        ``g_delta = g_delta(theta)``): leave out the ``delta delta`` block of ``dg/dq``,
+        the geometric stiffness of gravity (axial loads acting on the axial shortening),
+        which the full model carries. False: the full Jacobian.
 
     Notes
     -----
@@ -152,13 +158,19 @@ def gravity_gradient_bound(model, n_samples: int = 200, seed: int = 0, u_max: fl
     delta_max = float(np.sqrt(2 * u_max / (lam.min() if use_lambda_min else lam.max())))
     a0 = 0.0
     a1 = 0.0
+    def jac(q):
+        G = gravity_jacobian(model, q)
+        if small_deformation:
+            G[N:, N:] = 0.0
+        return G
+
     for th in thetas:
-        n0 = np.linalg.norm(gravity_jacobian(model, np.r_[th, np.zeros(M)]), 2)
+        n0 = np.linalg.norm(jac(np.r_[th, np.zeros(M)]), 2)
         a0 = max(a0, n0)
         if M and delta_max > 0:
             d = rng.standard_normal(M)
             d *= delta_max / np.linalg.norm(d)
-            n1 = np.linalg.norm(gravity_jacobian(model, np.r_[th, d]), 2)
+            n1 = np.linalg.norm(jac(np.r_[th, d]), 2)
             a1 = max(a1, (n1 - n0) / delta_max)
     return GravityBound(alpha0=a0, alpha1=a1, delta_max=delta_max, alpha=a0 + a1 * delta_max,
                         u_max=u_max)

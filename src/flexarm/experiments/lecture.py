@@ -339,20 +339,33 @@ def bang_bang_fft(tip: ExperimentPart, n_fft: int) -> ExperimentPart:
 
 
 def compute(config: LectureConfig) -> list[ExperimentPart]:
-    """Every item of the lecture, in report order."""
+    """Every item of the lecture, in the lecture's order: the single link's frequencies and
+    zeros, the multi-link model's regulation and tracking, end-effector tracking
+    (inversion, regulation), rest-to-rest."""
+    from flexarm.experiments import lecture_dma as dma
+    from flexarm.experiments import lecture_gravity as grav
+    from flexarm.experiments import lecture_multilink as multi
+    from flexarm.experiments import lecture_tracking as track
     from flexarm.experiments import lecture_two_link as two
+    from flexarm.experiments import lecture_zeros as zeros
 
     quick = config.quick
     h = 2e-3 if quick else 1e-3
     n_fft = 2**13 if quick else 2**14
     m3 = link_modes(LINK, n=3)
     m5 = link_modes(LINK, n=5)
+    cal, J0 = dma.dma_calibration()
     tip = tip_inversion(m3, h, n_fft)
-    from flexarm.experiments import lecture_multilink as multi
-
-    return [worked_example(quick), tip, regulation(m3, quick), rest_to_rest(m3, m5, quick),
-            bang_bang_fft(tip, n_fft), two.two_link_flat(quick),
-            two.multilink_iteration(config.arm, quick), multi.multilink_iteration_preset(quick)]
+    return [
+        cal, zeros.interlacing(), zeros.centre_of_mass(), zeros.zero_free_point(),
+        grav.pd_gravity(quick), track.joint_tracking(quick),
+        worked_example(quick), tip, bang_bang_fft(tip, n_fft),
+        two.multilink_iteration(config.arm, quick), multi.multilink_iteration_preset(quick),
+        regulation(m3, quick), track.nonlinear_regulation(quick),
+        rest_to_rest(m3, m5, quick),
+        dma.dma_rest_to_rest(J0, cal.data["result"].description, quick),
+        two.two_link_flat(quick),
+    ]
 
 
 def run(config: LectureConfig | None = None, out: str | Path | None = None) -> ExperimentResult:

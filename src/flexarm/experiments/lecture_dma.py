@@ -76,6 +76,9 @@ def dma_calibration() -> tuple[ExperimentPart, float]:
     best = minimize_scalar(worst, bounds=(np.log(J0 / 3), np.log(3 * J0)), method="bounded",
                            options={"xatol": 1e-10})
     exact = link_modes(LinkParameters(length=LENGTH, rho=RHO, EI=EI, J0=J0), 3).freq_hz
+    sweep_j0 = J0 * np.geomspace(0.5, 2.0, 25)
+    sweep = np.array([link_modes(LinkParameters(length=LENGTH, rho=RHO, EI=EI, J0=j), 3).freq_hz
+                      / f_meas - 1 for j in sweep_j0])
     metrics = {
         "measured_hz": list(MEASURED_HZ), "free": HUB, "J0_kg_m2": J0,
         "model_hz": [float(t.model) for t in res.targets], "exact_link_hz": exact,
@@ -98,7 +101,8 @@ def dma_calibration() -> tuple[ExperimentPart, float]:
                f"error ({np.exp(best.x):.4g} kg m^2) leaves {100 * best.fun:.2f} % (the "
                f"lecture's model may carry data it does not list)",
     )]
-    return ExperimentPart("dma_calibration", metrics, findings, {"result": res}), J0
+    return ExperimentPart("dma_calibration", metrics, findings,
+                          {"result": res, "sweep_J0": sweep_j0, "sweep_rel": sweep}), J0
 
 
 def _pd_gains(J: float, omega1: float) -> tuple[float, float]:
@@ -122,7 +126,7 @@ def _nonlinear_run(model, plan, kp, kd, t_after, n_out=1500):
 
     x0 = np.zeros(2 * model.nq)
     x0[0] = float(plan.y(0.0))
-    run = simulate_law(model, law, x0, T + t_after, n_out=n_out)
+    run = simulate_law(model, law, x0, T + t_after, n_out=n_out, method="LSODA")
     return run.t, run.q[0], model.tip_angle_matrix[0] @ run.q[1:], run.tau[0]
 
 

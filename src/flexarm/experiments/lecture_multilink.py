@@ -116,7 +116,7 @@ def multilink_iteration_preset(quick: bool) -> ExperimentPart:
     zeros = linear_tip_zeros(model, C_e)
     T = TIME_SCALE
     period = embedding_period(zeros, T)
-    n = 1024 if quick else 2048
+    n = 512 if quick else 1024
     motions = lecture_motions(T)
     newton, its = {}, {}
     for k, ev in motions.items():
@@ -130,7 +130,8 @@ def multilink_iteration_preset(quick: bool) -> ExperimentPart:
     frozen = _run_record(itf)
     tau_diff = float(np.max(np.abs(itf.tau - its["bang_bang"].tau))
                      / np.max(np.abs(its["bang_bang"].tau)))
-    fast = fast_motion_limit(model)
+    fast = fast_motion_limit(model, amplitudes=(10, 30, 50, 70, 90) if quick else
+                             tuple(range(10, 91, 10)))
     m = {
         "robot": name, "modes_per_link": LECTURE_MODES, "added_damping": ADDED_DAMPING,
         "tip_zeros_undamped": linear_tip_zeros(undamped, undamped.tip_angle_matrix),

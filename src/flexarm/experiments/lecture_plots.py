@@ -167,6 +167,23 @@ def plot_iterations_preset(item) -> Figure:
     return fig
 
 
+def _more_figures():
+    from flexarm.experiments import lecture_plots_arm as arm
+    from flexarm.experiments import lecture_plots_link as link
+
+    return (
+        ("link_zeros", None, "lecture_link_zeros.png", link.plot_link_zeros),
+        ("zero_free_point", "zero_free_point", "lecture_zero_free_point.png",
+         link.plot_zero_free_point),
+        ("dma", None, "lecture_dma.png", link.plot_dma),
+        ("pd_gravity", "pd_gravity", "lecture_pd_gravity.png", arm.plot_pd_gravity),
+        ("joint_tracking", "joint_tracking", "lecture_joint_tracking.png",
+         arm.plot_joint_tracking),
+        ("nonlinear_regulation", "nonlinear_regulation", "lecture_nonlinear_regulation.png",
+         arm.plot_nonlinear_regulation),
+    )
+
+
 FIGURES = (
     ("worked_example", "worked_example", "lecture_worked_example.png", plot_worked_example),
     ("tip_inversion", "stable_inversion_tip", "lecture_tip_inversion.png", plot_tip_inversion),
@@ -179,10 +196,17 @@ FIGURES = (
     ("multilink_iteration_preset", "multilink_iteration_preset",
      "lecture_iterations_two_link.png", plot_iterations_preset),
 )
-"""(figure name, item key, file name, plot function) of every lecture figure."""
+"""(figure name, item key, file name, plot function) of the lecture's inversion figures;
+:func:`figures` adds those of the other items (a key None: the function takes every item
+by key)."""
+
+
+def figures() -> tuple:
+    """Every lecture figure: (name, item key or None, file name, plot function)."""
+    return FIGURES + _more_figures()
 
 
 def save_all(items: dict, d: Path) -> dict[str, Path]:
     """Write every figure into ``d`` (items by key); returns name -> path."""
-    return {name: save_figure(fn(items[key]), Path(d) / fname)
-            for name, key, fname, fn in FIGURES}
+    return {name: save_figure(fn(items if key is None else items[key]), Path(d) / fname)
+            for name, key, fname, fn in figures()}

@@ -26,16 +26,33 @@ __all__ = ["MultilinkInversionResult", "model_terms", "multilink_frequency_inver
 
 def model_terms(model, ws=None):
     """``(q, qd) -> (M(q), c(q, qd) + g(q))`` in public order: one kernel evaluation for an
-    :class:`~flexarm.dynamics.ArmModel` (its ``evaluate``), the three methods otherwise.
-    ``ws``: the model's evaluation workspace (``model.create_data()``)."""
+    :class:`~flexarm.dynamics.ArmModel` (the compiled kernel directly, no argument checks:
+    the caller passes finite (nq,) arrays), the three methods otherwise. ``ws``: the
+    model's evaluation workspace (``model.create_data()``). The returned arrays are
+    overwritten by the next call."""
     if hasattr(model, "evaluate") and hasattr(model, "perm"):
-        P = model.perm
-        ix = np.ix_(P, P)
-        Jm = np.diag(np.asarray(model.data.Jm, dtype=float)[P])
+        from flexarm.dynamics import kernels as kn
+
+        n = int(model.nq)
+        P = np.asarray(model.perm)
+        flat = (P[:, None] * n + P[None, :]).ravel()
+        Jm = np.asarray(model.data.Jm, dtype=float)[P]
+        diag = np.arange(n) * (n + 1)
+        d = model.create_data() if ws is None else ws
+        qk, qdk = np.empty(n), np.empty(n)
+        M, h, hg = np.empty((n, n)), np.empty(n), np.empty(n)
+        Mf = M.reshape(-1)
 
         def terms(q, qd):
-            d = model.evaluate(q, qd, ws)
-            return d.M[ix] + Jm, d.c[P] + d.g[P]
+            qk[P] = q
+            qdk[P] = qd
+            kn.evaluate(model.data, qk, qdk, d.M, d.c, d.g, d.ws)
+            np.take(d.M, flat, out=Mf)
+            Mf[diag] += Jm
+            np.take(d.c, P, out=h)
+            np.take(d.g, P, out=hg)
+            np.add(h, hg, out=h)
+            return M, h
 
         return terms
 

@@ -144,8 +144,9 @@ def multilink_newton_inversion(
         r = np.empty((nq, Nn))
         Ms = np.empty((Nn, nq, nq))
         for k in range(Nn):
-            Ms[k], rest = terms(q[:, k], qd[:, k])
-            r[:, k] = Ms[k] @ qdd[:, k] + rest
+            M, rest = terms(q[:, k], qd[:, k])
+            Ms[k] = M
+            r[:, k] = M @ qdd[:, k] + rest
         r[Nj:] += Kd @ q[Nj:] + Dd @ qd[Nj:]
         r[:Nj] += Fv[:, None] * qd[:Nj]
         return r, (q, qd, qdd, Ms)
@@ -156,16 +157,15 @@ def multilink_newton_inversion(
         A0 = np.empty((Nn, Mm, Mm))
         A1 = np.empty((Nn, Mm, Mm))
         A2 = np.einsum("kij,jl->kil", Ms[:, Nj:, :], Ed)
-        sq = eps
+        base = r[Nj:] - (Kd @ q[Nj:] + Dd @ qd[Nj:])  # [M q'' + c + g]_delta
+        sv = eps * np.maximum(1.0, np.max(np.abs(qd), axis=0))
         for k in range(Nn):
-            base = r[:, k]
             qk, qdk, qddk = q[:, k], qd[:, k], qdd[:, k]
-            base_f = base - np.r_[Fv * qdk[:Nj], Kd @ qk[Nj:] + Dd @ qdk[Nj:]]
-            sv = eps * max(1.0, float(np.max(np.abs(qdk))))
+            bk = base[:, k]
             for j in range(Mm):
                 e = Ed[:, j]
-                A0[k, :, j] = (f(qk + sq * e, qdk, qddk)[Nj:] - base_f[Nj:]) / sq
-                A1[k, :, j] = (f(qk, qdk + sv * e, qddk)[Nj:] - base_f[Nj:]) / sv
+                A0[k, :, j] = (f(qk + eps * e, qdk, qddk)[Nj:] - bk) / eps
+                A1[k, :, j] = (f(qk, qdk + sv[k] * e, qddk)[Nj:] - bk) / sv[k]
         A0 += Kd[None]
         A1 += Dd[None]
         return A0, A1, A2
@@ -205,7 +205,7 @@ def multilink_newton_inversion(
         J = LinearOperator((Mm * Nn, Mm * Nn), matvec=matvec, dtype=float)
         P = LinearOperator((Mm * Nn, Mm * Nn), matvec=precond, dtype=float)
         rhs = -r[Nj:].ravel()
-        step, info = gmres(J, rhs, M=P, rtol=gmres_rtol, atol=0.0, restart=60, maxiter=20)
+        step, info = gmres(J, rhs, M=P, rtol=gmres_rtol, atol=0.0, restart=60, maxiter=8)
         gmres_iters.append(count[0])
         step = step.reshape(Mm, Nn)
         lam = 1.0
