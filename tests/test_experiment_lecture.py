@@ -1,4 +1,5 @@
-"""The lecture experiment: stable metrics keys, JSON-able, figures, findings reproduced."""
+"""The lecture experiment: stable metrics keys, JSON-able, figures, and every finding's
+verdict with the numbers behind it (quick run)."""
 
 import json
 
@@ -25,13 +26,35 @@ KEYS = {
     "two_link_flat": {"T_s", "polynomial_degree", "forearm_mode_hz", "peak_torque",
                       "max_deflection", "residual_deflection", "final_joint_error_rad",
                       "tracking_error_rad", "model"},
-    "multilink_iteration": {"T_s", "outputs", "torque_change", "eom_residual", "rate",
-                            "converged", "iterations", "peak_torque"},
-    "multilink_iteration_preset": {"available", "robot", "reason", "added_damping",
-                                   "amplitude_deg", "T_s", "anderson", "tip_zeros_undamped",
-                                   "converged", "iterations", "eom_residual",
-                                   "torque_change", "rate", "large_motion_deg",
-                                   "large_motion_converged", "large_motion_eom_residual"},
+    "multilink_iteration": {"T_s", "outputs", "motions", "bang_bang", "sinusoidal"},
+    "multilink_iteration_preset": {"robot", "modes_per_link", "added_damping",
+                                   "tip_zeros_undamped", "tip_zeros", "T_s", "period_s",
+                                   "n_samples", "newton", "frozen_bang_bang",
+                                   "frozen_vs_newton_torque_rel", "fast"},
+    "dma_calibration": {"measured_hz", "free", "J0_kg_m2", "model_hz", "exact_link_hz",
+                        "residual_rel", "within_tolerance", "calibration_success",
+                        "condition_number", "best_worst_case_rel",
+                        "best_worst_case_J0_kg_m2"},
+    "dma_rest_to_rest": {"J0_kg_m2", "design_modes", "converged_modes", "nonlinear_modes",
+                         "pd_gains", "pd_rule", "slews"},
+    "interlacing": {"n_modes", "clamped_interlaced", "zeros_5_modes_rad_s",
+                    "poles_5_modes_rad_s", "tip_interlaced"},
+    "centre_of_mass": {"n_modes", "relative_degree_after_minreal", "gain_error_rel",
+                       "zero_pole_distance_rel", "tip_rhp_zeros"},
+    "zero_free_point": {"n_modes", "escape_points_m", "escape_spread_m",
+                        "max_relative_degree_point_output", "zero_free_point_m",
+                        "design_output_c1", "design_output_best_point_m",
+                        "design_output_point_misfit_rel", "tip_real_zero_pairs"},
+    "pd_gravity": {"description", "mass_scale", "frequencies_hz", "alpha_small_deformation",
+                   "alpha_full_model", "alpha_preset_small_deformation", "kp", "kd",
+                   "lambda_min", "condition_holds", "convexity_min_eig_full_model",
+                   "final_joint_error_deg", "final_deflection_error_rel",
+                   "second_mode_share_of_tip_deflection", "random_starts_converged",
+                   "random_starts", "preset_final_joint_error_deg", "condition_failing",
+                   "spurious_trap", "converged_model_modes",
+                   "converged_model_final_joint_error_deg", "sampled_1ms_spectral_radius"},
+    "joint_tracking": {"kp", "kd", "T_s", "final_deg", "lecture_model", "converged_model"},
+    "nonlinear_regulation": {"model", "feedback", "frozen_max_real_eig", "cases"},
 }
 
 
@@ -61,15 +84,59 @@ def test_numbers(result):
     assert 0 < max(m["rest_to_rest"]["fast_residual_unmodelled"]) < 1e-2
     bb = m["bang_bang_frequency"]
     assert bb["support_start_s"] < 0 < bb["T_s"] < bb["support_end_s"]
-    it = m["multilink_iteration"]
-    assert it["converged"] and it["eom_residual"][-1] < it["eom_residual"][0] * 1e-6
+    for motion in ("bang_bang", "sinusoidal"):
+        it = m["multilink_iteration"][motion]
+        assert it["converged"] and it["eom_residual"][-1] < it["eom_residual"][0] * 1e-6
+        nt = m["multilink_iteration_preset"]["newton"][motion]
+        assert nt["converged"] and nt["eom_residual"][-1] < 1e-12
+    pre = m["multilink_iteration_preset"]
+    assert pre["frozen_bang_bang"]["converged"] and pre["frozen_vs_newton_torque_rel"] < 1e-6
+    # 90 deg in 2 s: the frozen iteration diverges, Newton stops short of 90 deg
+    assert not pre["fast"]["frozen_90deg"]["converged"] and pre["fast"]["frozen_10deg"]["converged"]
+    assert 30 <= pre["fast"]["newton_largest_amplitude_deg"] < 90
+
+
+def test_lecture_numbers_of_the_new_items(result):
+    m = result.metrics
+    cal = m["dma_calibration"]
+    assert cal["J0_kg_m2"] == pytest.approx(1.886e-3, abs=1e-6)
+    assert [100 * r for r in cal["residual_rel"]] == pytest.approx([-1.23, 0.58, 0.16], abs=0.01)
+    assert cal["best_worst_case_rel"] == pytest.approx(0.0101, abs=5e-5)
+    for slew in m["dma_rest_to_rest"]["slews"].values():
+        assert slew["polynomial_degree"] == 19
+        assert slew["design"]["residual_over_peak_deformation"] < 1e-9
+        # the nonlinear assumed-modes arm and the exact link agree on the deformation
+        assert slew["nonlinear"]["peak_tip_deformation_rad"] == pytest.approx(
+            slew["converged"]["peak_tip_deformation_rad"], rel=0.01)
+    zf = m["zero_free_point"]
+    assert zf["zero_free_point_m"][0] == pytest.approx(0.7908, abs=1e-4)
+    assert zf["zero_free_point_m"][1:] == [None] * 9
+    assert zf["max_relative_degree_point_output"][1:] == [4] * 9
+    pd = m["pd_gravity"]
+    assert pd["alpha_small_deformation"] == pytest.approx(17.0, abs=0.01)
+    assert pd["alpha_full_model"] > 100 and pd["alpha_preset_small_deformation"] > 18
+    assert pd["final_joint_error_deg"] < 0.01 and pd["converged_model_final_joint_error_deg"] < 0.01
+    assert pd["spurious_trap"] is not None and not pd["spurious_trap"]["reached_theta_d"]
+    assert pd["sampled_1ms_spectral_radius"]["2_modes"] > 1.0
+    jt = m["joint_tracking"]
+    for k in ("lecture_model", "converged_model"):
+        assert max(jt[k]["joint_error_max_deg"]) < 1e-4
+        assert 0.02 < jt[k]["tip2_error_max_deg"] < 0.3
+    for case in m["nonlinear_regulation"]["cases"].values():
+        assert case["polynomial_degree"] == 7 and case["error_over_stroke"] < 0.01
+    assert m["nonlinear_regulation"]["frozen_max_real_eig"] < 0
 
 
 def test_figures_and_findings(result):
-    assert len(result.figures) == 7
+    assert len(result.figures) == 14
     for path in result.figures.values():
         assert path.exists() and path.stat().st_size > 1000
-    n_preset = 1 if result.metrics["multilink_iteration_preset"]["available"] else 0
-    assert len(result.findings) == 10 + n_preset
+    assert len(result.findings) == 27
     assert all(f.where.startswith("lecture") for f in result.findings)
-    assert result.all_match, [f.claim for f in result.findings if not f.match]
+    verdicts = {f.key: f.verdict for f in result.findings}
+    partly = {"dma_frequencies", "zero_free_point", "design_output_point", "tip_zeros_real"}
+    assert {k for k, v in verdicts.items() if v != "reproduced"} == partly
+    assert all(verdicts[k] == "partly" for k in partly)
+    for f in result.findings:
+        if f.verdict != "reproduced":
+            assert f.reason

@@ -77,7 +77,7 @@ def lecture_arm(alpha: float = ALPHA_LECTURE):
     return _scaled(base, s), float(s)
 
 
-def closed_loop_equilibria(model, theta_d, kp, starts: int = 6) -> np.ndarray:
+def closed_loop_equilibria(model, theta_d, kp, starts: int = 4) -> np.ndarray:
     """Joint angles of the equilibria of the PD + gravity loop, ``K_P (theta_d - theta) +
     g_theta(theta_d, delta_d) = g_theta(theta, delta_e(theta))`` with the arm's static
     deflection ``delta_e``, found by ``fsolve`` from ``theta_d`` and a grid of ``starts``
@@ -98,7 +98,6 @@ def closed_loop_equilibria(model, theta_d, kp, starts: int = 6) -> np.ndarray:
         th, info, ok, _ = fsolve(res, g, full_output=True, xtol=1e-12)
         if ok != 1 or np.max(np.abs(res(th))) > 1e-8:
             continue
-        th = (th + np.pi) % (2 * np.pi) - np.pi
         if all(np.max(np.abs(th - f)) > 1e-6 for f in found):
             found.append(th)
     return np.array(found)

@@ -12,6 +12,7 @@ from flexarm.experiments.config import RunConfig, config_record
 from flexarm.experiments.result import ExperimentResult, Finding, output_dir
 from flexarm.link import (
     LinkParameters,
+    interlacing,
     link_modes,
     transfer_zeros,
     zero_crossings,
@@ -44,6 +45,7 @@ def run(config: LinkConfig | None = None, out: str | Path | None = None) -> Expe
     zc = transfer_zeros(m, "clamped")
     zt = transfer_zeros(m, "tip")
     crossings = zero_crossings(m)
+    interlaced, zc_mag, poles = interlacing(m)
     metrics = {
         "omega2": m.omega**2,
         "dphi0": m.dphi0,
@@ -53,6 +55,7 @@ def run(config: LinkConfig | None = None, out: str | Path | None = None) -> Expe
         "dphi0_max_abs_error": dphi_err,
         "phiL_max_abs_error": phil_err,
         "clamped_zeros_on_imaginary_axis": bool(np.all(np.abs(zc.real) < 1e-6 * np.abs(zc))),
+        "clamped_zeros_interlace_poles": interlaced,
         "tip_zeros_in_rhp": int(np.sum(zt.real > 1e-6)),
         "zero_crossings_m": crossings,
         "config": config_record(config),
@@ -87,8 +90,12 @@ def run(config: LinkConfig | None = None, out: str | Path | None = None) -> Expe
         ),
         Finding.check(
             "P_c zeros interlace with poles on the imaginary axis",
-            "all 5 zero pairs imaginary, interlaced",
-            metrics["clamped_zeros_on_imaginary_axis"],
+            f"{zc.size // 2} zero pairs, "
+            f"{'all' if metrics['clamped_zeros_on_imaginary_axis'] else 'not all'} imaginary, "
+            f"|z| = {', '.join(f'{v:.1f}' for v in zc_mag)} before ω = "
+            f"{', '.join(f'{v:.1f}' for v in poles)} rad/s: "
+            f"{'interlaced' if interlaced else 'not interlaced'}",
+            [metrics["clamped_zeros_on_imaginary_axis"], interlaced],
             "lecture, 'Control-oriented remarks'",
         ),
         Finding.check(
