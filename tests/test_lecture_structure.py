@@ -61,7 +61,7 @@ def _trajectory(model, seed):
 def test_mdot_minus_2s_is_skew_symmetric_blockwise_along_random_trajectories(robot):
     model = load_model(robot)
     data = model.create_data()
-    N, n = model.n_joints, model.nq
+    N = model.n_joints
     q_of, qd_of = _trajectory(model, seed=sum(map(ord, robot)))
     for t in np.linspace(0.0, 3.0, 4):
         q, qd = q_of(t), qd_of(t)
@@ -81,10 +81,11 @@ def test_mdot_minus_2s_is_skew_symmetric_blockwise_along_random_trajectories(rob
         assert abs(qd @ Nmat @ qd) <= 1e-12 * scale * (qd @ qd)
         # the model's own Coriolis/centrifugal forces are S q̇ (finite-difference accuracy)
         c = model.bias_forces(q, qd, data)
-        assert np.max(np.abs(c - S @ qd)) <= 1e-6 * max(np.max(np.abs(c)), 1e-12)
+        assert np.max(np.abs(c - S @ qd)) <= 1e-7 * max(np.max(np.abs(c)), 1e-12)
         # M-dot is the time derivative of M along the trajectory
         h = 1e-5
-        Mdot_t = (model.mass_matrix(q_of(t + h), data) - model.mass_matrix(q_of(t - h), data)) / (2 * h)
+        Mdot_t = (model.mass_matrix(q_of(t + h), data)
+                  - model.mass_matrix(q_of(t - h), data)) / (2 * h)
         assert np.max(np.abs(Mdot_t - Mdot)) <= 1e-5 * scale
 
 
@@ -113,12 +114,13 @@ def test_centre_of_mass_output_has_no_finite_zeros(n):
     x, w = np.polynomial.legendre.leggauss(200)
     x, w = 0.5 * (x + 1.0), 0.5 * w
     moment = LINK.rho * (m.phi(x) * x * w).sum(axis=1) + LINK.J0 * m.dphi0
-    assert np.max(np.abs(moment)) < 1e-10 * np.max(np.abs(LINK.rho * (np.abs(m.phi(x)) * x * w).sum(axis=1)))
+    scale = np.max(LINK.rho * (np.abs(m.phi(x)) * x * w).sum(axis=1))
+    assert np.max(np.abs(moment)) < 1e-10 * scale
     # the transfer function: all 2n zeros cancel the 2n flexible poles
     P = control.minreal(transfer_function(m, "com"), tol=1e-6, verbose=False)
     num, den = np.asarray(P.num[0][0]), np.asarray(P.den[0][0])
     assert num.size == 1 and den.size == 3
-    assert den[1] == pytest.approx(0.0, abs=1e-9 * den[0]) and den[2] == pytest.approx(0.0, abs=1e-9 * den[0])
+    assert abs(den[1]) <= 1e-9 * den[0] and abs(den[2]) <= 1e-9 * den[0]
     assert num[0] / den[0] == pytest.approx(1.0 / m.J, rel=1e-9)
     z = transfer_zeros(m, "com")
     assert np.allclose(np.sort(np.abs(z.imag)), np.sort(np.repeat(m.omega, 2)), rtol=1e-8)

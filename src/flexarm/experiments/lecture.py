@@ -1,28 +1,29 @@
-"""The lecture's end-effector tracking and rest-to-rest results as one experiment.
+"""The lecture's results as one experiment ("Robots with flexible links: modeling and
+control", lecture seed 002), in the lecture's order, one item per result:
 
-Reproduces, on flexarm's models (lecture seed "Robots with flexible links: modeling and
-control", second half), one function per item:
+- the DMA link's frequency identification, calibrated with :func:`flexarm.calibrate.calibrate`
+  (:mod:`~flexarm.experiments.lecture_dma`);
+- the single link's zeros: P_c's interlacing, the centre-of-mass output, the zero-free
+  point x* for n = 1..10 (:mod:`~flexarm.experiments.lecture_zeros`);
+- PD + gravity regulation of the vertical two-link arm, with the gain condition holding and
+  failing (:mod:`~flexarm.experiments.lecture_gravity`); joint tracking by inversion on the
+  horizontal arm (:mod:`~flexarm.experiments.lecture_tracking`);
+- this module: :func:`worked_example` — ``P(s) = (s - 1)/(s (s + 2))``, ``y_d = 1 -
+  exp(-alpha t)``, stable inversion and the regulator equations; :func:`tip_inversion` —
+  the single link's tip (J0 = 0.002, l = 1, rho = 0.5, EI = 1, three modes) by stable and
+  FFT inversion; :func:`bang_bang_fft` — the 0.5 s bang-bang by FFT inversion;
+- the iterated frequency-domain inversion of the two-link arm
+  (:mod:`~flexarm.experiments.lecture_two_link`, :mod:`~flexarm.experiments.lecture_multilink`);
+- :func:`regulation` — tip tracking of ``(pi/2) sin(2 pi t/3)`` by output regulation; the
+  nonlinear regulation of (theta_1, y_t2) on the FLEXARM stand-in
+  (:mod:`~flexarm.experiments.lecture_tracking`);
+- :func:`rest_to_rest` — 90 deg in 2 s on the flat output with three modes, the truncation
+  residual on a five-mode model, a smoothed bang-bang variant and a clamped-joint PD on a
+  mismatched link; the DMA link's slews; the two-link flat outputs.
 
-1. :func:`worked_example` — ``P(s) = (s - 1)/(s (s + 2))``, ``y_d = 1 - exp(-alpha t)``:
-   bounded initial state and input by stable inversion, and ``Pi``, ``Gamma`` by the
-   regulator equations ("Stable inversion of non-minimum phase system", "Output regulation
-   by state feedback");
-2. :func:`tip_inversion` — stable inversion of the single link's tip (J0 = 0.002, l = 1,
-   rho = 0.5, EI = 1, three modes) and its agreement with the FFT inversion ("Inversion in
-   the frequency domain");
-3. :func:`regulation` — tip tracking of ``(pi/2) sin(2 pi t/3)`` by regulation, gains
-   placing the closed-loop eigenvalues near -10 ("End-effector trajectory tracking by
-   regulation");
-4. :func:`rest_to_rest` — 90 deg in 2 s on the flat output with three modes, the truncation
-   residual on a five-mode model, a smoothed bang-bang variant and a clamped-joint PD on a
-   mismatched link ("Rest-to-rest motion");
-5. :func:`bang_bang_fft` — a 0.5 s bang-bang rest-to-rest by FFT inversion: the torque
-   starts before and ends after the motion ("Inversion in the frequency domain");
-6. the two-link arm with a flexible forearm (:mod:`flexarm.experiments.lecture_two_link`):
-   rest-to-rest on the flat outputs from (0, 0) to (pi/2, pi/2) in 2 s, the iterated FFT
-   inversion with its convergence, and the same iteration on the assumed-modes
-   planar-2link-horizontal preset ("Rest-to-rest motion — numerical results on FLEXARM",
-   "Application to the two-link FLEXARM").
+Every item is an :class:`~flexarm.experiments.result.ExperimentPart` with its metrics, its
+findings (verdicts computed from the data with the margin stated in the claim) and what its
+figure needs.
 
 Figures: :mod:`flexarm.experiments.lecture_plots`.
 """

@@ -187,7 +187,8 @@ def dma_rest_to_rest(J0: float, description, quick: bool) -> ExperimentPart:
             "rest-to-rest slews of pi/2 in T = 1 s and pi in T = 2 s, 19th-order polynomial "
             "for the design output of three modes, torque with a PD: the tip deformation "
             "vanishes at T (residual < 1 % of its peak)",
-            "; ".join(f"{k}: residual/peak {runs[k]['design']['residual_over_peak_deformation']:.0e} "
+            "; ".join(f"{k}: residual/peak "
+                      f"{runs[k]['design']['residual_over_peak_deformation']:.0e} "
                       f"(design model, degree {runs[k]['polynomial_degree']})" for k in keys),
             [runs[k]["design"]["residual_over_peak_deformation"] < 0.01 for k in keys],
             f"{SRC}, 'Rest-to-rest motion — experimental results on DMA Sapienza flexible link'",

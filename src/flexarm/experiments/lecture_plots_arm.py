@@ -21,7 +21,7 @@ def plot_pd_gravity(item) -> Figure:
     spurious equilibrium when the gain condition fails."""
     run, reg, trap = item.data["run"], item.data["reg"], item.data["trap"]
     N = reg.theta_d.size
-    fig = Figure(figsize=(13, 6.4))
+    fig = Figure(figsize=(13, 6.4), layout="constrained")
     axes = fig.subplots(2, 2)
     for i in range(N):
         axes[0, 0].plot(run.t, np.degrees(run.q[i]), label=f"θ_{i + 1}")
@@ -53,7 +53,7 @@ def plot_pd_gravity(item) -> Figure:
 
 def plot_joint_tracking(item) -> Figure:
     """Joint trajectories, joint and tip errors, torques (two-mode and converged models)."""
-    fig = Figure(figsize=(13, 6.4))
+    fig = Figure(figsize=(13, 6.4), layout="constrained")
     axes = fig.subplots(2, 2)
     lm = item.data["lecture_model"]
     run = lm["run"]
@@ -64,7 +64,8 @@ def plot_joint_tracking(item) -> Figure:
     for key, sty in (("lecture_model", "-"), ("converged_model", "--")):
         d = item.data[key]
         for i in range(2):
-            axes[0, 1].plot(d["run"].t, d["e_joint"][i], sty, label=f"θ_{i + 1} - θ_d{i + 1}, {key}")
+            axes[0, 1].plot(d["run"].t, d["e_joint"][i], sty,
+                            label=f"θ_{i + 1} - θ_d{i + 1}, {key}")
         axes[1, 0].plot(d["run"].t, d["e_tip"], sty, label=f"y_t2 - θ_d2, {key}")
         for i in range(2):
             axes[1, 1].plot(d["run"].t, d["run"].tau[i], sty, label=f"τ_{i + 1}, {key}")
@@ -79,7 +80,7 @@ def plot_joint_tracking(item) -> Figure:
 def plot_nonlinear_regulation(item) -> Figure:
     """Desired and actual outputs (θ_1, y_t2), their errors and the torques, per case."""
     keys = list(item.data)
-    fig = Figure(figsize=(13, 3.4 * len(keys)))
+    fig = Figure(figsize=(13, 3.4 * len(keys)), layout="constrained")
     axes = fig.subplots(len(keys), 3, squeeze=False)
     for r, key in enumerate(keys):
         d = item.data[key]

@@ -14,7 +14,7 @@ from flexarm.link import link_modes, transfer_zeros
 
 def plot_link_zeros(items) -> Figure:
     """P_c's zeros against its poles (ladder over n), the tip's, and the centre of mass."""
-    fig = Figure(figsize=(13, 3.8))
+    fig = Figure(figsize=(13, 3.8), layout="constrained")
     axes = fig.subplots(1, 3)
     for n in range(1, N_MAX + 1):
         m = link_modes(LINK, n)
@@ -46,7 +46,7 @@ def plot_link_zeros(items) -> Figure:
 def plot_zero_free_point(item) -> Figure:
     """|zeros| of P_x along the link for n = 1..10, and the escape points against n."""
     xs, loci, crossings = item.data["xs"], item.data["loci"], item.data["crossings"]
-    fig = Figure(figsize=(16, 6.4))
+    fig = Figure(figsize=(16, 6.4), layout="constrained")
     axes = fig.subplots(2, 6)
     for n in range(1, N_MAX + 1):
         ax = axes.flat[n - 1]
@@ -65,17 +65,23 @@ def plot_zero_free_point(item) -> Figure:
         ax.tick_params(labelsize=7)
         if n > 5:
             ax.set_xlabel("x [m]", fontsize=8)
-    axes.flat[0].set_ylabel("|z| [rad/s]\nimag ● real ● complex ●", fontsize=8)
+    axes.flat[0].set_ylabel("|z| [rad/s]", fontsize=8)
+    from matplotlib.lines import Line2D
+
+    axes.flat[0].legend([Line2D([], [], ls="", marker="o", color=c) for c in ("C0", "C3", "C2")],
+                        ["imaginary pair", "real pair (± σ)", "quadruplet"], fontsize=6,
+                        loc="upper left")
     ax = axes.flat[10]
     for n, zc in enumerate(crossings, start=1):
         ax.plot(zc, np.full(len(zc), n), "o", ms=3, color="C1")
-    ax.plot(item.data["fit_x"], range(1, N_MAX + 1), "k+", label="closest point to the design output")
-    ax.set(xlabel="x [m]", ylabel="n", title="points where a pair escapes")
-    ax.legend(fontsize=6)
+    ax.plot(item.data["fit_x"], range(1, N_MAX + 1), "k+")
+    ax.set(xlabel="x [m]", ylabel="n")
+    ax.set_title("escape points (o), closest\npoint to the design output (+)", fontsize=8)
     ax = axes.flat[11]
     ax.semilogy(range(1, N_MAX + 1), np.maximum(item.data["fit_res"], 1e-16), "o-")
     ax.axhline(0.01, color="0.5", ls="--", lw=0.8)
-    ax.set(xlabel="n", ylabel="misfit", title="design output vs best point output")
+    ax.set(xlabel="n", ylabel="misfit")
+    ax.set_title("design output vs its\nclosest point output", fontsize=8)
     for a in axes.flat:
         a.grid(alpha=0.3)
     fig.suptitle("Zeros of P_x(s) as the output point x moves along the link "
@@ -87,12 +93,13 @@ def plot_dma(items) -> Figure:
     """DMA link: calibration residuals over J0, torque (with the PD) and tip deformation of
     the two slews."""
     cal, r2r = items["dma_calibration"], items["dma_rest_to_rest"]
-    fig = Figure(figsize=(13, 6.6))
+    fig = Figure(figsize=(13, 6.6), layout="constrained")
     axes = fig.subplots(2, 3)
     ax = axes[0, 0]
     J0s, rel = cal.data["sweep_J0"], cal.data["sweep_rel"]
     for k in range(3):
-        ax.plot(J0s * 1e3, 100 * rel[:, k], label=f"f{k + 1} (measured {cal.metrics['measured_hz'][k]} Hz)")
+        ax.plot(J0s * 1e3, 100 * rel[:, k],
+                label=f"f{k + 1} (measured {cal.metrics['measured_hz'][k]} Hz)")
     ax.axhspan(-1, 1, color="0.85", zorder=0)
     ax.axvline(cal.metrics["J0_kg_m2"] * 1e3, color="k", lw=0.8, ls="--", label="calibrated J0")
     ax.set(xscale="log", xlabel="hub inertia J0 [g m²]", ylabel="model / measured - 1 [%]",

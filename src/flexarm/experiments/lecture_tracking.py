@@ -165,7 +165,8 @@ def nonlinear_regulation(quick: bool) -> ExperimentPart:
     arm = ForearmArm()
     C_e = arm.tip_angle_matrix
     F, worst = regulator_feedback(arm)
-    cases = {"pi4_pi2_2s": ((np.pi / 4, np.pi / 2), 2.0), "pi4_pi4_1.5s": ((np.pi / 4, np.pi / 4), 1.5)}
+    cases = {"pi4_pi2_2s": ((np.pi / 4, np.pi / 2), 2.0),
+             "pi4_pi4_1.5s": ((np.pi / 4, np.pi / 4), 1.5)}
     out, data = {}, {}
     for key, (yf, T) in cases.items():
         prof = [rest_to_rest_bernstein(0.0, v, T, 3) for v in yf]  # degree 7

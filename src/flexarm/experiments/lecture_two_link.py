@@ -18,14 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from flexarm.dynamics.arm import ArmModel
 from flexarm.dynamics.forearm import ForearmArm
 from flexarm.experiments.result import ExperimentPart, Finding
 from flexarm.inversion.flat_two_link import plan_forearm_rest_to_rest
 from flexarm.inversion.frequency_multilink import multilink_frequency_inversion
-from flexarm.inversion.frequency_newton import multilink_newton_inversion
-from flexarm.lti import second_order_system
-from flexarm.robot.description import load_robot
 from flexarm.trajectory import CycloidalTrajectory
 from flexarm.trajectory.rest_to_rest import bang_bang_profile, profile_values
 

@@ -23,12 +23,12 @@ from flexarm.experiments.result import ExperimentPart, Finding
 from flexarm.inversion.flat import flat_output_coefficients
 from flexarm.link import (
     LinkParameters,
-    interlacing as link_interlacing,
     link_modes,
     transfer_function,
     transfer_zeros,
     zero_crossings,
 )
+from flexarm.link import interlacing as link_interlacing
 
 SRC = "lecture seeds/002"
 LINK = LinkParameters(length=1.0, rho=0.5, EI=1.0, J0=0.002)

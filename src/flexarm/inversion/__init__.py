@@ -7,8 +7,9 @@
 - Stable (non-causal) inversion in the time domain, inversion in the frequency domain,
   output regulation and rest-to-rest motion by flat outputs (lecture seed, end-effector
   tracking and rest-to-rest sections): :mod:`~flexarm.inversion.stable_inversion`,
-  :mod:`~flexarm.inversion.frequency` (and its multi-link iteration,
-  :mod:`~flexarm.inversion.frequency_multilink`),
+  :mod:`~flexarm.inversion.frequency` (and its multi-link iterations,
+  :mod:`~flexarm.inversion.frequency_multilink` with the inertia frozen and
+  :mod:`~flexarm.inversion.frequency_newton` re-linearised along the trajectory),
   :mod:`~flexarm.inversion.output_regulation` (its
   controller: :class:`flexarm.control.RegulatorController`),
   :mod:`~flexarm.inversion.flat` (single link), :mod:`~flexarm.inversion.flat_two_link`.
@@ -33,6 +34,7 @@ from flexarm.inversion.flat import (
 from flexarm.inversion.flat_two_link import ForearmRestToRest, plan_forearm_rest_to_rest
 from flexarm.inversion.frequency import frequency_inversion
 from flexarm.inversion.frequency_multilink import multilink_frequency_inversion
+from flexarm.inversion.frequency_newton import multilink_newton_inversion
 from flexarm.inversion.output_regulation import (
     Exosystem,
     exo_exponential,
@@ -81,6 +83,7 @@ __all__ = [
     "invariant_zeros",
     "lowpass_filter",
     "multilink_frequency_inversion",
+    "multilink_newton_inversion",
     "normal_form",
     "plan_forearm_rest_to_rest",
     "plan_rest_to_rest",

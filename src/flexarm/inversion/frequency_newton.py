@@ -13,7 +13,8 @@ period with spectral (FFT) derivatives by Newton's method: each step re-linearis
 equations along the current trajectory,
 
     J v = A_0(t) v + A_1(t) v' + A_2(t) v'',
-    A_2 = [M E_d]_delta,  A_1 = [dc/dq' E_d + D E_d]_delta,  A_0 = [d(M q'' + c + g)/dq E_d]_delta + K,
+    A_2 = [M E_d]_delta,   A_1 = [dc/dq' E_d + D E_d]_delta,
+    A_0 = [d(M q'' + c + g)/dq E_d]_delta + K,
 
 with ``E_d = [-C_e; I]`` (the blocks by forward differences of the model at every sample),
 and solves ``J v = -R`` by GMRES, preconditioned by the inverse of the same operator with
@@ -46,6 +47,33 @@ from flexarm.errors import FlexarmError
 from flexarm.inversion.frequency_multilink import MultilinkInversionResult, model_terms
 
 __all__ = ["multilink_newton_inversion"]
+
+
+def _linear_step(A0, A1, A2, w, jw, rhs, derivs, rtol):
+    """Solve ``A_0 v + A_1 v' + A_2 v'' = rhs`` ((M, K) on the period) by GMRES,
+    preconditioned with the period-averaged coefficients (one M x M solve per frequency);
+    returns ``v`` and the number of operator applications."""
+    Mm, Nn = rhs.shape
+    Zinv = np.linalg.inv(A0.mean(axis=0)[None] + jw[:, None, None] * A1.mean(axis=0)[None]
+                         - (w**2)[:, None, None] * A2.mean(axis=0)[None])
+    count = [0]
+
+    def matvec(v):
+        count[0] += 1
+        v = v.reshape(Mm, Nn)
+        vd, vdd = derivs(v)
+        return (np.einsum("kij,jk->ik", A0, v) + np.einsum("kij,jk->ik", A1, vd)
+                + np.einsum("kij,jk->ik", A2, vdd)).ravel()
+
+    def precond(v):
+        V = np.fft.rfft(v.reshape(Mm, Nn), axis=-1)
+        return np.fft.irfft(np.einsum("kij,jk->ik", Zinv, V), n=Nn, axis=-1).ravel()
+
+    shape = (Mm * Nn, Mm * Nn)
+    step, _ = gmres(LinearOperator(shape, matvec=matvec, dtype=float), rhs.ravel(),
+                    M=LinearOperator(shape, matvec=precond, dtype=float), rtol=rtol, atol=0.0,
+                    restart=60, maxiter=8)
+    return step.reshape(Mm, Nn), count[0]
 
 
 def multilink_newton_inversion(
@@ -170,11 +198,6 @@ def multilink_newton_inversion(
         A1 += Dd[None]
         return A0, A1, A2
 
-    def apply(A0, A1, A2, v):
-        vd, vdd = derivs(v)
-        return (np.einsum("kij,jk->ik", A0, v) + np.einsum("kij,jk->ik", A1, vd)
-                + np.einsum("kij,jk->ik", A2, vdd))
-
     delta = np.zeros((Mm, Nn)) if delta0 is None else np.array(delta0, dtype=float)
     r, state = residual(delta)
     tau = r[:Nj].copy()
@@ -188,26 +211,8 @@ def multilink_newton_inversion(
             converged = True
             break
         A0, A1, A2 = blocks(state, r)
-        Z = (A0.mean(axis=0)[None] + jw[:, None, None] * A1.mean(axis=0)[None]
-             - (w**2)[:, None, None] * A2.mean(axis=0)[None])
-        Zinv = np.linalg.inv(Z)
-
-        def precond(v):
-            V = np.fft.rfft(v.reshape(Mm, Nn), axis=-1)
-            return np.fft.irfft(np.einsum("kij,jk->ik", Zinv, V), n=Nn, axis=-1).ravel()
-
-        count = [0]
-
-        def matvec(v):
-            count[0] += 1
-            return apply(A0, A1, A2, v.reshape(Mm, Nn)).ravel()
-
-        J = LinearOperator((Mm * Nn, Mm * Nn), matvec=matvec, dtype=float)
-        P = LinearOperator((Mm * Nn, Mm * Nn), matvec=precond, dtype=float)
-        rhs = -r[Nj:].ravel()
-        step, info = gmres(J, rhs, M=P, rtol=gmres_rtol, atol=0.0, restart=60, maxiter=8)
-        gmres_iters.append(count[0])
-        step = step.reshape(Mm, Nn)
+        step, n_lin = _linear_step(A0, A1, A2, w, jw, -r[Nj:], derivs, gmres_rtol)
+        gmres_iters.append(n_lin)
         lam = 1.0
         for _ in range(9):
             trial = delta + lam * step
