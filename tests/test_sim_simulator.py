@@ -77,7 +77,7 @@ def test_divergence_on_nan_via_advance():
     s._x[5] = np.nan  # corrupt the state
     with pytest.raises(SimulationDiverged) as exc:
         s.advance(np.zeros(3), 0.01)
-    assert exc.value.time == pytest.approx(0.011)
+    assert 0.01 < exc.value.time <= 0.02  # within the sample that started from the NaN
     assert len(exc.value.log) == 2
 
 

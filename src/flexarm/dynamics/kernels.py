@@ -1033,3 +1033,741 @@ def eval_loop(d, q, qd, u, rw, ws, n):
         accel(d, q, qd, u, 0.0, rw.qdd, rw.M, rw.c, rw.g, rw.tau, ws)
         acc += rw.qdd[0]
     return acc
+
+
+# ============================================================================================
+# Gauss-Legendre collocation (2 stages, order 4) for the stiff, lightly damped arm.
+#
+# The equations of motion are split into a linear part with constant matrices, the elastic
+# and servo stiffness K~ = K + B Ki Bᵀ and damping D~ = D + F_v + B Kv Bᵀ, and the rest
+# eta = (M(q) + J_m - Ms) q̈ + c + g (+ the saturation of the servo torque), Ms a recent
+# mass matrix (with the motor inertias J_m):
+#
+#     Ms q̈ + D~ q̇ + K~ q = p_u(t) - eta,   p_u = B (Kv u + Ki (ψ + u s))  (servo) or B u.
+#
+# One step of h solves the collocation equations at the Gauss nodes c_1,2 = 1/2 ∓ √3/6 for
+# the stage accelerations α_1,2 by a simplified Newton iteration whose matrix holds the
+# linear part exactly, I ⊗ Ms + h A ⊗ D~ + h² A² ⊗ K~ (A the Gauss matrix). With
+# A = T diag(λ, λ̄) T⁻¹ it splits into one complex n x n system S = Ms + μ D~ + μ² K~, μ = h λ
+# (complex symmetric with a positive definite real part: LDLᵀ without pivoting). The start
+# value of the iteration solves the linear collocation equations with eta extrapolated
+# (quadratically, through the two stages and the end point of the last step), so the stiff
+# elastic and servo dynamics are solved exactly by the linear algebra and the Newton
+# corrections only see the slow nonlinear forces. Gauss collocation is A-stable with
+# |R(iy)| = 1 (no numerical damping of any mode, however stiff) and symmetric; converged,
+# its energy error does not drift (Hairer, Lubich & Wanner, Geometric Numerical
+# Integration, ch. II.1 and XI).
+# ============================================================================================
+
+_KAPPA_EVERY = 8  # a second Newton iteration (to measure the contraction) at least every ... steps
+_KMAX = 10  # Newton iterations per step before the step counts as failed
+
+
+class GaussWork(NamedTuple):
+    """Buffers and state of the Gauss collocation stepper (:func:`gauss_hold`).
+
+    The start value of each step extrapolates, through the two stages and the end point of
+    the last step (k = 0, 1, 2), eta = F + (M + J_m) α - Ms α with F = c + g + (saturation).
+
+    ``ist`` (int): 0 valid history points (0: not started), 1 sub-steps per held sample m,
+    2 steps since the contraction was measured, 3 minimum m, 4 maximum m, 5 steps since
+    the last factorisation, 6 refactor every ... steps, 7 last failure (1: Newton did not
+    converge, 2: not finite).
+    ``fst`` (float): 0 Newton contraction κ, 1 largest κ of the current sample, 2 step of
+    the factorisation (negative: refactor), 3 atol, 4 rtol, 5 κ above which m doubles,
+    6 sample period (time scale of the joint coordinates in the norm), 7 κ above which an
+    older matrix is refactored.
+    ``stats``: 0 dynamics evaluations, 1 steps, 2 Newton iterations, 3 factorisations,
+    4 rejected samples, 5 samples, 6 largest m, 7 sum of m over the samples, 8 samples
+    whose first sub-step was graded (a velocity command jump).
+    """
+
+    M: np.ndarray  # (n,n) mass matrix of the current evaluation (lower triangle)
+    c: np.ndarray
+    g: np.ndarray
+    tau: np.ndarray  # (N,)
+    Ms: np.ndarray  # (n,n) mass matrix with motor inertias inside the factorisation
+    Sr: np.ndarray  # (n,n) L (strict lower) and 1/D (diagonal) of Ms + μ D~ + μ² K~: real
+    Si: np.ndarray  # (n,n) and imaginary part
+    wr: np.ndarray  # (n,) scratch of the factorisation (real, imaginary)
+    wi: np.ndarray
+    rr: np.ndarray  # (n,) right-hand side / solution (real, imaginary)
+    ri: np.ndarray
+    al: np.ndarray  # (2,n) stage accelerations
+    fh: np.ndarray  # (3,n) history: F at the points k
+    wh: np.ndarray  # (3,n) (M + J_m) α at the points k
+    ah: np.ndarray  # (3,n) α at the points k
+    th: np.ndarray  # (3,) their times relative to the start of the current step [s]
+    rho: np.ndarray  # (2,n) residuals
+    Qs: np.ndarray  # (2,n) stage positions
+    Vs: np.ndarray  # (2,n) stage velocities
+    pu: np.ndarray  # (2,n) linear input forcing at the stages
+    w: np.ndarray  # (n,) scratch
+    w2: np.ndarray  # (n,) scratch
+    Kt: np.ndarray  # (n,n) K~
+    Dt: np.ndarray  # (n,n) D~
+    om: np.ndarray  # (n,) rate of each coordinate in the norm [1/s]
+    tip: np.ndarray  # (3,) tip position at the last end point
+    xs: np.ndarray  # (2n,) saved at the sample start (to retry with smaller steps)
+    ist: np.ndarray  # (8,) int64
+    fst: np.ndarray  # (8,)
+    stats: np.ndarray  # (8,)
+    tab: np.ndarray  # (7,2): rows 0-1 A, 2-3 A², 4 c, 5 b, 6 bᵀA
+    ctab: np.ndarray  # (5,) complex: row 1 of T⁻¹ (2), column 1 of T (2), λ
+    dn: np.ndarray  # (8,) correction norms of the Newton iterations of the last step
+    up: np.ndarray  # (N,) input of the previous held sample
+
+
+def gauss_tableau() -> tuple[np.ndarray, np.ndarray]:
+    """The 2-stage Gauss-Legendre tableau packed for the kernels: ``tab`` (7, 2) with A,
+    A², c, b, bᵀA and ``ctab`` (5,) with row 1 of T⁻¹, column 1 of T and λ, where
+    A = T diag(λ, λ̄) T⁻¹ (λ = (3 + i√3)/12)."""
+    s3 = math.sqrt(3.0)
+    A = np.array([[0.25, 0.25 - s3 / 6], [0.25 + s3 / 6, 0.25]])
+    c = np.array([0.5 - s3 / 6, 0.5 + s3 / 6])
+    b = np.array([0.5, 0.5])
+    lam, T = np.linalg.eig(A)
+    k = int(np.argmax(lam.imag))
+    Tc = np.empty((2, 2), complex)
+    Tc[:, 0] = T[:, k]
+    Tc[:, 1] = np.conj(T[:, k])
+    Ti = np.linalg.inv(Tc)
+    tab = np.vstack([A, A @ A, c, b, b @ A])
+    ctab = np.array([Ti[0, 0], Ti[0, 1], Tc[0, 0], Tc[1, 0], lam[k]])
+    return tab, ctab
+
+
+def make_gausswork(data: KernelData, period: float, atol: float = 1e-7, rtol: float = 0.0,
+                   kappa_hi: float = 0.1, m_min: int = 1, m_max: int = 4096,
+                   refactor_every: int = 1, kappa_refactor: float = 0.05) -> GaussWork:
+    """Allocate the Gauss stepper for ``data``: the linear model K~, D~ (with the servo
+    gains when the arm has velocity servos), Newton tolerances ``atol`` [m or rad] and
+    ``rtol`` on the displacement amplitude of each coordinate, sub-steps per held sample
+    between ``m_min`` and ``m_max`` (doubled while the Newton contraction exceeds
+    ``kappa_hi``), the matrix refactored every ``refactor_every`` steps (or when the
+    contraction exceeds ``kappa_refactor``); ``period`` [s] is the held sample length."""
+    n = data.K.shape[0]
+    N = data.jidx.shape[0]
+    Kt = data.K.copy()
+    Dt = data.D.copy()
+    Dt[np.diag_indices(n)] += data.visc
+    if data.servo[0] == 1:
+        for a in range(N):
+            ja = data.jidx[a]
+            if data.Ki[a] > 0:
+                Kt[ja, ja] += data.Ki[a]
+            Dt[ja, ja] += data.Kv[a]
+    tab, ctab = gauss_tableau()
+    ist = np.zeros(8, np.int64)
+    ist[1] = ist[3] = max(1, int(m_min))
+    ist[4] = max(int(m_max), ist[3])
+    ist[6] = max(1, int(refactor_every))
+    fst = np.array([0.5, 0.0, -1.0, atol, rtol, kappa_hi, period, kappa_refactor])
+    z = np.zeros
+    return GaussWork(
+        z((n, n)), z(n), z(n), z(N), z((n, n)), z((n, n)), z((n, n)), z(n), z(n), z(n), z(n),
+        z((2, n)), z((3, n)), z((3, n)), z((3, n)), z(3), z((2, n)), z((2, n)), z((2, n)),
+        z((2, n)), z(n), z(n), Kt, Dt, np.ones(n), z(3), z(2 * n), ist, fst, z(10), tab, ctab,
+        z(8), z(N))
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", _nrt=False)
+def _gauss_factor(Sr, Si, wr, wi, Ms, Kt, Dt, mur, mui, n):
+    """LDLᵀ of the complex symmetric S = Ms + μ Dt + μ² Kt, left-looking, with real and
+    imaginary parts in separate arrays (Sr, Si: L in the strict lower triangle, 1/D on the
+    diagonal; wr, wi scratch). False if a pivot vanishes or is not finite."""
+    m2r = mur * mur - mui * mui
+    m2i = 2.0 * mur * mui
+    for i in range(n):
+        for j in range(i + 1):
+            Sr[i, j] = Ms[i, j] + mur * Dt[i, j] + m2r * Kt[i, j]
+            Si[i, j] = mui * Dt[i, j] + m2i * Kt[i, j]
+    for j in range(n):
+        dr = Sr[j, j]
+        di = Si[j, j]
+        for k in range(j):  # w_k = L_jk D_k; d = S_jj - sum_k L_jk w_k
+            lr = Sr[j, k]
+            li = Si[j, k]
+            Dr = Sr[k, k]
+            Di = Si[k, k]
+            tr = lr * Dr - li * Di
+            ti = lr * Di + li * Dr
+            wr[k] = tr
+            wi[k] = ti
+            dr -= lr * tr - li * ti
+            di -= lr * ti + li * tr
+        den = dr * dr + di * di
+        if not (den > 0.0 and den < 1e300):
+            return False
+        Sr[j, j] = dr
+        Si[j, j] = di
+        ir = dr / den
+        ii = -di / den
+        for i in range(j + 1, n):  # L_ij = (S_ij - sum_k L_ik w_k) / d
+            tr = Sr[i, j]
+            ti = Si[i, j]
+            for k in range(j):
+                ar = Sr[i, k]
+                ai = Si[i, k]
+                tr -= ar * wr[k] - ai * wi[k]
+                ti -= ar * wi[k] + ai * wr[k]
+            Sr[i, j] = tr * ir - ti * ii
+            Si[i, j] = tr * ii + ti * ir
+    for j in range(n):
+        dr = Sr[j, j]
+        di = Si[j, j]
+        den = dr * dr + di * di
+        Sr[j, j] = dr / den
+        Si[j, j] = -di / den
+    return True
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", _nrt=False)
+def _gauss_solve(Sr, Si, br, bi, n):
+    """Solve (L D Lᵀ) x = b in place (b = br + i bi) with the factor of
+    :func:`_gauss_factor`."""
+    for i in range(n):  # L y = b
+        tr = br[i]
+        ti = bi[i]
+        for k in range(i):
+            tr -= Sr[i, k] * br[k] - Si[i, k] * bi[k]
+            ti -= Sr[i, k] * bi[k] + Si[i, k] * br[k]
+        br[i] = tr
+        bi[i] = ti
+    for i in range(n):  # y <- D^-1 y
+        tr = br[i]
+        ti = bi[i]
+        dr = Sr[i, i]
+        di = Si[i, i]
+        br[i] = tr * dr - ti * di
+        bi[i] = tr * di + ti * dr
+    for i in range(n - 1, -1, -1):  # Lᵀ x = y
+        tr = br[i]
+        ti = bi[i]
+        for k in range(i + 1, n):
+            tr -= Sr[k, i] * br[k] - Si[k, i] * bi[k]
+            ti -= Sr[k, i] * bi[k] + Si[k, i] * br[k]
+        br[i] = tr
+        bi[i] = ti
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _lin_force(d, Kt, Dt, q, v, out):
+    """out = K~ q + D~ v, using the block structure of K and D (per link: bending, then
+    torsion) and the diagonal joint terms (servo gains, viscous friction)."""
+    n = q.shape[0]
+    for i in range(n):
+        out[i] = 0.0
+    nm = d.nm
+    midx = d.midx
+    nt = d.nt
+    tidx = d.tidx
+    Kk = d.K
+    Dk = d.D
+    for b in range(nm.shape[0]):
+        for a1 in range(nm[b]):
+            i = midx[b, a1]
+            acc = 0.0
+            for a2 in range(nm[b]):
+                j = midx[b, a2]
+                acc += Kk[i, j] * q[j] + Dk[i, j] * v[j]
+            out[i] = acc
+        for a1 in range(nt[b]):
+            i = tidx[b, a1]
+            acc = 0.0
+            for a2 in range(nt[b]):
+                j = tidx[b, a2]
+                acc += Kk[i, j] * q[j] + Dk[i, j] * v[j]
+            out[i] = acc
+    jidx = d.jidx
+    for a in range(jidx.shape[0]):
+        ja = jidx[a]
+        out[ja] = Kt[ja, ja] * q[ja] + Dt[ja, ja] * v[ja]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _joint_forcing(d, q, v, u, s, tau, pu, eta):
+    """Actuator torques τ at (q, q̇) (:func:`joint_torque`), the linear input forcing
+    p_u = B (Kv u + Ki (ψ + u s)) (servo) or B u into ``pu`` and the part of Bτ the linear
+    model misses, p_u - K~_θθ θ - D~_θθ θ̇ - τ (non-zero only while a servo saturates),
+    added to ``eta``."""
+    joint_torque(d, q, v, u, s, tau)
+    n = q.shape[0]
+    for i in range(n):
+        pu[i] = 0.0
+    jidx = d.jidx
+    N = jidx.shape[0]
+    servo = d.servo[0] == 1
+    for a in range(N):
+        ja = jidx[a]
+        if servo:
+            p = d.Kv[a] * u[a]
+            lin = d.Kv[a] * v[ja]
+            if d.Ki[a] > 0.0:
+                p += d.Ki[a] * (u[N + a] + u[a] * s)
+                lin += d.Ki[a] * q[ja]
+        else:
+            p = u[a]
+            lin = 0.0
+        pu[ja] = p
+        eta[ja] += p - lin - tau[a]
+
+
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False, inline="always")
+def _inertia_force(M, Jm, a, out):
+    """out = (M + J_m) a with M's lower triangle (symmetric)."""
+    n = a.shape[0]
+    for i in range(n):
+        out[i] = 0.0
+    for i in range(n):
+        ai = a[i]
+        acc = (M[i, i] + Jm[i]) * ai
+        for j in range(i):
+            mij = M[i, j]
+            acc += mij * a[j]
+            out[j] += mij * ai
+        out[i] += acc
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _gauss_residual(d, gw, ws, st, s, u):
+    """Evaluate the dynamics at stage ``st`` (Qs, Vs, α) and store the collocation
+    residual rho[st] = (M + J_m) α + F + K~ Q + D~ V - p_u (force units); F, (M + J_m) α
+    and α go to the history point ``st``."""
+    Q = gw.Qs[st]
+    V = gw.Vs[st]
+    a = gw.al[st]
+    n = Q.shape[0]
+    _evaluate_lower(d, Q, V, gw.M, gw.c, gw.g, ws)
+    F = gw.fh[st]
+    W = gw.wh[st]
+    ah = gw.ah[st]
+    for i in range(n):
+        F[i] = gw.c[i] + gw.g[i]
+        ah[i] = a[i]
+    _joint_forcing(d, Q, V, u, s, gw.tau, gw.pu[st], F)
+    _inertia_force(gw.M, d.Jm, a, W)
+    w = gw.w
+    _lin_force(d, gw.Kt, gw.Dt, Q, V, w)
+    rho = gw.rho[st]
+    pu = gw.pu[st]
+    for i in range(n):
+        rho[i] = W[i] + F[i] + w[i] - pu[i]
+    gw.stats[0] += 1
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _gauss_endpoint(d, gw, ws, x, u, s, ac):
+    """Evaluate at the step end x = (q, q̇) with the acceleration ``ac`` of the collocation
+    polynomial there: history point 2 and the tip position (M stays in gw.M)."""
+    n = x.shape[0] // 2
+    q = x[:n]
+    v = x[n:]
+    _evaluate_lower(d, q, v, gw.M, gw.c, gw.g, ws)
+    F = gw.fh[2]
+    ah = gw.ah[2]
+    for i in range(n):
+        F[i] = gw.c[i] + gw.g[i]
+        ah[i] = ac[i]
+    _joint_forcing(d, q, v, u, s, gw.tau, gw.w2, F)
+    _inertia_force(gw.M, d.Jm, ac, gw.wh[2])
+    gw.th[2] = 0.0
+    gw.tip[0] = ws.out[0]
+    gw.tip[1] = ws.out[1]
+    gw.tip[2] = ws.out[2]
+    gw.stats[0] += 1
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _gauss_refactor(d, gw, h, from_m):
+    """Factor S for the step h; with ``from_m`` first take Ms = M + J_m from the last
+    evaluation (gw.M, lower triangle)."""
+    n = gw.Ms.shape[0]
+    Ms = gw.Ms
+    if from_m:
+        M = gw.M
+        for i in range(n):
+            for j in range(i):
+                Ms[i, j] = M[i, j]
+                Ms[j, i] = M[i, j]
+            Ms[i, i] = M[i, i] + d.Jm[i]
+    mu = h * gw.ctab[4]
+    ok = _gauss_factor(gw.Sr, gw.Si, gw.wr, gw.wi, Ms, gw.Kt, gw.Dt, mu.real, mu.imag, n)
+    T = gw.fst[6]
+    for i in range(n):
+        k = gw.Kt[i, i]
+        w = math.sqrt(k / Ms[i, i]) if k > 0.0 and Ms[i, i] > 0.0 else 0.0
+        gw.om[i] = w if w * T > 1.0 else 1.0 / T
+    gw.fst[2] = h
+    gw.ist[5] = 0
+    gw.stats[3] += 1
+    return ok
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_begin(d, x, u, gw, ws):
+    """Start the stepper at state x (kinematic order) with input ``u`` (2N: input, servo
+    integrators): evaluate there and take its mass matrix; no history yet."""
+    n = x.shape[0] // 2
+    for i in range(n):
+        gw.w[i] = 0.0
+    _gauss_endpoint(d, gw, ws, x, u, 0.0, gw.w)
+    Ms = gw.Ms
+    M = gw.M
+    for i in range(n):
+        for j in range(i):
+            Ms[i, j] = M[i, j]
+            Ms[j, i] = M[i, j]
+        Ms[i, i] = M[i, i] + d.Jm[i]
+    for a in range(gw.up.shape[0]):  # a velocity command at the joint rates is no jump
+        gw.up[a] = x[n + d.jidx[a]]
+    gw.ist[0] = 1
+    gw.ist[2] = 0
+    gw.fst[2] = -1.0
+
+
+@njit(cache=True, inline="always")
+def _lag3(t, t0, t1, t2):
+    """Lagrange weights of the nodes t0, t1, t2 at t."""
+    return ((t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2)),
+            (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2)),
+            (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1)))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _gauss_step(d, x, u, s0, h, gw, ws):
+    """One collocation step of h from x (in place) with input u held, s0 [s] the time since
+    the start of the held sample. Returns 0, 1 (Newton did not converge) or 2 (non-finite)."""
+    n = x.shape[0] // 2
+    q = x[:n]
+    v = x[n:]
+    tab = gw.tab
+    ct = gw.ctab
+    ist = gw.ist
+    fst = gw.fst
+    if fst[2] != h:
+        if not _gauss_refactor(d, gw, h, False):
+            return 2
+    fresh = ist[5] == 0  # the matrix was factored for this step
+    c0 = tab[4, 0]
+    c1 = tab[4, 1]
+    # row 1 of T⁻¹ (u0, u1) and 2 x column 1 of T (t0, t1), real and imaginary parts
+    u0r = ct[0].real
+    u0i = ct[0].imag
+    u1r = ct[1].real
+    u1i = ct[1].imag
+    t0r = 2.0 * ct[2].real
+    t0i = 2.0 * ct[2].imag
+    t1r = 2.0 * ct[3].real
+    t1i = 2.0 * ct[3].imag
+    rr = gw.rr
+    ri = gw.ri
+    al = gw.al
+    Qs = gw.Qs
+    Vs = gw.Vs
+    w = gw.w
+    w2 = gw.w2
+    Ms = gw.Ms
+    fh = gw.fh
+    wh = gw.wh
+    ah = gw.ah
+    th = gw.th
+    # ---- start value: the linear collocation equations with eta extrapolated
+    for i in range(n):
+        rr[i] = 0.0
+        ri[i] = 0.0
+    full = ist[0] >= 3
+    for st in range(2):
+        tt = tab[4, st] * h
+        if full:
+            l0, l1, l2 = _lag3(tt, th[0], th[1], th[2])
+        else:
+            l0, l1, l2 = 0.0, 0.0, 1.0
+        for i in range(n):
+            Qs[st, i] = l0 * ah[0, i] + l1 * ah[1, i] + l2 * ah[2, i]  # extrapolated α
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += Ms[i, j] * Qs[st, j]
+            w2[i] = acc
+        for i in range(n):
+            Qs[st, i] = q[i] + tt * v[i]
+        _lin_force(d, gw.Kt, gw.Dt, Qs[st], v, w)
+        _joint_forcing(d, Qs[st], v, u, s0 + tt, gw.tau, gw.pu[st], gw.rho[st])
+        ur = u0r if st == 0 else u1r
+        ui = u0i if st == 0 else u1i
+        for i in range(n):
+            e = (l0 * (fh[0, i] + wh[0, i]) + l1 * (fh[1, i] + wh[1, i])
+                 + l2 * (fh[2, i] + wh[2, i]) - w2[i])
+            b = gw.pu[st, i] - e - w[i]
+            rr[i] += ur * b
+            ri[i] += ui * b
+    _gauss_solve(gw.Sr, gw.Si, rr, ri, n)
+    for i in range(n):
+        al[0, i] = t0r * rr[i] - t0i * ri[i]
+        al[1, i] = t1r * rr[i] - t1i * ri[i]
+    # ---- simplified Newton on the collocation equations
+    # tolerance per unit time: a step of h gets h / T of the sample's tolerance
+    tf = h / fst[6] if h < fst[6] else 1.0
+    atol = fst[3] * tf
+    rtol = fst[4] * tf
+    kap = fst[0]
+    measured = False
+    conv = False
+    dn0 = 0.0
+    dprev = 0.0
+    ba0 = tab[6, 0]
+    ba1 = tab[6, 1]
+    b0 = tab[5, 0]
+    b1 = tab[5, 1]
+    om = gw.om
+    rho = gw.rho
+    for it in range(_KMAX):
+        for st in range(2):
+            for i in range(n):
+                a0 = al[0, i]
+                a1 = al[1, i]
+                Vs[st, i] = v[i] + h * (tab[st, 0] * a0 + tab[st, 1] * a1)
+                Qs[st, i] = q[i] + h * tab[4, st] * v[i] + h * h * (tab[2 + st, 0] * a0
+                                                                 + tab[2 + st, 1] * a1)
+        _gauss_residual(d, gw, ws, 0, s0 + c0 * h, u)
+        _gauss_residual(d, gw, ws, 1, s0 + c1 * h, u)
+        for i in range(n):
+            rr[i] = -(u0r * rho[0, i] + u1r * rho[1, i])
+            ri[i] = -(u0i * rho[0, i] + u1i * rho[1, i])
+        _gauss_solve(gw.Sr, gw.Si, rr, ri, n)
+        dn = 0.0
+        for i in range(n):
+            da0 = t0r * rr[i] - t0i * ri[i]
+            da1 = t1r * rr[i] - t1i * ri[i]
+            al[0, i] += da0
+            al[1, i] += da1
+            dq = h * h * (ba0 * da0 + ba1 * da1)
+            dv = h * (b0 * da0 + b1 * da1) / om[i]
+            vi = v[i] / om[i]
+            e = math.sqrt(dq * dq + dv * dv) / (atol + rtol * math.sqrt(q[i] * q[i] + vi * vi))
+            if not (e <= dn):
+                dn = e
+        gw.stats[2] += 1
+        if it < 8:
+            gw.dn[it] = dn
+        if not (dn < 1e300):
+            return 2
+        if it == 0:
+            dn0 = dn
+            if dn <= 0.1:  # within a tenth of the tolerance: converged for any κ < 0.9
+                conv = True
+                break
+        else:
+            kap = (dn / dn0) ** (1.0 / it)
+            measured = True
+            if kap >= 0.9 or (it >= 2 and dn > dprev):
+                return 1
+        dprev = dn
+        if not (it == 0 and dn > 1.0 and (ist[2] >= _KAPPA_EVERY or ist[0] < 3)):
+            kk = min(kap, 0.9)
+            if kk / (1.0 - kk) * dn <= 1.0:
+                conv = True
+                break
+    if not conv:
+        return 1
+    if measured:
+        fst[0] = max(kap, 1e-6)
+        ist[2] = 0
+        # the step control trusts a fresh matrix and a first correction well above the
+        # tolerance (a smaller one meets the floor of the iteration, not its contraction)
+        if fresh and dn0 >= 10.0 and kap > fst[1]:
+            fst[1] = kap
+    else:
+        ist[2] += 1
+    # ---- the step's end and its history point
+    for i in range(n):
+        a0 = al[0, i]
+        a1 = al[1, i]
+        qi = q[i]
+        x[i] = qi + h * v[i] + h * h * (ba0 * a0 + ba1 * a1)
+        x[n + i] = v[i] + h * (b0 * a0 + b1 * a1)
+        w[i] = a0 + (a1 - a0) * (1.0 - c0) / (c1 - c0)
+    th[0] = (c0 - 1.0) * h
+    th[1] = (c1 - 1.0) * h
+    _gauss_endpoint(d, gw, ws, x, u, s0 + h, w)
+    ist[0] = 3
+    gw.stats[1] += 1
+    ist[5] += 1
+    if ist[5] >= ist[6] or (measured and not fresh and kap > fst[7]):
+        if not _gauss_refactor(d, gw, h, True):
+            return 2
+    return 0
+
+
+@njit(cache=True, inline="always")
+def _gauss_r(z):
+    """Stability function of 2-stage Gauss, the (2, 2) Padé approximant of e^z."""
+    z2 = z * z / 12.0
+    return (1.0 + 0.5 * z + z2) / (1.0 - 0.5 * z + z2)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _jump_grading(d, gw, u, H):
+    """Number k of halvings of the first sub-step H after the velocity commands jumped
+    by Δu: the velocity loop of joint a, a real pole λ_a ≈ Kv_a / Ms_aa, lags by
+    |Δu_a| / λ_a, which a step of h misses by |R(-λ_a h) - e^{-λ_a h}| (R of Gauss: it
+    damps such a pole only slowly when λ_a h >> 1). k is the least with that error below
+    atol for every joint (0: no grading)."""
+    if d.servo[0] != 1:
+        return 0
+    N = d.jidx.shape[0]
+    tol = gw.fst[3]
+    k = 0
+    while k < 16:
+        h = H / 2.0 ** k
+        worst = 0.0
+        for a in range(N):
+            lam = d.Kv[a] / gw.Ms[d.jidx[a], d.jidx[a]]
+            du = abs(u[a] - gw.up[a])
+            if du > 0.0 and lam > 0.0:
+                z = -lam * h
+                e = du / lam * abs(_gauss_r(z) - math.exp(z))
+                if e > worst:
+                    worst = e
+        if worst <= tol:
+            return k
+        k += 1
+    return k
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_hold(d, x, u, dt, bound, gw, ws):
+    """Advance x = (q, q̇) (kinematic order) in place over the held sample dt [s] with
+    u (2N: input, servo integrators at the sample start) by m collocation steps; m adapts
+    (doubled while the Newton contraction on a fresh matrix exceeds fst[5], halved when it
+    is 4x below, and the sample retried from its start with 2m when a step fails). Returns
+    0; 1 + i when coordinate i is beyond ``bound`` or not finite after converged steps (a
+    divergence of the motion itself); -1 when the steps failed down to m = ist[4]
+    (numerical failure, reason in ist[7])."""
+    m2 = x.shape[0]
+    ist = gw.ist
+    fst = gw.fst
+    for i in range(m2):  # a state that is already not finite or beyond the bound
+        if not (abs(x[i]) <= bound):
+            return 1 + i
+    if ist[0] == 0:
+        gauss_begin(d, x, u, gw, ws)
+    for i in range(m2):
+        gw.xs[i] = x[i]
+    m = ist[1]
+    fst[1] = 0.0
+    N = gw.up.shape[0]
+    while True:
+        h = dt / m
+        kg = _jump_grading(d, gw, u, h)
+        st = 0
+        s = 0.0
+        for k in range(m + kg):
+            # with grading the first sub-step is h/2^kg, h/2^kg, h/2^(kg-1), ..., h/2
+            if k <= kg and kg > 0:
+                hk = h / 2.0 ** (kg - max(k - 1, 0))
+            else:
+                hk = h
+            st = _gauss_step(d, x, u, s, hk, gw, ws)
+            s += hk
+            if st != 0:
+                break
+            for i in range(m2):
+                if not (abs(x[i]) <= bound):
+                    return 1 + i
+        if st == 0:
+            if kg > 0:
+                gw.stats[8] += 1
+            break
+        gw.stats[4] += 1
+        ist[7] = st
+        for i in range(m2):
+            x[i] = gw.xs[i]
+        gauss_begin(d, x, u, gw, ws)
+        m *= 2
+        if m > ist[4]:
+            return -1
+    for a in range(N):
+        gw.up[a] = u[a]
+    gw.stats[5] += 1
+    gw.stats[7] += m
+    if m > gw.stats[6]:
+        gw.stats[6] = m
+    if fst[1] > fst[5] and 2 * m <= ist[4]:
+        m *= 2
+    elif 4.0 * fst[1] < fst[5] and m > ist[3]:
+        m //= 2
+    ist[1] = m
+    return 0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_run(d, x, U, psi, dt, bound, X, tips, gw, ws, ue):
+    """Integrate over len(U) held samples of dt with U[k] in sample k (as :func:`rk4_run`,
+    with :func:`gauss_hold`); ``ue`` (2N,) scratch. Returns (status, k) with status as
+    :func:`gauss_hold` and k the failing sample."""
+    K = U.shape[0]
+    m = x.shape[0]
+    N = psi.shape[0]
+    for kk in range(K):
+        for i in range(m):
+            X[kk, i] = x[i]
+        for i in range(N):
+            ue[i] = U[kk, i]
+            ue[N + i] = psi[i]
+        if gw.ist[0] == 0:
+            gauss_begin(d, x, ue, gw, ws)
+        tips[kk, 0] = gw.tip[0]
+        tips[kk, 1] = gw.tip[1]
+        tips[kk, 2] = gw.tip[2]
+        st = gauss_hold(d, x, ue, dt, bound, gw, ws)
+        if st != 0:
+            return st, kk
+        servo_integrate(d, x, ue, psi, dt)
+    for i in range(m):
+        X[K, i] = x[i]
+    tips[K, 0] = gw.tip[0]
+    tips[K, 1] = gw.tip[1]
+    tips[K, 2] = gw.tip[2]
+    return 0, K
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_run_p(d, x, Qr, Uff, kp, res, psi, dt, bound, X, tips, U, gw, ws, ue):
+    """Joint P control in the loop, compiled: at sample k, u = kp (Qr[k] - θ_meas) + Uff[k]
+    with θ_meas the joint angles rounded to the encoder resolution ``res`` (per joint
+    [rad], 0: exact) and Uff a feedforward (reference rates for velocity servos, gravity
+    torques for torque actuators, or 0), held over dt and integrated by
+    :func:`gauss_hold`. U[k] receives the command, X and tips as :func:`gauss_run`.
+    Returns (status, k)."""
+    K = Qr.shape[0]
+    m = x.shape[0]
+    N = psi.shape[0]
+    jidx = d.jidx
+    for kk in range(K):
+        for i in range(m):
+            X[kk, i] = x[i]
+        for a in range(N):
+            th = x[jidx[a]]
+            if res[a] > 0.0:
+                th = np.rint(th / res[a]) * res[a]
+            ua = kp[a] * (Qr[kk, a] - th) + Uff[kk, a]
+            U[kk, a] = ua
+            ue[a] = ua
+            ue[N + a] = psi[a]
+        if gw.ist[0] == 0:
+            gauss_begin(d, x, ue, gw, ws)
+        tips[kk, 0] = gw.tip[0]
+        tips[kk, 1] = gw.tip[1]
+        tips[kk, 2] = gw.tip[2]
+        st = gauss_hold(d, x, ue, dt, bound, gw, ws)
+        if st != 0:
+            return st, kk
+        servo_integrate(d, x, ue, psi, dt)
+    for i in range(m):
+        X[K, i] = x[i]
+    tips[K, 0] = gw.tip[0]
+    tips[K, 1] = gw.tip[1]
+    tips[K, 2] = gw.tip[2]
+    return 0, K

@@ -1,5 +1,10 @@
 """Integrators of the arm's equations of motion with a held (zero-order-hold) input.
 
+- :class:`GaussStepper` — the default: 2-stage Gauss-Legendre collocation (order 4,
+  A-stable, no numerical damping) with the elastic and servo stiffness inside its Newton
+  matrix, one step per held sample unless the nonlinear motion asks for more
+  (:func:`flexarm.dynamics.kernels.gauss_hold`).
+- :func:`plan_integration` — the method and sub-steps chosen from the linearised arm.
 - :func:`rk4_hold` — fixed-step classical Runge-Kutta 4 with ``nsub`` sub-steps over one
   held sample, compiled (numba) together with the dynamics.
 - :func:`dopri5_hold` — adaptive Dormand-Prince 5(4) (embedded error estimate, PI-free
@@ -12,9 +17,135 @@ States are in the kernels' kinematic order (see :mod:`flexarm.dynamics.kernels`)
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
 from flexarm.dynamics import kernels as kn
+from flexarm.errors import FlexarmError
+
+RK4_STABILITY = 2.5
+"""Largest ω h of a classical RK4 step kept inside its stability interval (|R(iy)| <= 1
+for y <= 2.83) with a margin [-]."""
+RK4_ACCURATE = 0.1
+"""ω_max dt up to which ``"auto"`` takes one RK4 step per held sample: the energy an
+undamped mode loses per step, (ω h)^6 / 72, stays below 2e-8 [-]."""
+
+
+@dataclass(frozen=True)
+class IntegrationPlan:
+    """How an arm is integrated over held samples of ``dt``, and why.
+
+    Attributes
+    ----------
+    method : {"gauss", "rk4"}
+    substeps : int
+        Sub-steps per held sample (RK4: fixed; Gauss: the initial and smallest count, more
+        when the nonlinear motion asks for them).
+    omega_max : float
+        Largest |λ| of the arm linearised at its home pose (elastic modes and servo
+        loops) [rad/s].
+    rk4_substeps : int
+        Sub-steps RK4 would need for stability, ceil(ω_max dt / 2.5).
+    reason : str
+    """
+
+    method: str
+    substeps: int
+    omega_max: float
+    rk4_substeps: int
+    reason: str
+
+
+def highest_rate(model) -> float:
+    """ω_max = max |λ(A)| [rad/s] of the arm linearised at its home pose (inputs held: the
+    servo loops are closed, torques fixed), i.e. its fastest elastic mode or servo pole."""
+    import control
+
+    theta = np.asarray(model.description.home, float)
+    inputs = "velocity" if model.actuator == "servo" else "torque"
+    sys = model.linearize(theta, inputs=inputs, outputs=("joints",))
+    A = control.ssdata(sys)[0]
+    return float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
+
+
+def plan_integration(model, dt: float, integrator: str = "auto",
+                     max_step: float | None = None,
+                     omega_max: float | None = None) -> IntegrationPlan:
+    """The integration of ``model`` over held samples of ``dt`` [s].
+
+    ``"auto"``: one RK4 step per sample when ω_max dt <= :data:`RK4_ACCURATE` (a slow,
+    non-stiff arm), otherwise Gauss collocation, one step per sample to start with (its
+    stability does not depend on ω_max: an explicit method would need
+    ceil(ω_max dt / 2.5) sub-steps, and more to keep the fast modes undamped).
+    ``"rk4"``: ``max_step`` [s] if given, else the stability-derived sub-step count.
+    ``omega_max``: :func:`highest_rate` of the model if already known.
+    """
+    dt = float(dt)
+    w = highest_rate(model) if omega_max is None else float(omega_max)
+    n_rk4 = max(1, math.ceil(w * dt / RK4_STABILITY - 1e-9))
+    if integrator == "rk4":
+        if max_step is not None:
+            n = max(1, math.ceil(dt / max_step - 1e-9))
+            return IntegrationPlan("rk4", n, w, n_rk4, f"max_step {max_step:g} s")
+        return IntegrationPlan("rk4", n_rk4, w, n_rk4,
+                               f"stability: omega_max dt / {RK4_STABILITY:g} = "
+                               f"{w * dt / RK4_STABILITY:.3g}")
+    if integrator not in ("auto", "gauss"):
+        raise FlexarmError(f"no integration plan for integrator {integrator!r}")
+    if integrator == "auto" and w * dt <= RK4_ACCURATE:
+        return IntegrationPlan("rk4", 1, w, n_rk4,
+                               f"non-stiff: omega_max dt = {w * dt:.3g} <= {RK4_ACCURATE:g}")
+    return IntegrationPlan("gauss", 1, w, n_rk4,
+                           f"stiff: omega_max dt = {w * dt:.3g} (RK4 would need {n_rk4} "
+                           "sub-steps for stability); Gauss collocation is A-stable")
+
+
+class GaussStepper:
+    """The Gauss collocation stepper of one arm (buffers, history, statistics).
+
+    Parameters
+    ----------
+    data : KernelData
+    period : float
+        Held sample length [s] (the time scale of the tolerance).
+    atol : float
+        Newton tolerance on each coordinate's displacement amplitude per held sample
+        [m or rad] (a sub-step of h gets h / period of it).
+    """
+
+    def __init__(self, data, period: float = 0.01, atol: float = 1e-7,
+                 **options) -> None:
+        self.data = data
+        self.gw = kn.make_gausswork(data, float(period), atol=float(atol), **options)
+        self.ws = kn.make_workspace(data)
+
+    def restart(self) -> None:
+        """Forget the history (after the state was set from outside)."""
+        self.gw.ist[0] = 0
+
+    def hold(self, x, u, dt: float, bound: float = 1e6) -> int:
+        """Advance x (kinematic order) in place over ``dt`` [s] with u (2N) held; status as
+        :func:`flexarm.dynamics.kernels.gauss_hold` (0, 1 + index beyond the bound, -1)."""
+        return int(kn.gauss_hold(self.data, x, np.asarray(u, float), float(dt), float(bound),
+                                 self.gw, self.ws))
+
+    @property
+    def tip(self) -> np.ndarray:
+        """Tip position [m] at the last evaluated end point (the current state)."""
+        return self.gw.tip.copy()
+
+    def statistics(self) -> dict[str, float]:
+        """Counts since construction: evaluations, steps, Newton iterations,
+        factorisations, rejected samples, samples, largest and mean sub-steps, samples
+        whose first sub-step was graded after a velocity command jump."""
+        s = self.gw.stats
+        samples = max(1.0, s[5])
+        return {"evaluations": float(s[0]), "steps": float(s[1]), "newton_iterations": float(s[2]),
+                "factorisations": float(s[3]), "rejected_samples": float(s[4]),
+                "samples": float(s[5]), "max_substeps": float(s[6]),
+                "mean_substeps": float(s[7] / samples), "graded_samples": float(s[8])}
 
 # Dormand-Prince 5(4) tableau
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])

@@ -8,18 +8,22 @@ model (torque or the paper's speed-control servo), the input held over each call
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from flexarm.dynamics import kernels as kn
 from flexarm.dynamics.model import ArmModel, load_model
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
 from flexarm.sim.errors import SimulationDiverged
-from flexarm.sim.integrators import Dopri5State, dopri5_hold, scipy_hold
+from flexarm.sim.integrators import (
+    Dopri5State,
+    GaussStepper,
+    dopri5_hold,
+    plan_integration,
+    scipy_hold,
+)
 from flexarm.sim.log import SimulationLog
 
-INTEGRATORS = ("rk4", "dopri5", "DOP853", "Radau", "RK45", "LSODA", "BDF")
+INTEGRATORS = ("auto", "gauss", "rk4", "dopri5", "DOP853", "Radau", "RK45", "LSODA", "BDF")
 
 
 class ArmSimulator:
@@ -31,12 +35,19 @@ class ArmSimulator:
     actuator : {"torque", "servo"} or None
         Overrides the description's actuator when ``model`` is a spec.
     integrator : str
-        ``"rk4"`` (fixed step, compiled), ``"dopri5"`` (adaptive, compiled) or a
-        ``scipy.integrate.solve_ivp`` method name (``"DOP853"``, ``"Radau"``, ...).
-    max_step : float
-        RK4 sub-step bound [s] (default 1 ms: 1 kHz integration).
+        ``"auto"`` (default: chosen from the linearised arm by
+        :func:`flexarm.sim.integrators.plan_integration`, Gauss collocation for any arm
+        with stiff elastic modes or servo loops), ``"gauss"`` (2-stage Gauss-Legendre
+        collocation, compiled, A-stable, no numerical damping), ``"rk4"`` (fixed step,
+        compiled), ``"dopri5"`` (adaptive, compiled) or a ``scipy.integrate.solve_ivp``
+        method name (``"DOP853"``, ``"Radau"``, ...).
+    max_step : float or None
+        RK4 sub-step bound [s]; None: from the stability limit of the arm's fastest mode.
     rtol, atol : float
         Tolerances of the adaptive integrators.
+    newton_atol : float
+        Gauss collocation: Newton tolerance on each coordinate's displacement amplitude
+        per 10 ms [m or rad].
     bound : float
         Blow-up bound on any state coordinate (|x_i| > bound counts as divergence).
     record : bool
@@ -47,15 +58,16 @@ class ArmSimulator:
     """
 
     def __init__(self, model: ArmModel | str = "gifu-3dof", actuator: str | None = None,
-                 integrator: str = "rk4", max_step: float = 1e-3, rtol: float = 1e-9,
+                 integrator: str = "auto", max_step: float | None = None, rtol: float = 1e-9,
                  atol: float = 1e-12, bound: float = 1e6, record: bool = False,
-                 home=None) -> None:
+                 home=None, newton_atol: float = 1e-7) -> None:
         self.model = model if isinstance(model, ArmModel) else load_model(model, actuator)
         if integrator not in INTEGRATORS:
             raise FlexarmError(f"integrator must be one of {', '.join(INTEGRATORS)}, "
                                f"got {integrator!r}")
         self.integrator = integrator
-        self.max_step = require_positive("max_step", max_step)
+        self.max_step = None if max_step is None else require_positive("max_step", max_step)
+        self.newton_atol = require_positive("newton_atol", newton_atol)
         self.rtol = require_positive("rtol", rtol)
         self.atol = require_positive("atol", atol)
         self.bound = require_positive("bound", bound)
@@ -68,6 +80,9 @@ class ArmSimulator:
         self._rw = kn.make_rk4work(m.data)
         self._ws = kn.make_workspace(m.data)
         self._dp = Dopri5State(m.data)
+        self._plans: dict[float, object] = {}
+        self._gauss: GaussStepper | None = None
+        self._omega: float | None = None
         self._n = m.nq
         self._x = np.zeros(2 * m.nq)
         self._psi = np.zeros(m.n_joints)
@@ -101,7 +116,9 @@ class ArmSimulator:
         self._psi = (self.model.servo_rest(x[:n]) if psi0 is None
                      else require_finite_array("psi0", psi0).reshape(N).copy())
         self.t = float(t0)
-        self._dp.h = min(1e-4, self.max_step)
+        self._dp.h = 1e-4 if self.max_step is None else min(1e-4, self.max_step)
+        if self._gauss is not None:
+            self._gauss.restart()
         self._rows = []
 
     @property
@@ -147,8 +164,15 @@ class ArmSimulator:
         ue = self._ue
         ue[:N] = u
         ue[N:] = self._psi
-        if self.integrator == "rk4":
-            nsub = max(1, math.ceil(dt / self.max_step - 1e-9))
+        method, nsub = self._method(dt)
+        if method == "gauss":
+            g = self._gauss_for(dt)
+            st = g.hold(x, ue, dt, self.bound)
+            if st:
+                x[:] = g.gw.xs
+                g.restart()
+                self._gauss_failed(st, self.t, dt, g)
+        elif method == "rk4":
             st = int(kn.rk4_hold(self._data, x, ue, dt, nsub, self.bound, self._rw, self._ws))
             if st:
                 t_bad = self.t + (self._rw.xs[0] + 1) * dt / nsub
@@ -168,6 +192,58 @@ class ArmSimulator:
                 self._diverged(bad, self.t + dt)
         kn.servo_integrate(self._data, self._x, ue, self._psi, dt)
         self.t += dt
+
+    # ---------------------------------------------------------------- integration choice
+    @property
+    def omega_max(self) -> float:
+        """Largest |λ| of the arm linearised at its home pose [rad/s] (cached)."""
+        if self._omega is None:
+            from flexarm.sim.integrators import highest_rate
+
+            self._omega = highest_rate(self.model)
+        return self._omega
+
+    def plan(self, dt: float = 0.01):
+        """The :class:`flexarm.sim.integrators.IntegrationPlan` over held samples of ``dt``
+        [s] (for ``"auto"``, ``"gauss"`` and ``"rk4"``; None for the others)."""
+        if self.integrator not in ("auto", "gauss", "rk4"):
+            return None
+        key = round(float(dt), 12)
+        if key not in self._plans:
+            self._plans[key] = plan_integration(self.model, dt, self.integrator,
+                                                self.max_step, omega_max=self.omega_max)
+        return self._plans[key]
+
+    def _method(self, dt: float) -> tuple[str, int]:
+        p = self.plan(dt)
+        return (self.integrator, 0) if p is None else (p.method, p.substeps)
+
+    def _gauss_for(self, dt: float) -> GaussStepper:
+        if self._gauss is None:
+            self._gauss = GaussStepper(self._data, period=dt, atol=self.newton_atol)
+        return self._gauss
+
+    def integration_statistics(self) -> dict[str, float]:
+        """Work of the Gauss stepper so far (evaluations, steps, Newton iterations, ...);
+        empty for the other integrators."""
+        return {} if self._gauss is None else self._gauss.statistics()
+
+    def _gauss_failed(self, st: int, t0: float, dt: float, g: GaussStepper) -> None:
+        log = self.log() if self.record else None
+        if st > 0:
+            name = self.coordinate_name(st - 1)
+            raise SimulationDiverged(
+                f"simulation diverged at t = {t0 + dt:.6g} s in {name}: |x| > {self.bound:g} "
+                "(or NaN) although every collocation step met its convergence test (Gauss "
+                "collocation is A-stable): a physical divergence of the arm under this input "
+                f"or controller, not a numerical one; state kept at t = {self.t:.6g} s",
+                time=t0 + dt, coordinate=name, log=log, kind="physical")
+        reason = "Newton did not converge" if g.gw.ist[7] == 1 else "non-finite values"
+        raise SimulationDiverged(
+            f"simulation failed numerically at t = {t0:.6g} s: the collocation steps failed "
+            f"down to {int(g.gw.ist[4])} sub-steps per sample ({reason}), a numerical failure "
+            f"rather than a physical divergence; state kept at t = {self.t:.6g} s",
+            time=t0 + dt, coordinate="", log=log, kind="numerical")
 
     def _diverged(self, k: int, t_bad: float) -> None:
         name = self.coordinate_name(k)
@@ -212,7 +288,7 @@ class ArmSimulator:
         """Apply the input sequence ``U`` (K, N), ``U[k]`` held over [k dt, (k+1) dt), from
         the current state; returns the log at the K+1 sample instants.
 
-        The RK4 path runs entirely compiled. On divergence raises
+        The Gauss and RK4 paths run entirely compiled. On divergence raises
         :class:`SimulationDiverged` whose ``log`` holds the samples up to the failure.
         """
         U = require_finite_array("U", U)
@@ -221,7 +297,10 @@ class ArmSimulator:
         dt = require_positive("dt", dt)
         K = U.shape[0]
         t0 = self.t
-        if self.integrator != "rk4":
+        method, nsub = self._method(dt)
+        if method == "gauss":
+            return self._run_gauss(U, dt)
+        if method != "rk4":
             Xs = [self.state]
             try:
                 for k in range(K):
@@ -234,7 +313,6 @@ class ArmSimulator:
                 raise
             return self._make_log(t0 + dt * np.arange(K + 1), np.array(Xs),
                                   np.vstack([U, U[-1:]]) if K else np.zeros((1, self.n_inputs)))
-        nsub = max(1, math.ceil(dt / self.max_step - 1e-9))
         Xk = np.zeros((K + 1, 2 * self._n))
         tips = np.zeros((K + 1, 3))
         U = np.ascontiguousarray(U)
@@ -252,6 +330,32 @@ class ArmSimulator:
                 f"simulation diverged at t = {t_bad:.6g} s in {name} (NaN, |x| > "
                 f"{self.bound:g} or mass matrix not positive definite); log kept up to "
                 f"t = {self.t:.6g} s", time=t_bad, coordinate=name, log=log)
+        self.t = t0 + K * dt
+        return self._make_log(t0 + dt * np.arange(K + 1), Xp,
+                              np.vstack([U, U[-1:]]) if K else np.zeros((1, self.n_inputs)))
+
+    def _run_gauss(self, U: np.ndarray, dt: float) -> SimulationLog:
+        K = U.shape[0]
+        t0 = self.t
+        g = self._gauss_for(dt)
+        Xk = np.zeros((K + 1, 2 * self._n))
+        tips = np.zeros((K + 1, 3))
+        U = np.ascontiguousarray(U)
+        st, kk = kn.gauss_run(self._data, self._x, U, self._psi, dt, self.bound, Xk, tips,
+                              g.gw, g.ws, self._ue)
+        n = self._n
+        P = self.model.perm
+        Xp = np.hstack([Xk[:, :n][:, P], Xk[:, n:][:, P]])
+        if st:
+            self._x[:] = g.gw.xs
+            g.restart()
+            self.t = t0 + kk * dt
+            try:
+                self._gauss_failed(int(st), self.t, dt, g)
+            except SimulationDiverged as exc:
+                exc.log = self._make_log(t0 + dt * np.arange(kk + 1), Xp[: kk + 1],
+                                         U[: kk + 1])
+                raise
         self.t = t0 + K * dt
         return self._make_log(t0 + dt * np.arange(K + 1), Xp,
                               np.vstack([U, U[-1:]]) if K else np.zeros((1, self.n_inputs)))
