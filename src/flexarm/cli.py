@@ -15,7 +15,8 @@ import sys
 
 from flexarm.errors import FlexarmError
 
-COMMANDS = ("link", "modes", "simulate", "identify", "experiment", "reproduce", "bench")
+COMMANDS = ("link", "modes", "calibrate", "simulate", "identify", "model", "experiment",
+            "reproduce", "bench", "view", "sweep")
 
 
 class _Parser(argparse.ArgumentParser):
