@@ -1106,6 +1106,8 @@ class GaussWork(NamedTuple):
     w2: np.ndarray  # (n,) scratch
     Kt: np.ndarray  # (n,n) K~
     Dt: np.ndarray  # (n,n) D~
+    kd: np.ndarray  # (n,) diagonal of K~
+    dd: np.ndarray  # (n,) diagonal of D~
     om: np.ndarray  # (n,) rate of each coordinate in the norm [1/s]
     tip: np.ndarray  # (3,) tip position at the last end point
     xs: np.ndarray  # (2n,) saved at the sample start (to retry with smaller steps)
@@ -1139,7 +1141,7 @@ def gauss_tableau() -> tuple[np.ndarray, np.ndarray]:
 
 def make_gausswork(data: KernelData, period: float, atol: float = 1e-7, rtol: float = 0.0,
                    kappa_hi: float = 0.1, m_min: int = 1, m_max: int = 4096,
-                   refactor_every: int = 1, kappa_refactor: float = 0.05) -> GaussWork:
+                   refactor_every: int = 2, kappa_refactor: float = 0.05) -> GaussWork:
     """Allocate the Gauss stepper for ``data``: the linear model K~, D~ (with the servo
     gains when the arm has velocity servos), Newton tolerances ``atol`` [m or rad] and
     ``rtol`` on the displacement amplitude of each coordinate, sub-steps per held sample
@@ -1158,17 +1160,24 @@ def make_gausswork(data: KernelData, period: float, atol: float = 1e-7, rtol: fl
                 Kt[ja, ja] += data.Ki[a]
             Dt[ja, ja] += data.Kv[a]
     tab, ctab = gauss_tableau()
-    ist = np.zeros(8, np.int64)
+    ist = np.zeros(10, np.int64)
     ist[1] = ist[3] = max(1, int(m_min))
+    # clamped-mass modes make K and D diagonal up to rounding (|K_ab| ~ 1e-15 K_aa): such
+    # entries are dropped, so that K~ q + D~ v takes O(n)
+    for A in (Kt, Dt):
+        dg = np.sqrt(np.abs(np.diag(A)))
+        A[np.abs(A) <= 1e-12 * np.outer(dg, dg)] = 0.0
+    ist[8] = int(np.count_nonzero(Kt - np.diag(np.diag(Kt))) == 0
+                 and np.count_nonzero(Dt - np.diag(np.diag(Dt))) == 0)
     ist[4] = max(int(m_max), ist[3])
     ist[6] = max(1, int(refactor_every))
-    fst = np.array([0.5, 0.0, -1.0, atol, rtol, kappa_hi, period, kappa_refactor])
+    fst = np.array([0.5, 0.0, -1.0, atol, rtol, kappa_hi, period, kappa_refactor, 0.0, 0.0])
     z = np.zeros
     return GaussWork(
         z((n, n)), z(n), z(n), z(N), z((n, n)), z((n, n)), z((n, n)), z(n), z(n), z(n), z(n),
         z((2, n)), z((3, n)), z((3, n)), z((3, n)), z(3), z((2, n)), z((2, n)), z((2, n)),
-        z((2, n)), z(n), z(n), Kt, Dt, np.ones(n), z(3), z(2 * n), ist, fst, z(10), tab, ctab,
-        z(8), z(N))
+        z((2, n)), z(n), z(n), Kt, Dt, np.diag(Kt).copy(), np.diag(Dt).copy(), np.ones(n), z(3),
+        z(2 * n), ist, fst, z(10), tab, ctab, z(8), z(N))
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy", _nrt=False)
@@ -1252,37 +1261,42 @@ def _gauss_solve(Sr, Si, br, bi, n):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _lin_force(d, Kt, Dt, q, v, out):
-    """out = K~ q + D~ v, using the block structure of K and D (per link: bending, then
-    torsion) and the diagonal joint terms (servo gains, viscous friction)."""
+def _lin_force(gw, q, v, out):
+    """out = K~ q + D~ v (diagonal K~, D~, the usual case with clamped-mass modes, in
+    O(n); else dense)."""
     n = q.shape[0]
+    kd = gw.kd
+    dd = gw.dd
+    if gw.ist[8] == 1:
+        for i in range(n):
+            out[i] = kd[i] * q[i] + dd[i] * v[i]
+    else:
+        Kt = gw.Kt
+        Dt = gw.Dt
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += Kt[i, j] * q[j] + Dt[i, j] * v[j]
+            out[i] = acc
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _input_forcing(d, u, s, pu):
+    """The linear input forcing p_u = B (Kv u + Ki (ψ + u s)) (servo) or B u (torque)."""
+    n = pu.shape[0]
     for i in range(n):
-        out[i] = 0.0
-    nm = d.nm
-    midx = d.midx
-    nt = d.nt
-    tidx = d.tidx
-    Kk = d.K
-    Dk = d.D
-    for b in range(nm.shape[0]):
-        for a1 in range(nm[b]):
-            i = midx[b, a1]
-            acc = 0.0
-            for a2 in range(nm[b]):
-                j = midx[b, a2]
-                acc += Kk[i, j] * q[j] + Dk[i, j] * v[j]
-            out[i] = acc
-        for a1 in range(nt[b]):
-            i = tidx[b, a1]
-            acc = 0.0
-            for a2 in range(nt[b]):
-                j = tidx[b, a2]
-                acc += Kk[i, j] * q[j] + Dk[i, j] * v[j]
-            out[i] = acc
+        pu[i] = 0.0
     jidx = d.jidx
-    for a in range(jidx.shape[0]):
-        ja = jidx[a]
-        out[ja] = Kt[ja, ja] * q[ja] + Dt[ja, ja] * v[ja]
+    N = jidx.shape[0]
+    servo = d.servo[0] == 1
+    for a in range(N):
+        if servo:
+            p = d.Kv[a] * u[a]
+            if d.Ki[a] > 0.0:
+                p += d.Ki[a] * (u[N + a] + u[a] * s)
+        else:
+            p = u[a]
+        pu[jidx[a]] = p
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -1348,7 +1362,7 @@ def _gauss_residual(d, gw, ws, st, s, u):
     _joint_forcing(d, Q, V, u, s, gw.tau, gw.pu[st], F)
     _inertia_force(gw.M, d.Jm, a, W)
     w = gw.w
-    _lin_force(d, gw.Kt, gw.Dt, Q, V, w)
+    _lin_force(gw, Q, V, w)
     rho = gw.rho[st]
     pu = gw.pu[st]
     for i in range(n):
@@ -1466,40 +1480,53 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     Qs = gw.Qs
     Vs = gw.Vs
     w = gw.w
-    w2 = gw.w2
     Ms = gw.Ms
     fh = gw.fh
     wh = gw.wh
     ah = gw.ah
     th = gw.th
+    rho = gw.rho
     # ---- start value: the linear collocation equations with eta extrapolated
     for i in range(n):
         rr[i] = 0.0
         ri[i] = 0.0
     full = ist[0] >= 3
+    ta = c0 * h
+    tb = c1 * h
+    if full:
+        la0, la1, la2 = _lag3(ta, th[0], th[1], th[2])
+        lb0, lb1, lb2 = _lag3(tb, th[0], th[1], th[2])
+    else:
+        la0, la1, la2 = 0.0, 0.0, 1.0
+        lb0, lb1, lb2 = 0.0, 0.0, 1.0
+    for i in range(n):  # the extrapolated α at the two stages
+        Vs[0, i] = la0 * ah[0, i] + la1 * ah[1, i] + la2 * ah[2, i]
+        Vs[1, i] = lb0 * ah[0, i] + lb1 * ah[1, i] + lb2 * ah[2, i]
+    for i in range(n):  # Ms times both in one pass
+        acc0 = 0.0
+        acc1 = 0.0
+        for j in range(n):
+            mij = Ms[i, j]
+            acc0 += mij * Vs[0, j]
+            acc1 += mij * Vs[1, j]
+        rho[0, i] = acc0
+        rho[1, i] = acc1
     for st in range(2):
-        tt = tab[4, st] * h
-        if full:
-            l0, l1, l2 = _lag3(tt, th[0], th[1], th[2])
-        else:
-            l0, l1, l2 = 0.0, 0.0, 1.0
-        for i in range(n):
-            Qs[st, i] = l0 * ah[0, i] + l1 * ah[1, i] + l2 * ah[2, i]  # extrapolated α
-        for i in range(n):
-            acc = 0.0
-            for j in range(n):
-                acc += Ms[i, j] * Qs[st, j]
-            w2[i] = acc
+        tt = ta if st == 0 else tb
+        l0 = la0 if st == 0 else lb0
+        l1 = la1 if st == 0 else lb1
+        l2 = la2 if st == 0 else lb2
         for i in range(n):
             Qs[st, i] = q[i] + tt * v[i]
-        _lin_force(d, gw.Kt, gw.Dt, Qs[st], v, w)
-        _joint_forcing(d, Qs[st], v, u, s0 + tt, gw.tau, gw.pu[st], gw.rho[st])
+        _lin_force(gw, Qs[st], v, w)
+        pu = gw.pu[st]
+        _input_forcing(d, u, s0 + tt, pu)
         ur = u0r if st == 0 else u1r
         ui = u0i if st == 0 else u1i
         for i in range(n):
             e = (l0 * (fh[0, i] + wh[0, i]) + l1 * (fh[1, i] + wh[1, i])
-                 + l2 * (fh[2, i] + wh[2, i]) - w2[i])
-            b = gw.pu[st, i] - e - w[i]
+                 + l2 * (fh[2, i] + wh[2, i]) - rho[st, i])
+            b = pu[i] - e - w[i]
             rr[i] += ur * b
             ri[i] += ui * b
     _gauss_solve(gw.Sr, gw.Si, rr, ri, n)
@@ -1521,7 +1548,6 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     b0 = tab[5, 0]
     b1 = tab[5, 1]
     om = gw.om
-    rho = gw.rho
     for it in range(_KMAX):
         for st in range(2):
             for i in range(n):
@@ -1591,6 +1617,25 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     th[0] = (c0 - 1.0) * h
     th[1] = (c1 - 1.0) * h
     _gauss_endpoint(d, gw, ws, x, u, s0 + h, w)
+    # defect of the collocation polynomial at the step end (force units), mapped to a
+    # displacement by the step's Newton matrix: h² |S⁻¹ ρ_end|
+    _lin_force(gw, x[:n], x[n:], w)
+    pe = gw.w2
+    _input_forcing(d, u, s0 + h, pe)
+    for i in range(n):
+        rr[i] = wh[2, i] + fh[2, i] + w[i] - pe[i]
+        ri[i] = 0.0
+    _gauss_solve(gw.Sr, gw.Si, rr, ri, n)
+    de = 0.0
+    ide = 0
+    for i in range(n):
+        e = h * h * math.sqrt(rr[i] * rr[i] + ri[i] * ri[i])
+        if e > de:
+            de = e
+            ide = i
+    if de > fst[8]:
+        fst[8] = de
+        fst[9] = ide
     ist[0] = 3
     gw.stats[1] += 1
     ist[5] += 1
@@ -1771,3 +1816,35 @@ def gauss_run_p(d, x, Qr, Uff, kp, res, psi, dt, bound, X, tips, U, gw, ws, ue):
     tips[K, 1] = gw.tip[1]
     tips[K, 2] = gw.tip[2]
     return 0, K
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_reset(gw):
+    """Forget the stepper's history and sub-step count (a new run from a new state)."""
+    gw.ist[0] = 0
+    gw.ist[1] = gw.ist[3]
+    gw.ist[2] = 0
+    gw.fst[0] = 0.5
+    gw.fst[2] = -1.0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_batch_p(d, X0, PSI0, Qr, Uff, KP, RES, dt, bound, X, tips, U, status, failed, gw,
+                  ws, ue, x, psi):
+    """K joint-P-controlled runs of one arm in one compiled loop (:func:`gauss_run_p` for
+    each k from X0[k], PSI0[k] with Qr[k], Uff[k], KP[k], RES[k]); X (K, S+1, 2n), tips
+    (K, S+1, 3), U (K, S, N) receive the results, status[k] / failed[k] the outcome and
+    the failing sample. ``x``, ``psi``, ``ue`` are scratch."""
+    K = X0.shape[0]
+    m = X0.shape[1]
+    N = PSI0.shape[1]
+    for k in range(K):
+        for i in range(m):
+            x[i] = X0[k, i]
+        for i in range(N):
+            psi[i] = PSI0[k, i]
+        gauss_reset(gw)
+        st, kk = gauss_run_p(d, x, Qr[k], Uff[k], KP[k], RES[k], psi, dt, bound, X[k], tips[k],
+                             U[k], gw, ws, ue)
+        status[k] = st
+        failed[k] = kk
