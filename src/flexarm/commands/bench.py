@@ -1,4 +1,4 @@
-"""``flexarm bench``: speed of the compiled multi-link dynamics on this machine."""
+"""``flexarm bench``: speed and accuracy of the default integration on this machine."""
 
 from __future__ import annotations
 
@@ -10,9 +10,13 @@ from flexarm.commands._common import add_json, add_robot, print_json
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "bench",
-        help="realtime factor and cost of one dynamics evaluation",
-        description="Simulated seconds per wall-clock second for 10 s of motion at 1 kHz RK4 "
-        "integration on one core, and the cost of one forward-dynamics evaluation [µs].",
+        help="realtime factor of the default integration, its tip error against DOPRI5, "
+        "and the cost of one dynamics evaluation",
+        description="Simulated seconds per wall-clock second of the default integration "
+        "under the 100 Hz joint P loop on one core (the paper's circle for the 3-joint arm, "
+        "a joint motion of the same rate for other arms), the largest tip distance of that "
+        "run from an adaptive Dormand-Prince reference (rtol 1e-10), and the cost of one "
+        "forward-dynamics evaluation [µs].",
     )
     add_robot(p)
     p.add_argument("--seconds", type=float, default=10.0, help="simulated time (default 10 s)")
@@ -24,13 +28,24 @@ def run(args: argparse.Namespace) -> int:
     from flexarm.dynamics import load_model
     from flexarm.dynamics.bench import eval_us, realtime_factor
     from flexarm.errors import require_positive
+    from flexarm.sim.accuracy import tip_error_vs_reference
 
+    seconds = require_positive("--seconds", args.seconds)
     model = load_model(args.robot)
-    rt = realtime_factor(model, seconds=require_positive("--seconds", args.seconds))
-    result = {"realtime_factor": rt["realtime_factor"], "eval_us": eval_us(model)}
+    rt = realtime_factor(model, seconds=seconds)
+    acc = tip_error_vs_reference(model, seconds=seconds)
+    result = {"realtime_factor": rt["realtime_factor"],
+              "tip_error_vs_reference_m": acc["tip_error_m"],
+              "eval_us": eval_us(model), "nq": model.nq, "method": rt["method"],
+              "substeps": rt["substeps"],
+              "evaluations_per_sample": rt["evaluations_per_sample"],
+              "seconds": seconds, "task": rt["task"]}
     if args.json:
         print_json(result)
     else:
         print(f"{args.robot} (nq = {model.nq}): {result['realtime_factor']:.0f}x real time "
-              f"(RK4, 1 kHz), {result['eval_us']:.2f} us per dynamics evaluation")
+              f"({rt['method']}, {rt['evaluations_per_sample']:.2f} evaluations per 10 ms "
+              f"sample), tip within {result['tip_error_vs_reference_m']:.2g} m of DOPRI5 "
+              f"rtol 1e-10 over {seconds:g} s, {result['eval_us']:.2f} us per dynamics "
+              "evaluation")
     return 0

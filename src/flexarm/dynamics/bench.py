@@ -1,9 +1,14 @@
 """Speed measurements of the compiled dynamics (used by ``flexarm bench`` and benchmarks/).
 
-- :func:`realtime_factor` — simulated seconds per wall-clock second of a fixed-step RK4 run
-  at 1 kHz integration (10 sub-steps per 10 ms held sample) on one core.
+- :func:`realtime_factor` — simulated seconds per wall-clock second of the default
+  integration under the 100 Hz joint P loop on one core: the paper's circle for the 3-joint
+  arm, the joint task of :func:`flexarm.sim.accuracy.reference_task` otherwise, control
+  law and integration compiled in one loop (:func:`flexarm.sim.batch.simulate_batch`).
+- :func:`rk4_realtime_factor` — the same measure for fixed-step RK4 under a random input
+  profile (the figure earlier versions reported, for comparisons side by side).
 - :func:`eval_us` — cost of one forward-dynamics evaluation q̈(q, q̇, u) [µs] (M, c, g,
   actuator, Cholesky solve), called from compiled code.
+- :func:`batch_throughput` — runs per second of K arms advanced in one compiled loop.
 - :func:`throughput` — independent runs spread over worker processes (cores).
 
 Timings are wall-clock minima over repeats (the least disturbed run).
@@ -39,9 +44,49 @@ def _psi(model: ArmModel) -> np.ndarray:
     return model.servo_rest(model.equilibrium(np.asarray(model.description.home, float)))
 
 
-def realtime_factor(model: ArmModel | None = None, seconds: float = 10.0, rate_hz: float = 1000.0,
+def realtime_factor(model: ArmModel | None = None, seconds: float = 10.0,
                     sample_s: float = 0.01, repeats: int = 3) -> dict:
-    """Simulated s per wall s of ``seconds`` of motion at ``rate_hz`` RK4 integration.
+    """Simulated s per wall s of ``seconds`` of the reference task under its loop, default
+    integration, one core.
+
+    Returns {"realtime_factor", "wall_s", "samples", "nq", "method", "substeps",
+    "evaluations_per_sample", "newton_iterations_per_step", "task"}.
+    """
+    from flexarm.sim.accuracy import reference_task
+    from flexarm.sim.batch import simulate_batch
+    from flexarm.sim.integrators import plan_integration
+
+    model = model or load_model("gifu-3dof")
+    task = reference_task(model, seconds, sample_s)
+    x0 = np.r_[model.equilibrium(task.q_ref[0]), np.zeros(model.nq)]
+
+    def run():
+        return simulate_batch(model, task.q_ref, kp=task.kp, kd=task.kd,
+                              feedforward=task.uff, x0=x0, period=sample_s)
+
+    run()  # compile / load the cache
+    best = None
+    for _ in range(repeats):
+        r = run()
+        if not r.ok[0]:
+            raise RuntimeError("benchmark run diverged")
+        if best is None or r.wall_s < best.wall_s:
+            best = r
+    S = task.q_ref.shape[0]
+    st = best.statistics
+    plan = plan_integration(model, sample_s)
+    return {"realtime_factor": task.duration / best.wall_s, "wall_s": best.wall_s,
+            "samples": S, "nq": model.nq, "method": plan.method, "substeps": plan.substeps,
+            "evaluations_per_sample": st["evaluations"] / S,
+            "newton_iterations_per_step": st["newton_iterations"] / max(1.0, st["steps"]),
+            "task": task.name}
+
+
+def rk4_realtime_factor(model: ArmModel | None = None, seconds: float = 10.0,
+                        rate_hz: float = 1000.0, sample_s: float = 0.01,
+                        repeats: int = 3) -> dict:
+    """Simulated s per wall s of ``seconds`` of a random joint-input profile at ``rate_hz``
+    fixed-step RK4 (an open-loop run; raises RuntimeError when RK4 diverges at that rate).
 
     Returns {"realtime_factor", "wall_s", "steps", "nq"}.
     """
@@ -64,7 +109,7 @@ def realtime_factor(model: ArmModel | None = None, seconds: float = 10.0, rate_h
         st, _k = kn.rk4_run(model.data, x, U, psi, sample_s, nsub, 1e6, X, tips, rw, ws)
         best = min(best, time.perf_counter() - t0)
         if st:
-            raise RuntimeError("benchmark run diverged")
+            raise RuntimeError(f"RK4 at {rate_hz:g} Hz diverged on this arm")
     return {"realtime_factor": seconds / best, "wall_s": best, "steps": K * nsub,
             "nq": model.nq}
 
@@ -87,6 +132,36 @@ def eval_us(model: ArmModel | None = None, n: int = 20000, repeats: int = 5) -> 
     return best / n * 1e6
 
 
+def batch_throughput(model: ArmModel | None = None, sizes=(1, 8, 64), seconds: float = 10.0,
+                     sample_s: float = 0.01, repeats: int = 3) -> list[dict]:
+    """Runs of the reference task per wall-clock second when K arms (K in ``sizes``) are
+    advanced in one compiled loop on one core (:func:`flexarm.sim.batch.simulate_batch`);
+    each run has its own P gain (K_p spread by ±10 %) so that no two are alike.
+
+    Returns one {"K", "wall_s", "runs_per_s", "realtime_factor_per_core"} per size.
+    """
+    from flexarm.sim.accuracy import reference_task
+    from flexarm.sim.batch import simulate_batch
+
+    model = model or load_model("gifu-3dof")
+    task = reference_task(model, seconds, sample_s)
+    x0 = np.r_[model.equilibrium(task.q_ref[0]), np.zeros(model.nq)]
+    out = []
+    for K in sizes:
+        kp = task.kp[None, :] * (1 + 0.1 * np.linspace(-1, 1, K))[:, None]
+        Q = np.broadcast_to(task.q_ref, (K, *task.q_ref.shape))
+        simulate_batch(model, Q[:1], kp=kp[:1], kd=task.kd, feedforward=task.uff, x0=x0,
+                       period=sample_s)
+        best = np.inf
+        for _ in range(repeats):
+            r = simulate_batch(model, Q, kp=kp, kd=task.kd, feedforward=task.uff, x0=x0,
+                               period=sample_s)
+            best = min(best, r.wall_s)
+        out.append({"K": int(K), "wall_s": best, "runs_per_s": K / best,
+                    "realtime_factor_per_core": K * task.duration / best})
+    return out
+
+
 _MODELS: dict[str, ArmModel] = {}
 
 
@@ -95,15 +170,13 @@ def _one_run(args) -> float:
     if robot not in _MODELS:
         _MODELS[robot] = load_model(robot)
     model = _MODELS[robot]
-    K = int(round(seconds / 0.01))
-    U = _profile(model, K, 0.01, seed)
-    X = np.zeros((K + 1, 2 * model.nq))
-    tips = np.zeros((K + 1, 3))
-    rw = kn.make_rk4work(model.data)
-    ws = kn.make_workspace(model.data)
-    st, _ = kn.rk4_run(model.data, _start(model), U, _psi(model), 0.01, 10, 1e6, X, tips, rw,
-                       ws)
-    return float(tips[-1, 2]) if not st else float("nan")
+    from flexarm.sim.accuracy import reference_task
+    from flexarm.sim.batch import simulate_batch
+
+    task = reference_task(model, seconds)
+    kp = task.kp * (1 + 0.05 * (seed % 5))
+    r = simulate_batch(model, task.q_ref, kp=kp, kd=task.kd, feedforward=task.uff)
+    return float(r.tip[0, -1, 2]) if r.ok[0] else float("nan")
 
 
 def throughput(robot: str = "gifu-3dof", runs: int = 8, seconds: float = 10.0,

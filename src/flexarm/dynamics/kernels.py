@@ -1139,7 +1139,8 @@ class GaussWork(NamedTuple):
     ``fst`` (float): 0 Newton contraction κ, 1 largest κ of the current sample, 2 step of
     the factorisation (negative: refactor), 3 atol, 4 rtol, 5 κ above which m doubles,
     6 sample period (time scale of the joint coordinates in the norm), 7 κ above which an
-    older matrix is refactored.
+    older matrix is refactored, 8 largest ratio of the step error estimate to its share of
+    ``defect_tol`` in the sample, 9 the coordinate it came from, 10 ``defect_tol``.
     ``stats``: 0 dynamics evaluations, 1 steps, 2 Newton iterations, 3 factorisations,
     4 rejected samples, 5 samples, 6 largest m, 7 sum of m over the samples, 8 samples
     whose first sub-step was graded (a velocity command jump).
@@ -1204,13 +1205,16 @@ def gauss_tableau() -> tuple[np.ndarray, np.ndarray]:
 
 def make_gausswork(data: KernelData, period: float, atol: float = 1e-7, rtol: float = 0.0,
                    kappa_hi: float = 0.1, m_min: int = 1, m_max: int = 4096,
-                   refactor_every: int = 2, kappa_refactor: float = 0.05) -> GaussWork:
+                   refactor_every: int = 2, kappa_refactor: float = 0.05,
+                   defect_tol: float = 1e-4) -> GaussWork:
     """Allocate the Gauss stepper for ``data``: the linear model K~, D~ (with the servo
     gains when the arm has velocity servos), Newton tolerances ``atol`` [m or rad] and
     ``rtol`` on the displacement amplitude of each coordinate, sub-steps per held sample
     between ``m_min`` and ``m_max`` (doubled while the Newton contraction exceeds
-    ``kappa_hi``), the matrix refactored every ``refactor_every`` steps (or when the
-    contraction exceeds ``kappa_refactor``); ``period`` [s] is the held sample length."""
+    ``kappa_hi`` or the estimated error of the linear dynamics exceeds ``defect_tol``
+    [m or rad per held sample]), the matrix refactored every ``refactor_every`` steps (or
+    when the contraction exceeds ``kappa_refactor``); ``period`` [s] is the held sample
+    length."""
     n = data.K.shape[0]
     N = data.jidx.shape[0]
     Kt = data.K.copy()
@@ -1234,7 +1238,8 @@ def make_gausswork(data: KernelData, period: float, atol: float = 1e-7, rtol: fl
                  and np.count_nonzero(Dt - np.diag(np.diag(Dt))) == 0)
     ist[4] = max(int(m_max), ist[3])
     ist[6] = max(1, int(refactor_every))
-    fst = np.array([0.5, 0.0, -1.0, atol, rtol, kappa_hi, period, kappa_refactor, 0.0, 0.0])
+    fst = np.array([0.5, 0.0, -1.0, atol, rtol, kappa_hi, period, kappa_refactor, 0.0, 0.0,
+                    defect_tol, 0.0])
     z = np.zeros
     return GaussWork(
         z((n, n)), z(n), z(n), z(N), z((n, n)), z((n, n)), z((n, n)), z(n), z(n), z(n), z(n),
@@ -1603,9 +1608,9 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     rtol = fst[4] * tf
     kap = fst[0]
     measured = False
+    sharp = False
     conv = False
     dn0 = 0.0
-    dprev = 0.0
     ba0 = tab[6, 0]
     ba1 = tab[6, 1]
     b0 = tab[5, 0]
@@ -1650,9 +1655,14 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
         else:
             kap = (dn / dn0) ** (1.0 / it)
             measured = True
-            if kap >= 0.9 or (it >= 2 and dn > dprev):
+            if dn <= 1.0:  # below the tolerance (also where the iteration meets its floor)
+                conv = True
+                break
+            sharp = True  # a contraction measured above the tolerance
+            # the first corrections may grow (a complex pair of the iteration matrix turns
+            # the error over); a contraction above 0.9 over three or more iterations fails
+            if it >= 3 and kap >= 0.9:
                 return 1
-        dprev = dn
         if not (it == 0 and dn > 1.0 and (ist[2] >= _KAPPA_EVERY or ist[0] < 3)):
             kk = min(kap, 0.9)
             if kk / (1.0 - kk) * dn <= 1.0:
@@ -1663,9 +1673,9 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     if measured:
         fst[0] = max(kap, 1e-6)
         ist[2] = 0
-        # the step control trusts a fresh matrix and a first correction well above the
-        # tolerance (a smaller one meets the floor of the iteration, not its contraction)
-        if fresh and dn0 >= 10.0 and kap > fst[1]:
+        # the step control trusts a fresh matrix and corrections above the tolerance (below
+        # it the iteration meets its floor, not its contraction)
+        if fresh and sharp and kap > fst[1]:
             fst[1] = kap
     else:
         ist[2] += 1
@@ -1680,14 +1690,28 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     th[0] = (c0 - 1.0) * h
     th[1] = (c1 - 1.0) * h
     _gauss_endpoint(d, gw, ws, x, u, s0 + h, w)
-    # defect of the collocation polynomial at the step end (force units), mapped to a
-    # displacement by the step's Newton matrix: h² |S⁻¹ ρ_end|
+    # error estimate of the linear dynamics: the defect of the collocation polynomial at
+    # the step end (force units) mapped to a displacement by the step's Newton matrix,
+    # h² S⁻¹ ρ_end, each mode weighted by μ²ω²/(1 + μ²ω²) (≈ (ωh)²/12 when resolved,
+    # whose local error the plain defect overstates by ≈ 60/(ωh); 1 when not resolved,
+    # where it measures the amplitude of the excited mode): h² S⁻¹ μ² K~ S⁻¹ ρ_end
     _lin_force(gw, x[:n], x[n:], w)
     pe = gw.w2
     _input_forcing(d, u, s0 + h, pe)
     for i in range(n):
         rr[i] = wh[2, i] + fh[2, i] + w[i] - pe[i]
         ri[i] = 0.0
+    _gauss_solve(gw.Sr, gw.Si, rr, ri, n)
+    # weight each mode by mu^2 w^2 / (1 + mu^2 w^2): second solve with mu^2 K~
+    mu = h * ct[4]
+    m2r = (mu * mu).real
+    m2i = (mu * mu).imag
+    kd_ = gw.kd
+    for i in range(n):
+        a_r = rr[i] * kd_[i]
+        a_i = ri[i] * kd_[i]
+        rr[i] = m2r * a_r - m2i * a_i
+        ri[i] = m2r * a_i + m2i * a_r
     _gauss_solve(gw.Sr, gw.Si, rr, ri, n)
     de = 0.0
     ide = 0
@@ -1696,6 +1720,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
         if e > de:
             de = e
             ide = i
+    de /= fst[10] * (h / fst[6] if h < fst[6] else 1.0)  # per unit time, as the Newton tol
     if de > fst[8]:
         fst[8] = de
         fst[9] = ide
@@ -1765,6 +1790,7 @@ def gauss_hold(d, x, u, dt, bound, gw, ws):
         gw.xs[i] = x[i]
     m = ist[1]
     fst[1] = 0.0
+    fst[8] = 0.0
     N = gw.up.shape[0]
     while True:
         h = dt / m
@@ -1793,6 +1819,8 @@ def gauss_hold(d, x, u, dt, bound, gw, ws):
         for i in range(m2):
             x[i] = gw.xs[i]
         gauss_begin(d, x, u, gw, ws)
+        fst[1] = 0.0
+        fst[8] = 0.0
         m *= 2
         if m > ist[4]:
             return -1
@@ -1802,9 +1830,12 @@ def gauss_hold(d, x, u, dt, bound, gw, ws):
     gw.stats[7] += m
     if m > gw.stats[6]:
         gw.stats[6] = m
-    if fst[1] > fst[5] and 2 * m <= ist[4]:
+    # next sample: more sub-steps when the nonlinear motion (κ) or an excited mode the step
+    # does not resolve (defect) asks for them, fewer when both are far below (κ ∝ h, the
+    # defect estimate ∝ h^4 for resolved modes)
+    if (fst[1] > fst[5] or fst[8] > 1.0) and 2 * m <= ist[4]:
         m *= 2
-    elif 4.0 * fst[1] < fst[5] and m > ist[3]:
+    elif 4.0 * fst[1] < fst[5] and 32.0 * fst[8] < 1.0 and m > ist[3]:
         m //= 2
     ist[1] = m
     return 0
@@ -1842,13 +1873,13 @@ def gauss_run(d, x, U, psi, dt, bound, X, tips, gw, ws, ue):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def gauss_run_p(d, x, Qr, Uff, kp, res, psi, dt, bound, X, tips, U, gw, ws, ue):
-    """Joint P control in the loop, compiled: at sample k, u = kp (Qr[k] - θ_meas) + Uff[k]
-    with θ_meas the joint angles rounded to the encoder resolution ``res`` (per joint
-    [rad], 0: exact) and Uff a feedforward (reference rates for velocity servos, gravity
-    torques for torque actuators, or 0), held over dt and integrated by
-    :func:`gauss_hold`. U[k] receives the command, X and tips as :func:`gauss_run`.
-    Returns (status, k)."""
+def gauss_run_p(d, x, Qr, Uff, kp, kd, res, psi, dt, bound, X, tips, U, gw, ws, ue):
+    """Joint P(D) control in the loop, compiled: at sample k,
+    u = kp (Qr[k] - θ_meas) - kd θ̇ + Uff[k] with θ_meas the joint angles rounded to the
+    encoder resolution ``res`` (per joint [rad], 0: exact), θ̇ the joint rates and Uff a
+    feedforward (reference rates for velocity servos, gravity torques for torque
+    actuators, or 0), held over dt and integrated by :func:`gauss_hold`. U[k] receives the
+    command, X and tips as :func:`gauss_run`. Returns (status, k)."""
     K = Qr.shape[0]
     m = x.shape[0]
     N = psi.shape[0]
@@ -1860,7 +1891,7 @@ def gauss_run_p(d, x, Qr, Uff, kp, res, psi, dt, bound, X, tips, U, gw, ws, ue):
             th = x[jidx[a]]
             if res[a] > 0.0:
                 th = np.rint(th / res[a]) * res[a]
-            ua = kp[a] * (Qr[kk, a] - th) + Uff[kk, a]
+            ua = kp[a] * (Qr[kk, a] - th) - kd[a] * x[m // 2 + jidx[a]] + Uff[kk, a]
             U[kk, a] = ua
             ue[a] = ua
             ue[N + a] = psi[a]
@@ -1892,10 +1923,10 @@ def gauss_reset(gw):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def gauss_batch_p(d, X0, PSI0, Qr, Uff, KP, RES, dt, bound, X, tips, U, status, failed, gw,
-                  ws, ue, x, psi):
+def gauss_batch_p(d, X0, PSI0, Qr, Uff, KP, KD, RES, dt, bound, X, tips, U, status, failed,
+                  gw, ws, ue, x, psi):
     """K joint-P-controlled runs of one arm in one compiled loop (:func:`gauss_run_p` for
-    each k from X0[k], PSI0[k] with Qr[k], Uff[k], KP[k], RES[k]); X (K, S+1, 2n), tips
+    each k from X0[k], PSI0[k] with Qr[k], Uff[k], KP[k], KD[k], RES[k]); X (K, S+1, 2n), tips
     (K, S+1, 3), U (K, S, N) receive the results, status[k] / failed[k] the outcome and
     the failing sample. ``x``, ``psi``, ``ue`` are scratch."""
     K = X0.shape[0]
@@ -1907,7 +1938,7 @@ def gauss_batch_p(d, X0, PSI0, Qr, Uff, KP, RES, dt, bound, X, tips, U, status, 
         for i in range(N):
             psi[i] = PSI0[k, i]
         gauss_reset(gw)
-        st, kk = gauss_run_p(d, x, Qr[k], Uff[k], KP[k], RES[k], psi, dt, bound, X[k], tips[k],
-                             U[k], gw, ws, ue)
+        st, kk = gauss_run_p(d, x, Qr[k], Uff[k], KP[k], KD[k], RES[k], psi, dt, bound, X[k],
+                             tips[k], U[k], gw, ws, ue)
         status[k] = st
         failed[k] = kk

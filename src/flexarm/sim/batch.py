@@ -71,7 +71,7 @@ def _per_run(name: str, value, K: int, shape: tuple[int, ...]) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=float)
 
 
-def simulate_batch(model, references, kp=3.0, feedforward=0.0, x0=None, psi0=None,
+def simulate_batch(model, references, kp=3.0, kd=0.0, feedforward=0.0, x0=None, psi0=None,
                    period: float = DEFAULT_PERIOD, encoder_resolution=0.0,
                    bound: float = 1e6, newton_atol: float = 1e-7) -> BatchResult:
     """K joint-P-controlled runs of ``model`` in one compiled loop.
@@ -83,6 +83,8 @@ def simulate_batch(model, references, kp=3.0, feedforward=0.0, x0=None, psi0=Non
         Joint reference q_ref at each sample instant [rad] (S samples of ``period``).
     kp : float or array_like broadcast to (K, N)
         P gains: [(rad/s)/rad] for velocity servos (paper: 3), [N m/rad] for torques.
+    kd : float or array_like broadcast to (K, N)
+        Joint rate feedback, u -= kd θ̇ ([N m s/rad] for torques; 0: P control).
     feedforward : float or array_like broadcast to (K, S, N)
         Added to the command (reference rates [rad/s] for servos, gravity torques [N m]
         for torque actuators; 0: the paper's plain P control).
@@ -117,6 +119,7 @@ def simulate_batch(model, references, kp=3.0, feedforward=0.0, x0=None, psi0=Non
     K, S = Q.shape[:2]
     Q = np.ascontiguousarray(Q)
     KP = _per_run("kp", kp, K, (N,))
+    KD = _per_run("kd", kd, K, (N,))
     UFF = _per_run("feedforward", feedforward, K, (S, N))
     RES = _per_run("encoder_resolution", encoder_resolution, K, (N,))
     if np.any(RES < 0):
@@ -138,10 +141,13 @@ def simulate_batch(model, references, kp=3.0, feedforward=0.0, x0=None, psi0=Non
     U = np.zeros((K, S, N))
     status = np.zeros(K, np.int64)
     failed = np.zeros(K, np.int64)
-    gw = kn.make_gausswork(model.data, T, atol=newton_atol)
+    from flexarm.sim.integrators import plan_integration
+
+    plan = plan_integration(model, T, "gauss")
+    gw = kn.make_gausswork(model.data, T, atol=newton_atol, m_min=plan.substeps)
     ws = kn.make_workspace(model.data)
     t0 = time.perf_counter()
-    kn.gauss_batch_p(model.data, X0, PSI, Q, UFF, KP, RES, T, float(bound), X, tips, U,
+    kn.gauss_batch_p(model.data, X0, PSI, Q, UFF, KP, KD, RES, T, float(bound), X, tips, U,
                      status, failed, gw, ws, np.zeros(2 * N), np.zeros(2 * nq), np.zeros(N))
     wall = time.perf_counter() - t0
     Xp = np.concatenate([X[:, :, :nq][:, :, perm], X[:, :, nq:][:, :, perm]], axis=2)

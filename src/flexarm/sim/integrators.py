@@ -31,6 +31,13 @@ for y <= 2.83) with a margin [-]."""
 RK4_ACCURATE = 0.1
 """ω_max dt up to which ``"auto"`` takes one RK4 step per held sample: the energy an
 undamped mode loses per step, (ω h)^6 / 72, stays below 2e-8 [-]."""
+UNDAMPED_ZETA = 1e-3
+"""Damping ratio below which a mode counts as undamped [-]."""
+UNDAMPED_RESOLUTION = 0.25
+"""ω h of the fastest undamped mode that Gauss collocation resolves by default [-]: the
+phase error of a mode per step, (ω h)^5 / 720 = 1.4e-6 rad here, is never damped away
+when nothing damps the mode (an arm without structural damping or servo loops), so the
+default resolves every such mode."""
 
 
 @dataclass(frozen=True)
@@ -42,10 +49,12 @@ class IntegrationPlan:
     method : {"gauss", "rk4"}
     substeps : int
         Sub-steps per held sample (RK4: fixed; Gauss: the initial and smallest count, more
-        when the nonlinear motion asks for them).
+        when the nonlinear motion or an excited, unresolved mode asks for them).
     omega_max : float
         Largest |λ| of the arm linearised at its home pose (elastic modes and servo
         loops) [rad/s].
+    omega_undamped : float
+        Largest |λ| of its undamped modes [rad/s] (0: none).
     rk4_substeps : int
         Sub-steps RK4 would need for stability, ceil(ω_max dt / 2.5).
     reason : str
@@ -56,50 +65,69 @@ class IntegrationPlan:
     omega_max: float
     rk4_substeps: int
     reason: str
+    omega_undamped: float = 0.0
 
 
-def highest_rate(model) -> float:
-    """ω_max = max |λ(A)| [rad/s] of the arm linearised at its home pose (inputs held: the
-    servo loops are closed, torques fixed), i.e. its fastest elastic mode or servo pole."""
+def linear_rates(model) -> tuple[float, float]:
+    """(ω_max, ω_undamped) [rad/s] of the arm linearised at its home pose (inputs held: the
+    servo loops closed, torques fixed): the largest |λ(A)| (its fastest elastic mode or
+    servo pole) and the largest |λ| of the modes with damping ratio below
+    :data:`UNDAMPED_ZETA` (0 if none)."""
     import control
 
     theta = np.asarray(model.description.home, float)
     inputs = "velocity" if model.actuator == "servo" else "torque"
     sys = model.linearize(theta, inputs=inputs, outputs=("joints",))
     A = control.ssdata(sys)[0]
-    return float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
+    if not A.size:
+        return 0.0, 0.0
+    lam = np.linalg.eigvals(A)
+    w = np.abs(lam)
+    zeta = np.where(w > 0, -lam.real / np.where(w > 0, w, 1.0), 1.0)
+    und = w[(zeta < UNDAMPED_ZETA) & (w > 1e-6)]
+    return float(np.max(w)), float(np.max(und)) if und.size else 0.0
+
+
+def highest_rate(model) -> float:
+    """ω_max [rad/s] of :func:`linear_rates`."""
+    return linear_rates(model)[0]
 
 
 def plan_integration(model, dt: float, integrator: str = "auto",
-                     max_step: float | None = None,
-                     omega_max: float | None = None) -> IntegrationPlan:
+                     max_step: float | None = None, rates: tuple[float, float] | None = None
+                     ) -> IntegrationPlan:
     """The integration of ``model`` over held samples of ``dt`` [s].
 
     ``"auto"``: one RK4 step per sample when ω_max dt <= :data:`RK4_ACCURATE` (a slow,
-    non-stiff arm), otherwise Gauss collocation, one step per sample to start with (its
-    stability does not depend on ω_max: an explicit method would need
-    ceil(ω_max dt / 2.5) sub-steps, and more to keep the fast modes undamped).
-    ``"rk4"``: ``max_step`` [s] if given, else the stability-derived sub-step count.
-    ``omega_max``: :func:`highest_rate` of the model if already known.
+    non-stiff arm), otherwise Gauss collocation, whose stability does not depend on ω_max
+    (an explicit method would need ceil(ω_max dt / 2.5) sub-steps, and more to keep the
+    fast modes undamped): one step per sample, or ceil(ω_u dt / 0.25) when the arm has
+    undamped modes up to ω_u (:data:`UNDAMPED_RESOLUTION`). ``"rk4"``: ``max_step`` [s]
+    if given, else the stability-derived sub-step count. ``rates``: :func:`linear_rates`
+    of the model if already known.
     """
     dt = float(dt)
-    w = highest_rate(model) if omega_max is None else float(omega_max)
+    w, wu = linear_rates(model) if rates is None else (float(rates[0]), float(rates[1]))
     n_rk4 = max(1, math.ceil(w * dt / RK4_STABILITY - 1e-9))
     if integrator == "rk4":
         if max_step is not None:
             n = max(1, math.ceil(dt / max_step - 1e-9))
-            return IntegrationPlan("rk4", n, w, n_rk4, f"max_step {max_step:g} s")
+            return IntegrationPlan("rk4", n, w, n_rk4, f"max_step {max_step:g} s", wu)
         return IntegrationPlan("rk4", n_rk4, w, n_rk4,
                                f"stability: omega_max dt / {RK4_STABILITY:g} = "
-                               f"{w * dt / RK4_STABILITY:.3g}")
+                               f"{w * dt / RK4_STABILITY:.3g}", wu)
     if integrator not in ("auto", "gauss"):
         raise FlexarmError(f"no integration plan for integrator {integrator!r}")
     if integrator == "auto" and w * dt <= RK4_ACCURATE:
         return IntegrationPlan("rk4", 1, w, n_rk4,
-                               f"non-stiff: omega_max dt = {w * dt:.3g} <= {RK4_ACCURATE:g}")
-    return IntegrationPlan("gauss", 1, w, n_rk4,
-                           f"stiff: omega_max dt = {w * dt:.3g} (RK4 would need {n_rk4} "
-                           "sub-steps for stability); Gauss collocation is A-stable")
+                               f"non-stiff: omega_max dt = {w * dt:.3g} <= {RK4_ACCURATE:g}", wu)
+    m = max(1, math.ceil(wu * dt / UNDAMPED_RESOLUTION - 1e-9))
+    why = (f"stiff: omega_max dt = {w * dt:.3g} (RK4 would need {n_rk4} sub-steps for "
+           "stability); Gauss collocation is A-stable")
+    if m > 1:
+        why += (f"; {m} sub-steps resolve the undamped modes up to {wu / (2 * math.pi):.4g} "
+                f"Hz (omega h <= {UNDAMPED_RESOLUTION:g})")
+    return IntegrationPlan("gauss", m, w, n_rk4, why, wu)
 
 
 class GaussStepper:

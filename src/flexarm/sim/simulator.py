@@ -82,7 +82,7 @@ class ArmSimulator:
         self._dp = Dopri5State(m.data)
         self._plans: dict[float, object] = {}
         self._gauss: GaussStepper | None = None
-        self._omega: float | None = None
+        self._omega: tuple[float, float] | None = None
         self._n = m.nq
         self._x = np.zeros(2 * m.nq)
         self._psi = np.zeros(m.n_joints)
@@ -195,12 +195,13 @@ class ArmSimulator:
 
     # ---------------------------------------------------------------- integration choice
     @property
-    def omega_max(self) -> float:
-        """Largest |λ| of the arm linearised at its home pose [rad/s] (cached)."""
+    def rates(self) -> tuple[float, float]:
+        """(ω_max, ω_undamped) of the arm linearised at its home pose [rad/s] (cached,
+        :func:`flexarm.sim.integrators.linear_rates`)."""
         if self._omega is None:
-            from flexarm.sim.integrators import highest_rate
+            from flexarm.sim.integrators import linear_rates
 
-            self._omega = highest_rate(self.model)
+            self._omega = linear_rates(self.model)
         return self._omega
 
     def plan(self, dt: float = 0.01):
@@ -211,7 +212,7 @@ class ArmSimulator:
         key = round(float(dt), 12)
         if key not in self._plans:
             self._plans[key] = plan_integration(self.model, dt, self.integrator,
-                                                self.max_step, omega_max=self.omega_max)
+                                                self.max_step, rates=self.rates)
         return self._plans[key]
 
     def _method(self, dt: float) -> tuple[str, int]:
@@ -220,7 +221,8 @@ class ArmSimulator:
 
     def _gauss_for(self, dt: float) -> GaussStepper:
         if self._gauss is None:
-            self._gauss = GaussStepper(self._data, period=dt, atol=self.newton_atol)
+            self._gauss = GaussStepper(self._data, period=dt, atol=self.newton_atol,
+                                       m_min=self.plan(dt).substeps)
         return self._gauss
 
     def integration_statistics(self) -> dict[str, float]:
