@@ -100,5 +100,15 @@ def test_simulate_bad_input_exit_2(tmp_path, capsys):
 
 def test_bench_json(capsys):
     res = _json(capsys, ["bench", "--json", "--seconds", "0.5"])
-    assert set(res) == {"realtime_factor", "eval_us"}
+    assert {"realtime_factor", "tip_error_vs_reference_m", "eval_us", "method"} <= set(res)
     assert res["realtime_factor"] > 0 and res["eval_us"] > 0
+    assert res["method"] == "gauss" and 0 < res["tip_error_vs_reference_m"] < 1e-5
+
+
+def test_bench_own_arm(capsys):
+    """``flexarm bench --robot examples/my_arm.yaml`` (a 484 Hz mode: RK4 at 1 kHz diverged)."""
+    from pathlib import Path
+
+    arm = Path(__file__).resolve().parents[1] / "examples" / "my_arm.yaml"
+    res = _json(capsys, ["bench", "--robot", str(arm), "--json", "--seconds", "0.5"])
+    assert res["realtime_factor"] > 0 and res["tip_error_vs_reference_m"] < 1e-5

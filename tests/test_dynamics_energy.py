@@ -1,10 +1,11 @@
 """Energy conservation of the free, undamped arm under gravity (τ = 0).
 
-Measured (gifu-3dof, 2 modes per plane per link, 10 s of free motion from the circle-centre
-equilibrium with joint rates (0.5, -0.3, 0.6) rad/s): the adaptive Dormand-Prince 5(4) at
-rtol 1e-10 drifts by about 6e-10 relative; fixed-step RK4 at 1 kHz loses about 1.5e-2
-(numerical damping of the highest modes near 200 Hz, ω h ≈ 1.2). benchmarks/bench_dynamics.py
-prints both side by side.
+gifu-3dof without damping, released at its home equilibrium with joint rates
+(0.5, -0.3, 0.6) rad/s, 10 s of free motion (the joints swing up to ~10 rad/s): the exact
+motion conserves the energy, so any drift is the integrator's. Measured: the default
+(Gauss collocation, sub-steps resolving the undamped modes) about 2e-7; the adaptive
+Dormand-Prince 5(4) at rtol 1e-10 about 1e-10; fixed-step RK4 at its stability limit damps
+the fast modes numerically (benchmarks/bench_dynamics.py prints all side by side).
 """
 
 from __future__ import annotations
@@ -12,48 +13,44 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flexarm.dynamics import load_model
-from flexarm.robot import load_robot, parse_robot
-from flexarm.sim.simulator import ArmSimulator
-
-
-def _undamped():
-    d = load_robot("gifu-3dof").model_dump()
-    for j in d["joints"]:
-        if j.get("link"):
-            j["link"]["damping"] = 0.0
-        j["motor"]["viscous"] = 0.0
-    return load_model(parse_robot(d), actuator="torque")
+from flexarm.sim.accuracy import free_motion_energy_drift, undamped_torque_model
 
 
 @pytest.fixture(scope="module")
 def undamped():
-    return _undamped()
+    return undamped_torque_model("gifu-3dof")
 
 
-def _free_run(model, seconds, **kw):
-    q0 = model.equilibrium(np.asarray(model.description.home))
-    qd0 = np.zeros(model.nq)
-    qd0[:3] = (0.5, -0.3, 0.6)
-    sim = ArmSimulator(model, **kw)
-    sim.reset(np.concatenate([q0, qd0]))
-    E0 = model.energy(q0, qd0)["total"]
-    log = sim.run(np.zeros((int(round(seconds / 0.01)), 3)), 0.01)
-    x = sim.state
-    E1 = model.energy(x[: model.nq], x[model.nq :])["total"]
-    return (E1 - E0) / abs(E0), log
+def test_default_integration_conserves_energy_10s(undamped):
+    out = free_motion_energy_drift(undamped, 10.0)
+    assert abs(out["drift"]) < 1e-4
+    # the default chose sub-steps for the undamped modes (no damping keeps their phase)
+    assert out["statistics"]["mean_substeps"] > 1
 
 
 def test_energy_conserved_adaptive_10s(undamped):
-    drift, log = _free_run(undamped, 10.0, integrator="dopri5", rtol=1e-10, atol=1e-12)
-    assert abs(drift) < 1e-6
-    # the arm really moved (joint 1 turned, the links swung under gravity)
-    assert np.ptp(log.theta[:, 0]) > 1.0
-    assert np.ptp(log.tip[:, 2]) > 0.1
+    out = free_motion_energy_drift(undamped, 10.0, integrator="dopri5", rtol=1e-10,
+                                   atol=1e-12)
+    assert abs(out["drift"]) < 1e-6
 
 
-def test_rk4_1khz_drift_is_reported_and_bounded(undamped):
-    drift, _ = _free_run(undamped, 2.0, integrator="rk4", max_step=1e-3)
-    assert abs(drift) < 5e-2
-    drift_fine, _ = _free_run(undamped, 2.0, integrator="rk4", max_step=1e-4)
-    assert abs(drift_fine) < abs(drift)
+def test_rk4_damps_the_fast_modes(undamped):
+    """RK4 at the stability-derived step loses energy (numerical damping of the fast modes,
+    ω h near 2.5), the collocation does not: the gap the default integration closes."""
+    rk4 = free_motion_energy_drift(undamped, 2.0, integrator="rk4")
+    gauss = free_motion_energy_drift(undamped, 2.0)
+    assert rk4["drift"] < -1e-5
+    assert abs(gauss["drift"]) < abs(rk4["drift"]) / 10
+
+
+def test_the_arm_really_moves(undamped):
+    from flexarm.sim.simulator import ArmSimulator
+
+    q0 = undamped.equilibrium(np.asarray(undamped.description.home))
+    qd0 = np.zeros(undamped.nq)
+    qd0[:3] = (0.5, -0.3, 0.6)
+    sim = ArmSimulator(undamped)
+    sim.reset(np.concatenate([q0, qd0]))
+    log = sim.run(np.zeros((200, 3)), 0.01)
+    assert np.ptp(log.theta[:, 0]) > 0.5
+    assert np.ptp(log.tip[:, 2]) > 0.05

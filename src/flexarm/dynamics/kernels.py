@@ -1057,7 +1057,12 @@ def dopri5_advance(d, x, u, T, rtol, atol, h0, bound, A, E, rw, ws, K):
                 xs[i] = acc
             ok = _deriv(d, xs, u, t + c_st * h, K[st], rw, ws)
             if not ok:
+                break
+        if not ok:  # a stage left the model's range (M not positive definite): smaller step
+            if h < 1e-14:
                 return 1, h, nsteps
+            h *= 0.2
+            continue
         # 5th-order solution is the last stage's argument (FSAL)
         err = 0.0
         for i in range(m):
@@ -1069,6 +1074,11 @@ def dopri5_advance(d, x, u, T, rtol, atol, h0, bound, A, E, rw, ws, K):
             sc = atol + rtol * max(abs(x[i]), abs(xn[i]))
             err += (e / sc) ** 2
         err = math.sqrt(err / m)
+        if not (err < 1e300):  # NaN or overflow in the stages: reject
+            if h < 1e-14:
+                return 1, h, nsteps
+            h *= 0.2
+            continue
         if err <= 1.0 or h < 1e-14:
             t += h
             nsteps += 1
@@ -1182,6 +1192,7 @@ class GaussWork(NamedTuple):
     ctab: np.ndarray  # (5,) complex: row 1 of T⁻¹ (2), column 1 of T (2), λ
     dn: np.ndarray  # (8,) correction norms of the Newton iterations of the last step
     up: np.ndarray  # (N,) input of the previous held sample
+    lin: np.ndarray  # (N,) int64: 1 if the joint's actuator is in the linear model
 
 
 def gauss_tableau() -> tuple[np.ndarray, np.ndarray]:
@@ -1245,7 +1256,7 @@ def make_gausswork(data: KernelData, period: float, atol: float = 1e-7, rtol: fl
         z((n, n)), z(n), z(n), z(N), z((n, n)), z((n, n)), z((n, n)), z(n), z(n), z(n), z(n),
         z((2, n)), z((3, n)), z((3, n)), z((3, n)), z(3), z((2, n)), z((2, n)), z((2, n)),
         z((2, n)), z(n), z(n), Kt, Dt, np.diag(Kt).copy(), np.diag(Dt).copy(), np.ones(n), z(3),
-        z(2 * n), ist, fst, z(10), tab, ctab, z(8), z(N))
+        z(2 * n), ist, fst, z(10), tab, ctab, z(8), z(N), np.ones(N, np.int64))
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy", _nrt=False)
@@ -1328,7 +1339,7 @@ def _gauss_solve(Sr, Si, br, bi, n):
         bi[i] = ti
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _lin_force(gw, q, v, out):
     """out = K~ q + D~ v (diagonal K~, D~, the usual case with clamped-mass modes, in
     O(n); else dense)."""
@@ -1348,9 +1359,11 @@ def _lin_force(gw, q, v, out):
             out[i] = acc
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _input_forcing(d, u, s, pu):
-    """The linear input forcing p_u = B (Kv u + Ki (ψ + u s)) (servo) or B u (torque)."""
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _input_forcing(d, lin, u, s, pu):
+    """The linear input forcing p_u = B (Kv u + Ki (ψ + u s)) (servo) or B u (torque), for
+    the joints whose actuator is in the linear model (``lin[a]`` = 1; a saturated servo
+    is not)."""
     n = pu.shape[0]
     for i in range(n):
         pu[i] = 0.0
@@ -1358,6 +1371,8 @@ def _input_forcing(d, u, s, pu):
     N = jidx.shape[0]
     servo = d.servo[0] == 1
     for a in range(N):
+        if lin[a] == 0:
+            continue
         if servo:
             p = d.Kv[a] * u[a]
             if d.Ki[a] > 0.0:
@@ -1367,35 +1382,37 @@ def _input_forcing(d, u, s, pu):
         pu[jidx[a]] = p
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _joint_forcing(d, q, v, u, s, tau, pu, eta):
-    """Actuator torques τ at (q, q̇) (:func:`joint_torque`), the linear input forcing
-    p_u = B (Kv u + Ki (ψ + u s)) (servo) or B u into ``pu`` and the part of Bτ the linear
-    model misses, p_u - K~_θθ θ - D~_θθ θ̇ - τ (non-zero only while a servo saturates),
-    added to ``eta``."""
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _joint_forcing(d, lin, q, v, u, s, tau, pu, eta):
+    """Actuator torques τ at (q, q̇) (:func:`joint_torque`), the linear input forcing p_u
+    (:func:`_input_forcing`) into ``pu`` and the part of Bτ the linear model misses added
+    to ``eta``: p_u - Kv θ̇ - Ki θ - τ for a joint in the linear model (zero unless its
+    servo saturates), -τ for one that is not. Returns True if the joints at their torque
+    limit are not those ``lin`` takes out of the linear model."""
     joint_torque(d, q, v, u, s, tau)
-    n = q.shape[0]
-    for i in range(n):
-        pu[i] = 0.0
+    _input_forcing(d, lin, u, s, pu)
     jidx = d.jidx
     N = jidx.shape[0]
     servo = d.servo[0] == 1
+    other = False
     for a in range(N):
         ja = jidx[a]
+        if servo and (abs(tau[a]) >= d.tau_max[a]) == (lin[a] == 1):
+            other = True
+        if lin[a] == 0:
+            eta[ja] -= tau[a]
+            continue
         if servo:
-            p = d.Kv[a] * u[a]
-            lin = d.Kv[a] * v[ja]
+            li = d.Kv[a] * v[ja]
             if d.Ki[a] > 0.0:
-                p += d.Ki[a] * (u[N + a] + u[a] * s)
-                lin += d.Ki[a] * q[ja]
+                li += d.Ki[a] * q[ja]
         else:
-            p = u[a]
-            lin = 0.0
-        pu[ja] = p
-        eta[ja] += p - lin - tau[a]
+            li = 0.0
+        eta[ja] += pu[ja] - li - tau[a]
+    return other
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False, inline="always")
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
 def _inertia_force(M, Jm, a, out):
     """out = (M + J_m) a with M's lower triangle (symmetric)."""
     n = a.shape[0]
@@ -1427,7 +1444,7 @@ def _gauss_residual(d, gw, ws, st, s, u):
     for i in range(n):
         F[i] = gw.c[i] + gw.g[i]
         ah[i] = a[i]
-    _joint_forcing(d, Q, V, u, s, gw.tau, gw.pu[st], F)
+    _joint_forcing(d, gw.lin, Q, V, u, s, gw.tau, gw.pu[st], F)
     _inertia_force(gw.M, d.Jm, a, W)
     w = gw.w
     _lin_force(gw, Q, V, w)
@@ -1441,7 +1458,8 @@ def _gauss_residual(d, gw, ws, st, s, u):
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _gauss_endpoint(d, gw, ws, x, u, s, ac):
     """Evaluate at the step end x = (q, q̇) with the acceleration ``ac`` of the collocation
-    polynomial there: history point 2 and the tip position (M stays in gw.M)."""
+    polynomial there: history point 2 and the tip position (M stays in gw.M). Returns True
+    if a servo's saturation changed the linear model (:func:`_servo_model`)."""
     n = x.shape[0] // 2
     q = x[:n]
     v = x[n:]
@@ -1451,13 +1469,42 @@ def _gauss_endpoint(d, gw, ws, x, u, s, ac):
     for i in range(n):
         F[i] = gw.c[i] + gw.g[i]
         ah[i] = ac[i]
-    _joint_forcing(d, q, v, u, s, gw.tau, gw.w2, F)
+    switched = False
+    if _joint_forcing(d, gw.lin, q, v, u, s, gw.tau, gw.w2, F):
+        # a servo reached or left its torque limit: switch the linear model and form F
+        # again with it
+        _servo_model(d, gw)
+        for i in range(n):
+            F[i] = gw.c[i] + gw.g[i]
+        _joint_forcing(d, gw.lin, q, v, u, s, gw.tau, gw.w2, F)
+        switched = True
     _inertia_force(gw.M, d.Jm, ac, gw.wh[2])
     gw.th[2] = 0.0
     gw.tip[0] = ws.out[0]
     gw.tip[1] = ws.out[1]
     gw.tip[2] = ws.out[2]
     gw.stats[0] += 1
+    return switched
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _servo_model(d, gw):
+    """Take the servo gains of the joints at their torque limit (gw.tau) out of the linear
+    model (K~, D~ and p_u: a saturated servo gives a constant torque) and put those of
+    the others in; the matrix is refactored at the next step."""
+    if d.servo[0] != 1:
+        return
+    jidx = d.jidx
+    tau = gw.tau
+    for a in range(jidx.shape[0]):
+        ja = jidx[a]
+        on = 0 if abs(tau[a]) >= d.tau_max[a] else 1
+        gw.lin[a] = on
+        gw.Kt[ja, ja] = d.K[ja, ja] + (d.Ki[a] if (on == 1 and d.Ki[a] > 0.0) else 0.0)
+        gw.Dt[ja, ja] = d.D[ja, ja] + d.visc[ja] + (d.Kv[a] if on == 1 else 0.0)
+        gw.kd[ja] = gw.Kt[ja, ja]
+        gw.dd[ja] = gw.Dt[ja, ja]
+    gw.fst[2] = -1.0
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -1588,7 +1635,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
             Qs[st, i] = q[i] + tt * v[i]
         _lin_force(gw, Qs[st], v, w)
         pu = gw.pu[st]
-        _input_forcing(d, u, s0 + tt, pu)
+        _input_forcing(d, gw.lin, u, s0 + tt, pu)
         ur = u0r if st == 0 else u1r
         ui = u0i if st == 0 else u1i
         for i in range(n):
@@ -1689,7 +1736,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
         w[i] = a0 + (a1 - a0) * (1.0 - c0) / (c1 - c0)
     th[0] = (c0 - 1.0) * h
     th[1] = (c1 - 1.0) * h
-    _gauss_endpoint(d, gw, ws, x, u, s0 + h, w)
+    switched = _gauss_endpoint(d, gw, ws, x, u, s0 + h, w)
     # error estimate of the linear dynamics: the defect of the collocation polynomial at
     # the step end (force units) mapped to a displacement by the step's Newton matrix,
     # h² S⁻¹ ρ_end, each mode weighted by μ²ω²/(1 + μ²ω²) (≈ (ωh)²/12 when resolved,
@@ -1697,7 +1744,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     # where it measures the amplitude of the excited mode): h² S⁻¹ μ² K~ S⁻¹ ρ_end
     _lin_force(gw, x[:n], x[n:], w)
     pe = gw.w2
-    _input_forcing(d, u, s0 + h, pe)
+    _input_forcing(d, gw.lin, u, s0 + h, pe)
     for i in range(n):
         rr[i] = wh[2, i] + fh[2, i] + w[i] - pe[i]
         ri[i] = 0.0
@@ -1724,7 +1771,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     if de > fst[8]:
         fst[8] = de
         fst[9] = ide
-    ist[0] = 3
+    ist[0] = 1 if switched else 3  # a history from one linear model only
     gw.stats[1] += 1
     ist[5] += 1
     if ist[5] >= ist[6] or (measured and not fresh and kap > fst[7]):

@@ -80,7 +80,8 @@ def simulate_batch(model, references, kp=3.0, kd=0.0, feedforward=0.0, x0=None, 
     ----------
     model : ArmModel
     references : array_like, (K, S, N) or (S, N)
-        Joint reference q_ref at each sample instant [rad] (S samples of ``period``).
+        Joint reference q_ref at each sample instant [rad] (S samples of ``period``); one
+        (S, N) reference serves all runs, K then comes from the other arguments.
     kp : float or array_like broadcast to (K, N)
         P gains: [(rad/s)/rad] for velocity servos (paper: 3), [N m/rad] for torques.
     kd : float or array_like broadcast to (K, N)
@@ -108,8 +109,12 @@ def simulate_batch(model, references, kp=3.0, kd=0.0, feedforward=0.0, x0=None, 
     """
     T = require_positive("period", period)
     Q = np.asarray(references, dtype=float)
-    if Q.ndim == 2:
-        Q = Q[None]
+    if Q.ndim == 2:  # one reference for all runs: K from the per-run arguments
+        K = max([1] + [np.shape(a)[0] for a, nd in ((kp, 2), (kd, 2), (feedforward, 3),
+                                                    (x0, 2), (psi0, 2),
+                                                    (encoder_resolution, 2))
+                       if a is not None and np.ndim(a) == nd])
+        Q = np.broadcast_to(Q[None], (K, *Q.shape))
     N, nq = model.n_joints, model.nq
     if Q.ndim != 3 or Q.shape[2] != N or Q.shape[1] < 1:
         raise FlexarmError(f"references must have shape (K, S, {N}) or (S, {N}), got "
@@ -125,11 +130,23 @@ def simulate_batch(model, references, kp=3.0, kd=0.0, feedforward=0.0, x0=None, 
     if np.any(RES < 0):
         raise FlexarmError("encoder_resolution must be >= 0")
     if x0 is None:
-        X0p = np.array([np.r_[model.equilibrium(Q[k, 0]), np.zeros(nq)] for k in range(K)])
+        eq: dict[tuple, np.ndarray] = {}  # runs that start at the same pose share it
+        X0p = np.empty((K, 2 * nq))
+        for k in range(K):
+            key = tuple(Q[k, 0])
+            if key not in eq:
+                eq[key] = np.r_[model.equilibrium(Q[k, 0]), np.zeros(nq)]
+            X0p[k] = eq[key]
     else:
         X0p = _per_run("x0", x0, K, (2 * nq,))
     if psi0 is None:
-        PSI = np.array([model.servo_rest(X0p[k, :nq]) for k in range(K)])
+        rest: dict[tuple, np.ndarray] = {}
+        PSI = np.empty((K, N))
+        for k in range(K):
+            key = tuple(X0p[k, :nq])
+            if key not in rest:
+                rest[key] = model.servo_rest(X0p[k, :nq])
+            PSI[k] = rest[key]
     else:
         PSI = _per_run("psi0", psi0, K, (N,))
     perm = model.perm

@@ -243,9 +243,10 @@ class ArmSimulator:
         reason = "Newton did not converge" if g.gw.ist[7] == 1 else "non-finite values"
         raise SimulationDiverged(
             f"simulation failed numerically at t = {t0:.6g} s: the collocation steps failed "
-            f"down to {int(g.gw.ist[4])} sub-steps per sample ({reason}), a numerical failure "
-            f"rather than a physical divergence; state kept at t = {self.t:.6g} s",
-            time=t0 + dt, coordinate="", log=log, kind="numerical")
+            f"down to {int(g.gw.ist[4])} sub-steps per sample ({reason}); the state may have "
+            "left the range of the model (deflections so large that the mass matrix is no "
+            "longer positive definite) rather than diverged physically; state kept at "
+            f"t = {self.t:.6g} s", time=t0 + dt, coordinate="", log=log, kind="numerical")
 
     def _diverged(self, k: int, t_bad: float) -> None:
         name = self.coordinate_name(k)
