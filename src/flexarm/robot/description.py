@@ -23,6 +23,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from flexarm.errors import FlexarmError
 from flexarm.robot.materials import MATERIALS, Material
 
+# libyaml's safe loader when PyYAML was built with it (10x faster), else the pure-Python one
+SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 PRESETS = ("gifu-3dof", "planar-2link", "planar-2link-horizontal")
 
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -360,7 +363,7 @@ def load_robot(spec: str | os.PathLike[str] | RobotDescription) -> RobotDescript
         text = path.read_text(encoding="utf-8")
         source = str(path)
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=SAFE_LOADER)
     except yaml.YAMLError as exc:
         raise FlexarmError(f"{source}: not valid YAML: {exc}".splitlines()[0]) from None
     return parse_robot(data, source)

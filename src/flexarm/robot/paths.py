@@ -193,7 +193,8 @@ def to_yaml(desc: RobotDescription) -> str:
     """The description as YAML text in the schema of ``docs/robot-description.md``
     (loadable by every command; fields left unset are omitted)."""
     tree = desc.model_dump(mode="json", exclude_none=True)
-    return yaml.safe_dump(tree, sort_keys=False, default_flow_style=None, width=100)
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    return yaml.dump(tree, Dumper=dumper, sort_keys=False, default_flow_style=None, width=100)
 
 
 def save_robot(desc: RobotDescription, path: str | os.PathLike[str],
