@@ -46,11 +46,12 @@ def step_log(gifu):
 def circle_loop():
     """A short piece of the paper's circle under IK + P: a LoopLog and its tip path."""
     from flexarm.control import JointPController
-    from flexarm.experiments import _circle
+    from flexarm.experiments import circle_setup
+    from flexarm.experiments.config import CircleConfig
     from flexarm.trajectory import DelayedTrajectory
 
-    s = _circle.setup("gifu-3dof", periods=0.2, settle=0.3)
-    log = _circle.simulate(s, JointPController(s.reference, kp=3.0), _circle.sensors(s))
+    s = circle_setup.setup(CircleConfig(periods=0.2, settle=0.3))
+    log = s.run(JointPController(s.reference, kp=3.0), s.sensors())
     return s.model, log, DelayedTrajectory(s.circle, s.settle)
 
 

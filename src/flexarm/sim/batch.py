@@ -94,7 +94,7 @@ def simulate_batch(model, references, kp=3.0, kd=0.0, feedforward=0.0, x0=None, 
         first reference sample, at rest.
     psi0 : array_like (K, N) or None
         Servo integrators at the start; None: those holding each start state at rest
-        (:meth:`flexarm.dynamics.model.ArmModel.servo_rest`).
+        (:meth:`flexarm.dynamics.arm.ArmModel.servo_rest`).
     period : float
         Sample period [s] (the command is held over it, zero-order hold).
     encoder_resolution : float or array_like broadcast to (K, N)

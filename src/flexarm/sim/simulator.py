@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from flexarm.dynamics import kernels as kn
-from flexarm.dynamics.model import ArmModel, load_model
+from flexarm.dynamics.arm import ArmModel, load_model
 from flexarm.errors import FlexarmError, require_finite_array, require_positive
 from flexarm.sim.errors import SimulationDiverged
 from flexarm.sim.integrators import (
@@ -83,6 +83,7 @@ class ArmSimulator:
         self._plans: dict[float, object] = {}
         self._gauss: GaussStepper | None = None
         self._omega: tuple[float, float] | None = None
+        self._eval = m.create_data()  # this simulator's workspace for outputs and logs
         self._n = m.nq
         self._x = np.zeros(2 * m.nq)
         self._psi = np.zeros(m.n_joints)
@@ -264,7 +265,7 @@ class ArmSimulator:
         n, N = self._n, m.n_joints
         q = x[:n]
         return {"q": q[:N].copy(), "qd": x[n : n + N].copy(), "delta": q[N:].copy(),
-                "tip": m.tip_position(q), "strain": m.root_strains(q), "x": x}
+                "tip": m.tip_position(q, self._eval), "strain": m.root_strains(q), "x": x}
 
     # ---------------------------------------------------------------- batch runs
     def log(self) -> SimulationLog:
@@ -280,7 +281,8 @@ class ArmSimulator:
         m = self.model
         n = self._n
         q = X[:, :n]
-        tips = np.array([m._tip_unchecked(qi) for qi in q]) if len(q) else np.zeros((0, 3))
+        tips = (np.array([m.tip_position(qi, self._eval, check=False) for qi in q]) if len(q)
+                else np.zeros((0, 3)))
         strain = (q[:, m.n_joints :] @ m.strain_matrix.T).reshape(len(q), m.n_links, 3)
         return SimulationLog(t=t, q=q, qd=X[:, n:], tip=tips, strain=strain, u=U,
                              n_joints=m.n_joints, meta={"robot": m.description.name,
