@@ -68,7 +68,7 @@ def reference_task(model, seconds: float = 10.0, period: float = 0.01,
     t = np.arange(S) * period
     N = model.n_joints
     if N == 3:
-        from flexarm.experiments._circle import ELBOW
+        from flexarm.experiments.config import ELBOW
         from flexarm.trajectory import CircleTrajectory, DelayedTrajectory, IKJointTrajectory
 
         ref = DelayedTrajectory(IKJointTrajectory(CircleTrajectory(), elbow=ELBOW), settle)
