@@ -33,8 +33,12 @@ def add_parser(sub) -> None:
     p.add_argument("--dt", type=float, default=0.01, help="sample period [s] (default 0.01)")
     p.add_argument("--actuator", choices=("torque", "servo"), default=None,
                    help="override the description's actuator")
-    p.add_argument("--integrator", default="rk4",
-                   help="rk4 (default, 1 kHz), dopri5, or a scipy method (DOP853, Radau, ...)")
+    p.add_argument("--integrator", default="auto",
+                   help="auto (default: chosen from the linearised arm, Gauss collocation "
+                   "for stiff arms), gauss, rk4 (sub-steps from the stability limit, or "
+                   "--max-step), dopri5, or a scipy method (DOP853, Radau, ...)")
+    p.add_argument("--max-step", type=float, default=None,
+                   help="RK4 sub-step [s] (default: from the fastest mode's stability limit)")
     p.add_argument("--absolute", action="store_true", help="inputs are absolute, not offsets")
     p.add_argument("--format", choices=("csv", "npz"), default="csv", help="log file format")
     p.add_argument("--view", action="store_true",
@@ -101,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
     dt = require_positive("--dt", args.dt)
     duration = require_positive("--duration", args.duration)
     model = load_model(args.robot, args.actuator)
-    sim = ArmSimulator(model, integrator=args.integrator)
+    sim = ArmSimulator(model, integrator=args.integrator, max_step=args.max_step)
     K = int(round(duration / dt))
     U = input_profile(args, model.n_joints, K, dt)
     if not args.absolute:
@@ -120,7 +124,12 @@ def run(args: argparse.Namespace) -> int:
         from flexarm.report.view import write_view
 
         summary["view"] = str(write_view(model, log, out.parent / "view.html"))
+    plan = sim.plan(dt)
     summary |= {
+        "integration": {"integrator": args.integrator,
+                        **({"method": plan.method, "substeps": plan.substeps,
+                            "reason": plan.reason} if plan is not None else {}),
+                        **sim.integration_statistics()},
         "samples": len(log),
         "final_tip_m": log.tip[-1],
         "max_abs_strain": float(np.max(np.abs(log.strain))) if log.strain.size else 0.0,
