@@ -34,6 +34,21 @@ of the sections joins its body's inertia tensor the same way.
 The next link's base frame is the tip frame rotated by ``Rz(w_y'(ℓ)) Ry(-w_z'(ℓ))``; each
 rotation is about a fixed local axis by an angle linear in q, so its angular-velocity map
 is exact and the whole model conserves energy exactly (up to the integrator).
+
+Geometric stiffness (axial loads): the centre line is inextensible, so a bent link's
+sections move back along its axis by ``f(x) = -½ ηᵀ H(x) η``, ``H_ab(x) = ∫_0^x ψ_a'ψ_b' ds``
+(:func:`flexarm.dynamics.build.foreshortening_moments`). The tip, and so everything
+downstream, moves by ``f(ℓ) n_1`` exactly (its Jacobian column ``-(H(ℓ)η)_a n_1`` and bias
+``-η̇ᵀH(ℓ)η̇ n_1``): the weight and the inertial forces of the carried bodies then do work on
+the shortening, which is the geometric stiffness ``∫ N(x) ψ_a'ψ_b' dx`` of the axial force
+N they cause, in statics, linearisation and the dynamics alike. For the link's own mass the
+kinetic energy keeps the terms of second order in the deflection,
+``ΔT = ṙ·d/dt(F_0 n_1) + F_1 |ω × n_1|²`` with the first and second moments of the
+shortening ``F_0 = ∫ρ f dx = -½ ηᵀH_mη``, ``F_1 = ∫ρ x f dx = -½ ηᵀH_xη`` (payload included),
+and the potential ``-g·F_0 n_1``: its own weight's axial force and the centrifugal
+stiffening ``(H_x η)_a |ω × n_1|²`` of a spinning link. The model is a Lagrangian system in
+these terms (energy conserved exactly); it is exact to second order in the deflection,
+and M stays positive definite over the elastic range (tested to 1 % root strain).
 """
 
 from __future__ import annotations
@@ -87,6 +102,7 @@ class KernelData(NamedTuple):
     tL: np.ndarray  # (N,T) torsion mode values at the tip φ_b(ℓ)
     Ki: np.ndarray  # (N,) servo velocity-loop integral gains [N m/rad] (0: P loop)
     M0: np.ndarray  # (n,n) constant part of M: G, P between a link's modes of one plane
+    Hf: np.ndarray  # (N,3,A,A) foreshortening moments H(ℓ), Hm, Hx (build.foreshortening_moments)
 
 
 @njit(cache=True, inline="always")
@@ -396,6 +412,15 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
         gy0 = gz0 = gy1 = gz1 = dy0 = dz0 = dy1 = dz1 = 0.0  # rows 0, 1 of Gh and its rate
         t22 = t33 = t23 = 0.0  # Gt_22, Gt_33, Gt_23
         y0 = y1 = y2 = z0 = z1 = z2 = 0.0  # sum_a eta_a s_2+a, in-plane (y), out-of-plane (z)
+        # axial shortening f(x) = -1/2 eta^T H(x) eta (see build.foreshortening_moments):
+        # tip fL, first moment F0, second moment 2 F1, their rates and the eta-dot bias terms
+        fL = fLd = fLb = F0 = F0d = F0b = F1 = F1d = 0.0
+        Hf = d.Hf[i]
+        ww = w0 * w0 + w1 * w1 + w2 * w2
+        wn = w0 * R00 + w1 * R10 + w2 * R20
+        wperp = ww - wn * wn  # |w x n1|^2
+        an1 = a00 * R00 + a01 * R10 + a02 * R20  # n1 . (bias acceleration of r)
+        gn1 = gv[0] * R00 + gv[1] * R10 + gv[2] * R20
         for a in range(nm):
             ca = _midx[i, a]
             dd = _mdir[i, a]
@@ -404,15 +429,40 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
             gk0 = _G[i, 2 + a, 0]
             gk1 = _G[i, 2 + a, 1]
             gy = gz = dy = dz = 0.0
+            hl = hm = hx = hld = hmd = 0.0
             for b in range(nm):
                 cb = _midx[i, b]
                 gab = _G[i, 2 + a, 2 + b]
+                qb = q[cb]
+                qdb = qd[cb]
                 if _mdir[i, b] == 0:
-                    gy += gab * q[cb]
-                    dy += gab * qd[cb]
+                    gy += gab * qb
+                    dy += gab * qdb
                 else:
-                    gz += gab * q[cb]
-                    dz += gab * qd[cb]
+                    gz += gab * qb
+                    dz += gab * qdb
+                h0 = Hf[0, a, b]
+                h1 = Hf[1, a, b]
+                hl += h0 * qb
+                hld += h0 * qdb
+                hm += h1 * qb
+                hmd += h1 * qdb
+                hx += Hf[2, a, b] * qb
+            fL -= 0.5 * eta * hl
+            fLd -= etd * hl
+            fLb -= etd * hld
+            F0 -= 0.5 * eta * hm
+            F0d -= etd * hm
+            F0b -= etd * hmd
+            F1 -= 0.5 * eta * hx
+            F1d -= etd * hx
+            # the shortening's own-mode forces: -hm n1 . (r-double-dot bias - g) against the
+            # base acceleration and gravity, hx |w x n1|^2 the centrifugal stiffening
+            c[ca] += hx * wperp - hm * an1
+            g[ca] += hm * gn1
+            Jv[ca, 0] = -hl * R00  # the tip moves back along n1 (set again at the tip)
+            Jv[ca, 1] = -hl * R10
+            Jv[ca, 2] = -hl * R20
             sa0 = gk0 * a00 + gk1 * a10 + gy * a20 + gz * a30 + dy * fy0 + dz * fz0
             sa1 = gk0 * a01 + gk1 * a11 + gy * a21 + gz * a31 + dy * fy1 + dz * fz1
             sa2 = gk0 * a02 + gk1 * a12 + gy * a22 + gz * a32 + dy * fy2 + dz * fz2
@@ -449,6 +499,10 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
             # own deformation against the rigid columns: the wrench (kappa_w + r x nd, nd),
             # nd = Gh_a0 n_d, kappa_w = R kappa
             nd0, nd1, nd2 = gk0 * e0, gk0 * e1, gk0 * e2
+            # the shortening adds the force -hm n1 at r (first moment F0 n1)
+            nd0 -= hm * R00
+            nd1 -= hm * R10
+            nd2 -= hm * R20
             x0, x1, x2 = _cross(r0, r1, r2, nd0, nd1, nd2)
             fo = Fo[ca]
             fo[0] = kw0 + x0
@@ -461,7 +515,7 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
         # inertia tensor Theta = tr(Gamma) I - Gamma (+ hub), Gamma = int rho u u^T
         G0 = _G[i]
         mass = G0[0, 0]
-        g11 = G0[1, 1]
+        g11 = G0[1, 1] + 2.0 * F1
         trg = g11 + t22 + t33
         # h = R X R^T with X = Theta (body frame, symmetric: upper triangle), in registers
         H = _hubI[i]
@@ -486,7 +540,7 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
         p1 = R20 * x01 + R21 * x11 + R22 * x12
         p2 = R20 * x02 + R21 * x12 + R22 * x22
         h22 = p0 * R20 + p1 * R21 + p2 * R22
-        g01 = G0[0, 1]
+        g01 = G0[0, 1] + F0
         S0 = R00 * g01 + R01 * gy0 + R02 * gz0
         S1 = R10 * g01 + R11 * gy0 + R12 * gz0
         S2 = R20 * g01 + R21 * gy0 + R22 * gz0
@@ -515,6 +569,14 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
         s10 = g01 * a00 + g11 * a10 + gy1 * a20 + gz1 * a30 + dy1 * fy0 + dz1 * fz0
         s11 = g01 * a01 + g11 * a11 + gy1 * a21 + gz1 * a31 + dy1 * fy1 + dz1 * fz1
         s12 = g01 * a02 + g11 * a12 + gy1 * a22 + gz1 * a32 + dy1 * fy2 + dz1 * fz2
+        if nm > 0:  # rates of the shortening's moments: F0-dot, F1-dot (2 w x n1), F0 bias
+            fx0, fx1, fx2 = _cross(w0, w1, w2, 2.0 * R00, 2.0 * R10, 2.0 * R20)
+            s00 += F0d * fx0 + F0b * R00
+            s01 += F0d * fx1 + F0b * R10
+            s02 += F0d * fx2 + F0b * R20
+            s10 += F1d * fx0
+            s11 += F1d * fx1
+            s12 += F1d * fx2
         t0, t1, t2 = _cross(R00, R10, R20, s10, s11, s12)
         x0, x1, x2 = _cross(R01, R11, R21, y0, y1, y2)
         t0 += x0
@@ -561,9 +623,10 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
             _torsion(d.tidx[i], d.P[i], ntb, R, w, alb, qd, Ib[i], Wb[i], Fo, c)
         # ---- tip of the link: position, then slope rotations
         L = _length[i]
-        u0 = L
+        u0 = L + fL
         u1 = 0.0
         u2 = 0.0
+        ud0 = fLd
         ud1 = 0.0
         ud2 = 0.0
         for a in range(nm):
@@ -578,9 +641,9 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
             Ru0 = R[0, 0] * u0 + R[0, 1] * u1 + R[0, 2] * u2
             Ru1 = R[1, 0] * u0 + R[1, 1] * u1 + R[1, 2] * u2
             Ru2 = R[2, 0] * u0 + R[2, 1] * u1 + R[2, 2] * u2
-            Rd0 = R[0, 1] * ud1 + R[0, 2] * ud2
-            Rd1 = R[1, 1] * ud1 + R[1, 2] * ud2
-            Rd2 = R[2, 1] * ud1 + R[2, 2] * ud2
+            Rd0 = R[0, 0] * ud0 + R[0, 1] * ud1 + R[0, 2] * ud2
+            Rd1 = R[1, 0] * ud0 + R[1, 1] * ud1 + R[1, 2] * ud2
+            Rd2 = R[2, 0] * ud0 + R[2, 1] * ud1 + R[2, 2] * ud2
             r[0] += Ru0
             r[1] += Ru1
             r[2] += Ru2
@@ -595,9 +658,9 @@ def _evaluate_lower(d, q, qd, M, c, g, ws):
             f0, f1, f2 = _cross(w[0], w[1], w[2], Ru0, Ru1, Ru2)
             h0, h1, h2 = _cross(w[0], w[1], w[2], f0, f1, f2)
             k0, k1, k2 = _cross(w[0], w[1], w[2], Rd0, Rd1, Rd2)
-            ab[0] += e0 + h0 + 2.0 * k0
-            ab[1] += e1 + h1 + 2.0 * k1
-            ab[2] += e2 + h2 + 2.0 * k2
+            ab[0] += e0 + h0 + 2.0 * k0 + fLb * R[0, 0]
+            ab[1] += e1 + h1 + 2.0 * k1 + fLb * R[1, 0]
+            ab[2] += e2 + h2 + 2.0 * k2 + fLb * R[2, 0]
         # slopes: in-plane about local z (angle w_y'), out-of-plane about local y (-w_z')
         for dd in range(2):
             e1 = 1.0 if dd == 1 else 0.0
@@ -994,7 +1057,12 @@ def dopri5_advance(d, x, u, T, rtol, atol, h0, bound, A, E, rw, ws, K):
                 xs[i] = acc
             ok = _deriv(d, xs, u, t + c_st * h, K[st], rw, ws)
             if not ok:
+                break
+        if not ok:  # a stage left the model's range (M not positive definite): smaller step
+            if h < 1e-14:
                 return 1, h, nsteps
+            h *= 0.2
+            continue
         # 5th-order solution is the last stage's argument (FSAL)
         err = 0.0
         for i in range(m):
@@ -1006,6 +1074,11 @@ def dopri5_advance(d, x, u, T, rtol, atol, h0, bound, A, E, rw, ws, K):
             sc = atol + rtol * max(abs(x[i]), abs(xn[i]))
             err += (e / sc) ** 2
         err = math.sqrt(err / m)
+        if not (err < 1e300):  # NaN or overflow in the stages: reject
+            if h < 1e-14:
+                return 1, h, nsteps
+            h *= 0.2
+            continue
         if err <= 1.0 or h < 1e-14:
             t += h
             nsteps += 1
@@ -1033,3 +1106,886 @@ def eval_loop(d, q, qd, u, rw, ws, n):
         accel(d, q, qd, u, 0.0, rw.qdd, rw.M, rw.c, rw.g, rw.tau, ws)
         acc += rw.qdd[0]
     return acc
+
+
+# ============================================================================================
+# Gauss-Legendre collocation (2 stages, order 4) for the stiff, lightly damped arm.
+#
+# The equations of motion are split into a linear part with constant matrices, the elastic
+# and servo stiffness K~ = K + B Ki Bᵀ and damping D~ = D + F_v + B Kv Bᵀ, and the rest
+# eta = (M(q) + J_m - Ms) q̈ + c + g (+ the saturation of the servo torque), Ms a recent
+# mass matrix (with the motor inertias J_m):
+#
+#     Ms q̈ + D~ q̇ + K~ q = p_u(t) - eta,   p_u = B (Kv u + Ki (ψ + u s))  (servo) or B u.
+#
+# One step of h solves the collocation equations at the Gauss nodes c_1,2 = 1/2 ∓ √3/6 for
+# the stage accelerations α_1,2 by a simplified Newton iteration whose matrix holds the
+# linear part exactly, I ⊗ Ms + h A ⊗ D~ + h² A² ⊗ K~ (A the Gauss matrix). With
+# A = T diag(λ, λ̄) T⁻¹ it splits into one complex n x n system S = Ms + μ D~ + μ² K~, μ = h λ
+# (complex symmetric with a positive definite real part: LDLᵀ without pivoting). The start
+# value of the iteration solves the linear collocation equations with eta extrapolated
+# (quadratically, through the two stages and the end point of the last step), so the stiff
+# elastic and servo dynamics are solved exactly by the linear algebra and the Newton
+# corrections only see the slow nonlinear forces. Gauss collocation is A-stable with
+# |R(iy)| = 1 (no numerical damping of any mode, however stiff) and symmetric; converged,
+# its energy error does not drift (Hairer, Lubich & Wanner, Geometric Numerical
+# Integration, ch. II.1 and XI).
+# ============================================================================================
+
+_KAPPA_EVERY = 8  # a second Newton iteration (to measure the contraction) at least every ... steps
+_KMAX = 10  # Newton iterations per step before the step counts as failed
+
+
+class GaussWork(NamedTuple):
+    """Buffers and state of the Gauss collocation stepper (:func:`gauss_hold`).
+
+    The start value of each step extrapolates, through the two stages and the end point of
+    the last step (k = 0, 1, 2), eta = F + (M + J_m) α - Ms α with F = c + g + (saturation).
+
+    ``ist`` (int): 0 valid history points (0: not started), 1 sub-steps per held sample m,
+    2 steps since the contraction was measured, 3 minimum m, 4 maximum m, 5 steps since
+    the last factorisation, 6 refactor every ... steps, 7 last failure (1: Newton did not
+    converge, 2: not finite).
+    ``fst`` (float): 0 Newton contraction κ, 1 largest κ of the current sample, 2 step of
+    the factorisation (negative: refactor), 3 atol, 4 rtol, 5 κ above which m doubles,
+    6 sample period (time scale of the joint coordinates in the norm), 7 κ above which an
+    older matrix is refactored, 8 largest ratio of the step error estimate to its share of
+    ``defect_tol`` in the sample, 9 the coordinate it came from, 10 ``defect_tol``.
+    ``stats``: 0 dynamics evaluations, 1 steps, 2 Newton iterations, 3 factorisations,
+    4 rejected samples, 5 samples, 6 largest m, 7 sum of m over the samples, 8 samples
+    whose first sub-step was graded (a velocity command jump).
+    """
+
+    M: np.ndarray  # (n,n) mass matrix of the current evaluation (lower triangle)
+    c: np.ndarray
+    g: np.ndarray
+    tau: np.ndarray  # (N,)
+    Ms: np.ndarray  # (n,n) mass matrix with motor inertias inside the factorisation
+    Sr: np.ndarray  # (n,n) L (strict lower) and 1/D (diagonal) of Ms + μ D~ + μ² K~: real
+    Si: np.ndarray  # (n,n) and imaginary part
+    wr: np.ndarray  # (n,) scratch of the factorisation (real, imaginary)
+    wi: np.ndarray
+    rr: np.ndarray  # (n,) right-hand side / solution (real, imaginary)
+    ri: np.ndarray
+    al: np.ndarray  # (2,n) stage accelerations
+    fh: np.ndarray  # (3,n) history: F at the points k
+    wh: np.ndarray  # (3,n) (M + J_m) α at the points k
+    ah: np.ndarray  # (3,n) α at the points k
+    th: np.ndarray  # (3,) their times relative to the start of the current step [s]
+    rho: np.ndarray  # (2,n) residuals
+    Qs: np.ndarray  # (2,n) stage positions
+    Vs: np.ndarray  # (2,n) stage velocities
+    pu: np.ndarray  # (2,n) linear input forcing at the stages
+    w: np.ndarray  # (n,) scratch
+    w2: np.ndarray  # (n,) scratch
+    Kt: np.ndarray  # (n,n) K~
+    Dt: np.ndarray  # (n,n) D~
+    kd: np.ndarray  # (n,) diagonal of K~
+    dd: np.ndarray  # (n,) diagonal of D~
+    om: np.ndarray  # (n,) rate of each coordinate in the norm [1/s]
+    tip: np.ndarray  # (3,) tip position at the last end point
+    xs: np.ndarray  # (2n,) saved at the sample start (to retry with smaller steps)
+    ist: np.ndarray  # (8,) int64
+    fst: np.ndarray  # (8,)
+    stats: np.ndarray  # (8,)
+    tab: np.ndarray  # (7,2): rows 0-1 A, 2-3 A², 4 c, 5 b, 6 bᵀA
+    ctab: np.ndarray  # (5,) complex: row 1 of T⁻¹ (2), column 1 of T (2), λ
+    dn: np.ndarray  # (8,) correction norms of the Newton iterations of the last step
+    up: np.ndarray  # (N,) input of the previous held sample
+    lin: np.ndarray  # (N,) int64: 1 if the joint's actuator is in the linear model
+
+
+def gauss_tableau() -> tuple[np.ndarray, np.ndarray]:
+    """The 2-stage Gauss-Legendre tableau packed for the kernels: ``tab`` (7, 2) with A,
+    A², c, b, bᵀA and ``ctab`` (5,) with row 1 of T⁻¹, column 1 of T and λ, where
+    A = T diag(λ, λ̄) T⁻¹ (λ = (3 + i√3)/12)."""
+    s3 = math.sqrt(3.0)
+    A = np.array([[0.25, 0.25 - s3 / 6], [0.25 + s3 / 6, 0.25]])
+    c = np.array([0.5 - s3 / 6, 0.5 + s3 / 6])
+    b = np.array([0.5, 0.5])
+    lam, T = np.linalg.eig(A)
+    k = int(np.argmax(lam.imag))
+    Tc = np.empty((2, 2), complex)
+    Tc[:, 0] = T[:, k]
+    Tc[:, 1] = np.conj(T[:, k])
+    Ti = np.linalg.inv(Tc)
+    tab = np.vstack([A, A @ A, c, b, b @ A])
+    ctab = np.array([Ti[0, 0], Ti[0, 1], Tc[0, 0], Tc[1, 0], lam[k]])
+    return tab, ctab
+
+
+def make_gausswork(data: KernelData, period: float, atol: float = 1e-7, rtol: float = 0.0,
+                   kappa_hi: float = 0.1, m_min: int = 1, m_max: int = 4096,
+                   refactor_every: int = 2, kappa_refactor: float = 0.05,
+                   defect_tol: float = 1e-4) -> GaussWork:
+    """Allocate the Gauss stepper for ``data``: the linear model K~, D~ (with the servo
+    gains when the arm has velocity servos), Newton tolerances ``atol`` [m or rad] and
+    ``rtol`` on the displacement amplitude of each coordinate, sub-steps per held sample
+    between ``m_min`` and ``m_max`` (doubled while the Newton contraction exceeds
+    ``kappa_hi`` or the estimated error of the linear dynamics exceeds ``defect_tol``
+    [m or rad per held sample]), the matrix refactored every ``refactor_every`` steps (or
+    when the contraction exceeds ``kappa_refactor``); ``period`` [s] is the held sample
+    length."""
+    n = data.K.shape[0]
+    N = data.jidx.shape[0]
+    Kt = data.K.copy()
+    Dt = data.D.copy()
+    Dt[np.diag_indices(n)] += data.visc
+    if data.servo[0] == 1:
+        for a in range(N):
+            ja = data.jidx[a]
+            if data.Ki[a] > 0:
+                Kt[ja, ja] += data.Ki[a]
+            Dt[ja, ja] += data.Kv[a]
+    tab, ctab = gauss_tableau()
+    ist = np.zeros(10, np.int64)
+    ist[1] = ist[3] = max(1, int(m_min))
+    # clamped-mass modes make K and D diagonal up to rounding (|K_ab| ~ 1e-15 K_aa): such
+    # entries are dropped, so that K~ q + D~ v takes O(n)
+    for A in (Kt, Dt):
+        dg = np.sqrt(np.abs(np.diag(A)))
+        A[np.abs(A) <= 1e-12 * np.outer(dg, dg)] = 0.0
+    ist[8] = int(np.count_nonzero(Kt - np.diag(np.diag(Kt))) == 0
+                 and np.count_nonzero(Dt - np.diag(np.diag(Dt))) == 0)
+    ist[4] = max(int(m_max), ist[3])
+    ist[6] = max(1, int(refactor_every))
+    fst = np.array([0.5, 0.0, -1.0, atol, rtol, kappa_hi, period, kappa_refactor, 0.0, 0.0,
+                    defect_tol, 0.0])
+    z = np.zeros
+    return GaussWork(
+        z((n, n)), z(n), z(n), z(N), z((n, n)), z((n, n)), z((n, n)), z(n), z(n), z(n), z(n),
+        z((2, n)), z((3, n)), z((3, n)), z((3, n)), z(3), z((2, n)), z((2, n)), z((2, n)),
+        z((2, n)), z(n), z(n), Kt, Dt, np.diag(Kt).copy(), np.diag(Dt).copy(), np.ones(n), z(3),
+        z(2 * n), ist, fst, z(10), tab, ctab, z(8), z(N), np.ones(N, np.int64))
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", _nrt=False)
+def _gauss_factor(Sr, Si, wr, wi, Ms, Kt, Dt, mur, mui, n):
+    """LDLᵀ of the complex symmetric S = Ms + μ Dt + μ² Kt, left-looking, with real and
+    imaginary parts in separate arrays (Sr, Si: L in the strict lower triangle, 1/D on the
+    diagonal; wr, wi scratch). False if a pivot vanishes or is not finite."""
+    m2r = mur * mur - mui * mui
+    m2i = 2.0 * mur * mui
+    for i in range(n):
+        for j in range(i + 1):
+            Sr[i, j] = Ms[i, j] + mur * Dt[i, j] + m2r * Kt[i, j]
+            Si[i, j] = mui * Dt[i, j] + m2i * Kt[i, j]
+    for j in range(n):
+        dr = Sr[j, j]
+        di = Si[j, j]
+        for k in range(j):  # w_k = L_jk D_k; d = S_jj - sum_k L_jk w_k
+            lr = Sr[j, k]
+            li = Si[j, k]
+            Dr = Sr[k, k]
+            Di = Si[k, k]
+            tr = lr * Dr - li * Di
+            ti = lr * Di + li * Dr
+            wr[k] = tr
+            wi[k] = ti
+            dr -= lr * tr - li * ti
+            di -= lr * ti + li * tr
+        den = dr * dr + di * di
+        if not (den > 0.0 and den < 1e300):
+            return False
+        Sr[j, j] = dr
+        Si[j, j] = di
+        ir = dr / den
+        ii = -di / den
+        for i in range(j + 1, n):  # L_ij = (S_ij - sum_k L_ik w_k) / d
+            tr = Sr[i, j]
+            ti = Si[i, j]
+            for k in range(j):
+                ar = Sr[i, k]
+                ai = Si[i, k]
+                tr -= ar * wr[k] - ai * wi[k]
+                ti -= ar * wi[k] + ai * wr[k]
+            Sr[i, j] = tr * ir - ti * ii
+            Si[i, j] = tr * ii + ti * ir
+    for j in range(n):
+        dr = Sr[j, j]
+        di = Si[j, j]
+        den = dr * dr + di * di
+        Sr[j, j] = dr / den
+        Si[j, j] = -di / den
+    return True
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", _nrt=False)
+def _gauss_solve(Sr, Si, br, bi, n):
+    """Solve (L D Lᵀ) x = b in place (b = br + i bi) with the factor of
+    :func:`_gauss_factor`."""
+    for i in range(n):  # L y = b
+        tr = br[i]
+        ti = bi[i]
+        for k in range(i):
+            tr -= Sr[i, k] * br[k] - Si[i, k] * bi[k]
+            ti -= Sr[i, k] * bi[k] + Si[i, k] * br[k]
+        br[i] = tr
+        bi[i] = ti
+    for i in range(n):  # y <- D^-1 y
+        tr = br[i]
+        ti = bi[i]
+        dr = Sr[i, i]
+        di = Si[i, i]
+        br[i] = tr * dr - ti * di
+        bi[i] = tr * di + ti * dr
+    for i in range(n - 1, -1, -1):  # Lᵀ x = y
+        tr = br[i]
+        ti = bi[i]
+        for k in range(i + 1, n):
+            tr -= Sr[k, i] * br[k] - Si[k, i] * bi[k]
+            ti -= Sr[k, i] * bi[k] + Si[k, i] * br[k]
+        br[i] = tr
+        bi[i] = ti
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _lin_force(gw, q, v, out):
+    """out = K~ q + D~ v (diagonal K~, D~, the usual case with clamped-mass modes, in
+    O(n); else dense)."""
+    n = q.shape[0]
+    kd = gw.kd
+    dd = gw.dd
+    if gw.ist[8] == 1:
+        for i in range(n):
+            out[i] = kd[i] * q[i] + dd[i] * v[i]
+    else:
+        Kt = gw.Kt
+        Dt = gw.Dt
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += Kt[i, j] * q[j] + Dt[i, j] * v[j]
+            out[i] = acc
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _input_forcing(d, lin, u, s, pu):
+    """The linear input forcing p_u = B (Kv u + Ki (ψ + u s)) (servo) or B u (torque), for
+    the joints whose actuator is in the linear model (``lin[a]`` = 1; a saturated servo
+    is not)."""
+    n = pu.shape[0]
+    for i in range(n):
+        pu[i] = 0.0
+    jidx = d.jidx
+    N = jidx.shape[0]
+    servo = d.servo[0] == 1
+    for a in range(N):
+        if lin[a] == 0:
+            continue
+        if servo:
+            p = d.Kv[a] * u[a]
+            if d.Ki[a] > 0.0:
+                p += d.Ki[a] * (u[N + a] + u[a] * s)
+        else:
+            p = u[a]
+        pu[jidx[a]] = p
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _joint_forcing(d, lin, q, v, u, s, tau, pu, eta):
+    """Actuator torques τ at (q, q̇) (:func:`joint_torque`), the linear input forcing p_u
+    (:func:`_input_forcing`) into ``pu`` and the part of Bτ the linear model misses added
+    to ``eta``: p_u - Kv θ̇ - Ki θ - τ for a joint in the linear model (zero unless its
+    servo saturates), -τ for one that is not. Returns True if the joints at their torque
+    limit are not those ``lin`` takes out of the linear model."""
+    joint_torque(d, q, v, u, s, tau)
+    _input_forcing(d, lin, u, s, pu)
+    jidx = d.jidx
+    N = jidx.shape[0]
+    servo = d.servo[0] == 1
+    other = False
+    for a in range(N):
+        ja = jidx[a]
+        if servo and (abs(tau[a]) >= d.tau_max[a]) == (lin[a] == 1):
+            other = True
+        if lin[a] == 0:
+            eta[ja] -= tau[a]
+            continue
+        if servo:
+            li = d.Kv[a] * v[ja]
+            if d.Ki[a] > 0.0:
+                li += d.Ki[a] * q[ja]
+        else:
+            li = 0.0
+        eta[ja] += pu[ja] - li - tau[a]
+    return other
+
+
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
+def _inertia_force(M, Jm, a, out):
+    """out = (M + J_m) a with M's lower triangle (symmetric)."""
+    n = a.shape[0]
+    for i in range(n):
+        out[i] = 0.0
+    for i in range(n):
+        ai = a[i]
+        acc = (M[i, i] + Jm[i]) * ai
+        for j in range(i):
+            mij = M[i, j]
+            acc += mij * a[j]
+            out[j] += mij * ai
+        out[i] += acc
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _gauss_residual(d, gw, ws, st, s, u):
+    """Evaluate the dynamics at stage ``st`` (Qs, Vs, α) and store the collocation
+    residual rho[st] = (M + J_m) α + F + K~ Q + D~ V - p_u (force units); F, (M + J_m) α
+    and α go to the history point ``st``."""
+    Q = gw.Qs[st]
+    V = gw.Vs[st]
+    a = gw.al[st]
+    n = Q.shape[0]
+    _evaluate_lower(d, Q, V, gw.M, gw.c, gw.g, ws)
+    F = gw.fh[st]
+    W = gw.wh[st]
+    ah = gw.ah[st]
+    for i in range(n):
+        F[i] = gw.c[i] + gw.g[i]
+        ah[i] = a[i]
+    _joint_forcing(d, gw.lin, Q, V, u, s, gw.tau, gw.pu[st], F)
+    _inertia_force(gw.M, d.Jm, a, W)
+    w = gw.w
+    _lin_force(gw, Q, V, w)
+    rho = gw.rho[st]
+    pu = gw.pu[st]
+    for i in range(n):
+        rho[i] = W[i] + F[i] + w[i] - pu[i]
+    gw.stats[0] += 1
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _gauss_endpoint(d, gw, ws, x, u, s, ac):
+    """Evaluate at the step end x = (q, q̇) with the acceleration ``ac`` of the collocation
+    polynomial there: history point 2 and the tip position (M stays in gw.M). Returns True
+    if a servo's saturation changed the linear model (:func:`_servo_model`)."""
+    n = x.shape[0] // 2
+    q = x[:n]
+    v = x[n:]
+    _evaluate_lower(d, q, v, gw.M, gw.c, gw.g, ws)
+    F = gw.fh[2]
+    ah = gw.ah[2]
+    for i in range(n):
+        F[i] = gw.c[i] + gw.g[i]
+        ah[i] = ac[i]
+    switched = False
+    if _joint_forcing(d, gw.lin, q, v, u, s, gw.tau, gw.w2, F):
+        # a servo reached or left its torque limit: switch the linear model and form F
+        # again with it
+        _servo_model(d, gw)
+        for i in range(n):
+            F[i] = gw.c[i] + gw.g[i]
+        _joint_forcing(d, gw.lin, q, v, u, s, gw.tau, gw.w2, F)
+        switched = True
+    _inertia_force(gw.M, d.Jm, ac, gw.wh[2])
+    gw.th[2] = 0.0
+    gw.tip[0] = ws.out[0]
+    gw.tip[1] = ws.out[1]
+    gw.tip[2] = ws.out[2]
+    gw.stats[0] += 1
+    return switched
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _servo_model(d, gw):
+    """Take the servo gains of the joints at their torque limit (gw.tau) out of the linear
+    model (K~, D~ and p_u: a saturated servo gives a constant torque) and put those of
+    the others in; the matrix is refactored at the next step."""
+    if d.servo[0] != 1:
+        return
+    jidx = d.jidx
+    tau = gw.tau
+    for a in range(jidx.shape[0]):
+        ja = jidx[a]
+        on = 0 if abs(tau[a]) >= d.tau_max[a] else 1
+        gw.lin[a] = on
+        gw.Kt[ja, ja] = d.K[ja, ja] + (d.Ki[a] if (on == 1 and d.Ki[a] > 0.0) else 0.0)
+        gw.Dt[ja, ja] = d.D[ja, ja] + d.visc[ja] + (d.Kv[a] if on == 1 else 0.0)
+        gw.kd[ja] = gw.Kt[ja, ja]
+        gw.dd[ja] = gw.Dt[ja, ja]
+    gw.fst[2] = -1.0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _gauss_refactor(d, gw, h, from_m):
+    """Factor S for the step h; with ``from_m`` first take Ms = M + J_m from the last
+    evaluation (gw.M, lower triangle)."""
+    n = gw.Ms.shape[0]
+    Ms = gw.Ms
+    if from_m:
+        M = gw.M
+        for i in range(n):
+            for j in range(i):
+                Ms[i, j] = M[i, j]
+                Ms[j, i] = M[i, j]
+            Ms[i, i] = M[i, i] + d.Jm[i]
+    mu = h * gw.ctab[4]
+    ok = _gauss_factor(gw.Sr, gw.Si, gw.wr, gw.wi, Ms, gw.Kt, gw.Dt, mu.real, mu.imag, n)
+    T = gw.fst[6]
+    for i in range(n):
+        k = gw.Kt[i, i]
+        w = math.sqrt(k / Ms[i, i]) if k > 0.0 and Ms[i, i] > 0.0 else 0.0
+        gw.om[i] = w if w * T > 1.0 else 1.0 / T
+    gw.fst[2] = h
+    gw.ist[5] = 0
+    gw.stats[3] += 1
+    return ok
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_begin(d, x, u, gw, ws):
+    """Start the stepper at state x (kinematic order) with input ``u`` (2N: input, servo
+    integrators): evaluate there and take its mass matrix; no history yet."""
+    n = x.shape[0] // 2
+    for i in range(n):
+        gw.w[i] = 0.0
+    _gauss_endpoint(d, gw, ws, x, u, 0.0, gw.w)
+    Ms = gw.Ms
+    M = gw.M
+    for i in range(n):
+        for j in range(i):
+            Ms[i, j] = M[i, j]
+            Ms[j, i] = M[i, j]
+        Ms[i, i] = M[i, i] + d.Jm[i]
+    for a in range(gw.up.shape[0]):  # a velocity command at the joint rates is no jump
+        gw.up[a] = x[n + d.jidx[a]]
+    gw.ist[0] = 1
+    gw.ist[2] = 0
+    gw.fst[2] = -1.0
+
+
+@njit(cache=True, inline="always")
+def _lag3(t, t0, t1, t2):
+    """Lagrange weights of the nodes t0, t1, t2 at t."""
+    return ((t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2)),
+            (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2)),
+            (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1)))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _gauss_step(d, x, u, s0, h, gw, ws):
+    """One collocation step of h from x (in place) with input u held, s0 [s] the time since
+    the start of the held sample. Returns 0, 1 (Newton did not converge) or 2 (non-finite)."""
+    n = x.shape[0] // 2
+    q = x[:n]
+    v = x[n:]
+    tab = gw.tab
+    ct = gw.ctab
+    ist = gw.ist
+    fst = gw.fst
+    if fst[2] != h:
+        if not _gauss_refactor(d, gw, h, False):
+            return 2
+    fresh = ist[5] == 0  # the matrix was factored for this step
+    c0 = tab[4, 0]
+    c1 = tab[4, 1]
+    # row 1 of T⁻¹ (u0, u1) and 2 x column 1 of T (t0, t1), real and imaginary parts
+    u0r = ct[0].real
+    u0i = ct[0].imag
+    u1r = ct[1].real
+    u1i = ct[1].imag
+    t0r = 2.0 * ct[2].real
+    t0i = 2.0 * ct[2].imag
+    t1r = 2.0 * ct[3].real
+    t1i = 2.0 * ct[3].imag
+    rr = gw.rr
+    ri = gw.ri
+    al = gw.al
+    Qs = gw.Qs
+    Vs = gw.Vs
+    w = gw.w
+    Ms = gw.Ms
+    fh = gw.fh
+    wh = gw.wh
+    ah = gw.ah
+    th = gw.th
+    rho = gw.rho
+    # ---- start value: the linear collocation equations with eta extrapolated
+    for i in range(n):
+        rr[i] = 0.0
+        ri[i] = 0.0
+    full = ist[0] >= 3
+    ta = c0 * h
+    tb = c1 * h
+    if full:
+        la0, la1, la2 = _lag3(ta, th[0], th[1], th[2])
+        lb0, lb1, lb2 = _lag3(tb, th[0], th[1], th[2])
+    else:
+        la0, la1, la2 = 0.0, 0.0, 1.0
+        lb0, lb1, lb2 = 0.0, 0.0, 1.0
+    for i in range(n):  # the extrapolated α at the two stages
+        Vs[0, i] = la0 * ah[0, i] + la1 * ah[1, i] + la2 * ah[2, i]
+        Vs[1, i] = lb0 * ah[0, i] + lb1 * ah[1, i] + lb2 * ah[2, i]
+    for i in range(n):  # Ms times both in one pass
+        acc0 = 0.0
+        acc1 = 0.0
+        for j in range(n):
+            mij = Ms[i, j]
+            acc0 += mij * Vs[0, j]
+            acc1 += mij * Vs[1, j]
+        rho[0, i] = acc0
+        rho[1, i] = acc1
+    for st in range(2):
+        tt = ta if st == 0 else tb
+        l0 = la0 if st == 0 else lb0
+        l1 = la1 if st == 0 else lb1
+        l2 = la2 if st == 0 else lb2
+        for i in range(n):
+            Qs[st, i] = q[i] + tt * v[i]
+        _lin_force(gw, Qs[st], v, w)
+        pu = gw.pu[st]
+        _input_forcing(d, gw.lin, u, s0 + tt, pu)
+        ur = u0r if st == 0 else u1r
+        ui = u0i if st == 0 else u1i
+        for i in range(n):
+            e = (l0 * (fh[0, i] + wh[0, i]) + l1 * (fh[1, i] + wh[1, i])
+                 + l2 * (fh[2, i] + wh[2, i]) - rho[st, i])
+            b = pu[i] - e - w[i]
+            rr[i] += ur * b
+            ri[i] += ui * b
+    _gauss_solve(gw.Sr, gw.Si, rr, ri, n)
+    for i in range(n):
+        al[0, i] = t0r * rr[i] - t0i * ri[i]
+        al[1, i] = t1r * rr[i] - t1i * ri[i]
+    # ---- simplified Newton on the collocation equations
+    # tolerance per unit time: a step of h gets h / T of the sample's tolerance
+    tf = h / fst[6] if h < fst[6] else 1.0
+    atol = fst[3] * tf
+    rtol = fst[4] * tf
+    kap = fst[0]
+    measured = False
+    sharp = False
+    conv = False
+    dn0 = 0.0
+    ba0 = tab[6, 0]
+    ba1 = tab[6, 1]
+    b0 = tab[5, 0]
+    b1 = tab[5, 1]
+    om = gw.om
+    for it in range(_KMAX):
+        for st in range(2):
+            for i in range(n):
+                a0 = al[0, i]
+                a1 = al[1, i]
+                Vs[st, i] = v[i] + h * (tab[st, 0] * a0 + tab[st, 1] * a1)
+                Qs[st, i] = q[i] + h * tab[4, st] * v[i] + h * h * (tab[2 + st, 0] * a0
+                                                                 + tab[2 + st, 1] * a1)
+        _gauss_residual(d, gw, ws, 0, s0 + c0 * h, u)
+        _gauss_residual(d, gw, ws, 1, s0 + c1 * h, u)
+        for i in range(n):
+            rr[i] = -(u0r * rho[0, i] + u1r * rho[1, i])
+            ri[i] = -(u0i * rho[0, i] + u1i * rho[1, i])
+        _gauss_solve(gw.Sr, gw.Si, rr, ri, n)
+        dn = 0.0
+        for i in range(n):
+            da0 = t0r * rr[i] - t0i * ri[i]
+            da1 = t1r * rr[i] - t1i * ri[i]
+            al[0, i] += da0
+            al[1, i] += da1
+            dq = h * h * (ba0 * da0 + ba1 * da1)
+            dv = h * (b0 * da0 + b1 * da1) / om[i]
+            vi = v[i] / om[i]
+            e = math.sqrt(dq * dq + dv * dv) / (atol + rtol * math.sqrt(q[i] * q[i] + vi * vi))
+            if not (e <= dn):
+                dn = e
+        gw.stats[2] += 1
+        if it < 8:
+            gw.dn[it] = dn
+        if not (dn < 1e300):
+            return 2
+        if it == 0:
+            dn0 = dn
+            if dn <= 0.1:  # within a tenth of the tolerance: converged for any κ < 0.9
+                conv = True
+                break
+        else:
+            kap = (dn / dn0) ** (1.0 / it)
+            measured = True
+            if dn <= 1.0:  # below the tolerance (also where the iteration meets its floor)
+                conv = True
+                break
+            sharp = True  # a contraction measured above the tolerance
+            # the first corrections may grow (a complex pair of the iteration matrix turns
+            # the error over); a contraction above 0.9 over three or more iterations fails
+            if it >= 3 and kap >= 0.9:
+                return 1
+        if not (it == 0 and dn > 1.0 and (ist[2] >= _KAPPA_EVERY or ist[0] < 3)):
+            kk = min(kap, 0.9)
+            if kk / (1.0 - kk) * dn <= 1.0:
+                conv = True
+                break
+    if not conv:
+        return 1
+    if measured:
+        fst[0] = max(kap, 1e-6)
+        ist[2] = 0
+        # the step control trusts a fresh matrix and corrections above the tolerance (below
+        # it the iteration meets its floor, not its contraction)
+        if fresh and sharp and kap > fst[1]:
+            fst[1] = kap
+    else:
+        ist[2] += 1
+    # ---- the step's end and its history point
+    for i in range(n):
+        a0 = al[0, i]
+        a1 = al[1, i]
+        qi = q[i]
+        x[i] = qi + h * v[i] + h * h * (ba0 * a0 + ba1 * a1)
+        x[n + i] = v[i] + h * (b0 * a0 + b1 * a1)
+        w[i] = a0 + (a1 - a0) * (1.0 - c0) / (c1 - c0)
+    th[0] = (c0 - 1.0) * h
+    th[1] = (c1 - 1.0) * h
+    switched = _gauss_endpoint(d, gw, ws, x, u, s0 + h, w)
+    # error estimate of the linear dynamics: the defect of the collocation polynomial at
+    # the step end (force units) mapped to a displacement by the step's Newton matrix,
+    # h² S⁻¹ ρ_end, each mode weighted by μ²ω²/(1 + μ²ω²) (≈ (ωh)²/12 when resolved,
+    # whose local error the plain defect overstates by ≈ 60/(ωh); 1 when not resolved,
+    # where it measures the amplitude of the excited mode): h² S⁻¹ μ² K~ S⁻¹ ρ_end
+    _lin_force(gw, x[:n], x[n:], w)
+    pe = gw.w2
+    _input_forcing(d, gw.lin, u, s0 + h, pe)
+    for i in range(n):
+        rr[i] = wh[2, i] + fh[2, i] + w[i] - pe[i]
+        ri[i] = 0.0
+    _gauss_solve(gw.Sr, gw.Si, rr, ri, n)
+    # weight each mode by mu^2 w^2 / (1 + mu^2 w^2): second solve with mu^2 K~
+    mu = h * ct[4]
+    m2r = (mu * mu).real
+    m2i = (mu * mu).imag
+    kd_ = gw.kd
+    for i in range(n):
+        a_r = rr[i] * kd_[i]
+        a_i = ri[i] * kd_[i]
+        rr[i] = m2r * a_r - m2i * a_i
+        ri[i] = m2r * a_i + m2i * a_r
+    _gauss_solve(gw.Sr, gw.Si, rr, ri, n)
+    de = 0.0
+    ide = 0
+    for i in range(n):
+        e = h * h * math.sqrt(rr[i] * rr[i] + ri[i] * ri[i])
+        if e > de:
+            de = e
+            ide = i
+    de /= fst[10] * (h / fst[6] if h < fst[6] else 1.0)  # per unit time, as the Newton tol
+    if de > fst[8]:
+        fst[8] = de
+        fst[9] = ide
+    ist[0] = 1 if switched else 3  # a history from one linear model only
+    gw.stats[1] += 1
+    ist[5] += 1
+    if ist[5] >= ist[6] or (measured and not fresh and kap > fst[7]):
+        if not _gauss_refactor(d, gw, h, True):
+            return 2
+    return 0
+
+
+@njit(cache=True, inline="always")
+def _gauss_r(z):
+    """Stability function of 2-stage Gauss, the (2, 2) Padé approximant of e^z."""
+    z2 = z * z / 12.0
+    return (1.0 + 0.5 * z + z2) / (1.0 - 0.5 * z + z2)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _jump_grading(d, gw, u, H):
+    """Number k of halvings of the first sub-step H after the velocity commands jumped
+    by Δu: the velocity loop of joint a, a real pole λ_a ≈ Kv_a / Ms_aa, lags by
+    |Δu_a| / λ_a, which a step of h misses by |R(-λ_a h) - e^{-λ_a h}| (R of Gauss: it
+    damps such a pole only slowly when λ_a h >> 1). k is the least with that error below
+    atol for every joint (0: no grading)."""
+    if d.servo[0] != 1:
+        return 0
+    N = d.jidx.shape[0]
+    tol = gw.fst[3]
+    k = 0
+    while k < 16:
+        h = H / 2.0 ** k
+        worst = 0.0
+        for a in range(N):
+            lam = d.Kv[a] / gw.Ms[d.jidx[a], d.jidx[a]]
+            du = abs(u[a] - gw.up[a])
+            if du > 0.0 and lam > 0.0:
+                z = -lam * h
+                e = du / lam * abs(_gauss_r(z) - math.exp(z))
+                if e > worst:
+                    worst = e
+        if worst <= tol:
+            return k
+        k += 1
+    return k
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_hold(d, x, u, dt, bound, gw, ws):
+    """Advance x = (q, q̇) (kinematic order) in place over the held sample dt [s] with
+    u (2N: input, servo integrators at the sample start) by m collocation steps; m adapts
+    (doubled while the Newton contraction on a fresh matrix exceeds fst[5], halved when it
+    is 4x below, and the sample retried from its start with 2m when a step fails). Returns
+    0; 1 + i when coordinate i is beyond ``bound`` or not finite after converged steps (a
+    divergence of the motion itself); -1 when the steps failed down to m = ist[4]
+    (numerical failure, reason in ist[7])."""
+    m2 = x.shape[0]
+    ist = gw.ist
+    fst = gw.fst
+    for i in range(m2):  # a state that is already not finite or beyond the bound
+        if not (abs(x[i]) <= bound):
+            return 1 + i
+    if ist[0] == 0:
+        gauss_begin(d, x, u, gw, ws)
+    for i in range(m2):
+        gw.xs[i] = x[i]
+    m = ist[1]
+    fst[1] = 0.0
+    fst[8] = 0.0
+    N = gw.up.shape[0]
+    while True:
+        h = dt / m
+        kg = _jump_grading(d, gw, u, h)
+        st = 0
+        s = 0.0
+        for k in range(m + kg):
+            # with grading the first sub-step is h/2^kg, h/2^kg, h/2^(kg-1), ..., h/2
+            if k <= kg and kg > 0:
+                hk = h / 2.0 ** (kg - max(k - 1, 0))
+            else:
+                hk = h
+            st = _gauss_step(d, x, u, s, hk, gw, ws)
+            s += hk
+            if st != 0:
+                break
+            for i in range(m2):
+                if not (abs(x[i]) <= bound):
+                    return 1 + i
+        if st == 0:
+            if kg > 0:
+                gw.stats[8] += 1
+            break
+        gw.stats[4] += 1
+        ist[7] = st
+        for i in range(m2):
+            x[i] = gw.xs[i]
+        gauss_begin(d, x, u, gw, ws)
+        fst[1] = 0.0
+        fst[8] = 0.0
+        m *= 2
+        if m > ist[4]:
+            return -1
+    for a in range(N):
+        gw.up[a] = u[a]
+    gw.stats[5] += 1
+    gw.stats[7] += m
+    if m > gw.stats[6]:
+        gw.stats[6] = m
+    # next sample: more sub-steps when the nonlinear motion (κ) or an excited mode the step
+    # does not resolve (defect) asks for them, fewer when both are far below (κ ∝ h, the
+    # defect estimate ∝ h^4 for resolved modes)
+    if (fst[1] > fst[5] or fst[8] > 1.0) and 2 * m <= ist[4]:
+        m *= 2
+    elif 4.0 * fst[1] < fst[5] and 32.0 * fst[8] < 1.0 and m > ist[3]:
+        m //= 2
+    ist[1] = m
+    return 0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_run(d, x, U, psi, dt, bound, X, tips, gw, ws, ue):
+    """Integrate over len(U) held samples of dt with U[k] in sample k (as :func:`rk4_run`,
+    with :func:`gauss_hold`); ``ue`` (2N,) scratch. Returns (status, k) with status as
+    :func:`gauss_hold` and k the failing sample."""
+    K = U.shape[0]
+    m = x.shape[0]
+    N = psi.shape[0]
+    for kk in range(K):
+        for i in range(m):
+            X[kk, i] = x[i]
+        for i in range(N):
+            ue[i] = U[kk, i]
+            ue[N + i] = psi[i]
+        if gw.ist[0] == 0:
+            gauss_begin(d, x, ue, gw, ws)
+        tips[kk, 0] = gw.tip[0]
+        tips[kk, 1] = gw.tip[1]
+        tips[kk, 2] = gw.tip[2]
+        st = gauss_hold(d, x, ue, dt, bound, gw, ws)
+        if st != 0:
+            return st, kk
+        servo_integrate(d, x, ue, psi, dt)
+    for i in range(m):
+        X[K, i] = x[i]
+    tips[K, 0] = gw.tip[0]
+    tips[K, 1] = gw.tip[1]
+    tips[K, 2] = gw.tip[2]
+    return 0, K
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_run_p(d, x, Qr, Uff, kp, kd, res, psi, dt, bound, X, tips, U, gw, ws, ue):
+    """Joint P(D) control in the loop, compiled: at sample k,
+    u = kp (Qr[k] - θ_meas) - kd θ̇ + Uff[k] with θ_meas the joint angles rounded to the
+    encoder resolution ``res`` (per joint [rad], 0: exact), θ̇ the joint rates and Uff a
+    feedforward (reference rates for velocity servos, gravity torques for torque
+    actuators, or 0), held over dt and integrated by :func:`gauss_hold`. U[k] receives the
+    command, X and tips as :func:`gauss_run`. Returns (status, k)."""
+    K = Qr.shape[0]
+    m = x.shape[0]
+    N = psi.shape[0]
+    jidx = d.jidx
+    for kk in range(K):
+        for i in range(m):
+            X[kk, i] = x[i]
+        for a in range(N):
+            th = x[jidx[a]]
+            if res[a] > 0.0:
+                th = np.rint(th / res[a]) * res[a]
+            ua = kp[a] * (Qr[kk, a] - th) - kd[a] * x[m // 2 + jidx[a]] + Uff[kk, a]
+            U[kk, a] = ua
+            ue[a] = ua
+            ue[N + a] = psi[a]
+        if gw.ist[0] == 0:
+            gauss_begin(d, x, ue, gw, ws)
+        tips[kk, 0] = gw.tip[0]
+        tips[kk, 1] = gw.tip[1]
+        tips[kk, 2] = gw.tip[2]
+        st = gauss_hold(d, x, ue, dt, bound, gw, ws)
+        if st != 0:
+            return st, kk
+        servo_integrate(d, x, ue, psi, dt)
+    for i in range(m):
+        X[K, i] = x[i]
+    tips[K, 0] = gw.tip[0]
+    tips[K, 1] = gw.tip[1]
+    tips[K, 2] = gw.tip[2]
+    return 0, K
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_reset(gw):
+    """Forget the stepper's history and sub-step count (a new run from a new state)."""
+    gw.ist[0] = 0
+    gw.ist[1] = gw.ist[3]
+    gw.ist[2] = 0
+    gw.fst[0] = 0.5
+    gw.fst[2] = -1.0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def gauss_batch_p(d, X0, PSI0, Qr, Uff, KP, KD, RES, dt, bound, X, tips, U, status, failed,
+                  gw, ws, ue, x, psi):
+    """K joint-P-controlled runs of one arm in one compiled loop (:func:`gauss_run_p` for
+    each k from X0[k], PSI0[k] with Qr[k], Uff[k], KP[k], KD[k], RES[k]); X (K, S+1, 2n), tips
+    (K, S+1, 3), U (K, S, N) receive the results, status[k] / failed[k] the outcome and
+    the failing sample. ``x``, ``psi``, ``ue`` are scratch."""
+    K = X0.shape[0]
+    m = X0.shape[1]
+    N = PSI0.shape[1]
+    for k in range(K):
+        for i in range(m):
+            x[i] = X0[k, i]
+        for i in range(N):
+            psi[i] = PSI0[k, i]
+        gauss_reset(gw)
+        st, kk = gauss_run_p(d, x, Qr[k], Uff[k], KP[k], KD[k], RES[k], psi, dt, bound, X[k],
+                             tips[k], U[k], gw, ws, ue)
+        status[k] = st
+        failed[k] = kk

@@ -1,5 +1,6 @@
 # Lecture seed, "Planar robots with multiple flexible links" and its numerical examples:
-# two flexible links, two bending modes each, in the x-y plane (joint axes along z).
+# two flexible links, two bending modes each (the lecture's; they keep the first four
+# coupled frequencies within 0.5 % of converged), in the x-y plane (joint axes along z).
 # Matched: the clamped-mass link frequencies f11=1.4, f12=5.1, f21=5.3, f22=32.4 Hz (with gravity, vertical plane)
 # (link 1 carries hub 2, link 2 and the payload). See docs/robot-description.md.
 name: planar-2link
