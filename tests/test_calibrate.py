@@ -295,9 +295,13 @@ def test_mac_is_scale_and_sign_free():
 
 
 def test_too_many_measured_modes_for_the_band_is_an_error(gifu):
+    model = load_model(gifu)
+    f = modal_analysis(model, model.description.home).frequencies_hz
+    in_band = int(np.sum((f >= 1.0) & (f <= 8.0)))
+    measured = [2.0 + k for k in range(in_band + 1)]    # one more than the band holds
     with pytest.raises(FlexarmError, match="fewer modes in the condition's band"):
         calibrate(gifu, [{"loop": "held", "band_hz": [1.0, 8.0],
-                          "frequencies_hz": [3.0, 7.0, 11.0]}], "joints[2].link.payload.mass")
+                          "frequencies_hz": measured}], "joints[2].link.payload.mass")
 
 
 def test_free_parameter_scaling_and_bounds(gifu):

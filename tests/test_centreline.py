@@ -54,7 +54,10 @@ def test_zero_deflection_is_the_rigid_dh_chain(gifu):
 
 def test_displacement_of_a_link_is_its_shape_function(gifu):
     """One modal coordinate of link 1 moves link 1's points by phi_a(x) delta_a along the
-    body's y (in-plane) or z (out-of-plane) axis, and nothing upstream."""
+    body's y (in-plane) or z (out-of-plane) axis, and back along its x axis by the
+    shortening -1/2 delta_a^2 int_0^x phi_a'^2 ds of the inextensible centre line."""
+    from scipy.integrate import quad
+
     th = np.array([0.4, 0.3, 1.0])
     info = gifu.built.links[0]
     x = np.linspace(0, info.length, 11)
@@ -66,8 +69,13 @@ def test_displacement_of_a_link_is_its_shape_function(gifu):
             d[qi - gifu.n_joints] = 0.013
             moved = link_centreline(gifu, gifu.join(th, d), 0, x)
             rigid = link_centreline(gifu, gifu.join(th), 0, x)
-            expect = 0.013 * modes.phi(x, 0)[a][:, None] * R[:, plane][None, :]
+            short = np.array([-0.5 * 0.013**2 * quad(
+                lambda s, a=a, modes=modes: modes.phi(np.array([s]), 1)[a, 0] ** 2, 0, xi,
+                epsabs=1e-14)[0] for xi in x])
+            expect = (0.013 * modes.phi(x, 0)[a][:, None] * R[:, plane][None, :]
+                      + short[:, None] * R[:, 0][None, :])
             assert np.allclose(moved - rigid, expect, atol=1e-14)
+            assert np.max(np.abs(short)) > 1e-5     # the shortening is really there
 
 
 def test_agrees_with_point_pose_inside_the_links(gifu):
@@ -86,7 +94,7 @@ def test_bad_arguments(gifu):
         link_centreline(gifu, q, 2, [0.1])
     with pytest.raises(FlexarmError, match=r"x must lie in \[0, 0.569\]"):
         link_centreline(gifu, q, 0, [0.6])
-    with pytest.raises(FlexarmError, match="11 entries"):
+    with pytest.raises(FlexarmError, match=f"{gifu.nq} entries"):
         link_centreline(gifu, q[:5], 0, [0.1])
     with pytest.raises(FlexarmError, match="n_points"):
         centrelines(gifu, q, 1)

@@ -96,7 +96,7 @@ def test_torsion_of_a_shaft_with_a_disc():
 
 def test_frame_converges_with_elements():
     desc = load_robot("gifu-3dof")
-    th = circle_centre_pose()
+    th = circle_centre_pose(load_model(desc))
     f16 = reference_modes(desc, th, 16).frequencies_hz[:4]
     f32 = reference_modes(desc, th, 32).frequencies_hz[:4]
     assert np.allclose(f16, f32, rtol=1e-4)
@@ -120,7 +120,7 @@ CASES = [
 
 @pytest.mark.parametrize("robot,pose", CASES, ids=[f"{Path(r).stem}-{p}" for r, p in CASES])
 def test_locked_frequencies_and_sag_agree_with_the_frame(robot, pose):
-    th = circle_centre_pose() if pose == "centre" else np.asarray(pose, float)
+    th = circle_centre_pose(load_model(robot)) if pose == "centre" else np.asarray(pose, float)
     model = load_model(robot)
     fem = reference_modes(robot, th, n_elements=24)
     f = model.modal_analysis(th).frequencies_hz[:4]
@@ -152,7 +152,8 @@ def test_default_mode_counts_converge_the_first_four(robot):
     0.5 % of those with 6 modes per plane and 2 torsion modes; fewer modes never lie
     below more (Rayleigh-Ritz)."""
     desc = load_robot(robot)
-    th = circle_centre_pose() if desc.name == "gifu-3dof" else np.asarray(desc.home, float)
+    th = (circle_centre_pose(load_model(desc)) if desc.name == "gifu-3dof"
+          else np.asarray(desc.home, float))
     d = desc.model_dump()
     for j in d["joints"]:
         if j["link"]:
@@ -176,7 +177,7 @@ def test_rigid_joint_offsets_agree_with_the_frame():
     d["joints"][1]["frame"] = {"rpy": [math.pi / 2, 0, 0]}
     d["joints"][2]["frame"] = {"xyz": [0.05, 0.06, 0.04]}
     desc = parse_robot(d)
-    th = circle_centre_pose()
+    th = circle_centre_pose(load_model(desc))
     model = load_model(desc)
     fem = reference_modes(desc, th, n_elements=24)
     assert model.modal_analysis(th).frequencies_hz[:4] == pytest.approx(

@@ -97,8 +97,10 @@ def test_one_reference_per_log(circle_loop):
 
 
 def test_wrong_robot_is_refused_naming_both(gifu, step_log):
-    with pytest.raises(FlexarmError, match=r"11 coordinates.*'planar-2link' has nq = 6"):
-        build_scene(load_model("planar-2link"), step_log)
+    small = load_model("planar-2link")
+    with pytest.raises(FlexarmError, match=f"{gifu.nq} coordinates.*'planar-2link' has nq = "
+                       f"{small.nq}"):
+        build_scene(small, step_log)
     bad = _step_run(gifu, 0.1)
     bad.tip[5] += [0.0, 0.0, 0.002]  # same nq, but not this robot's tip
     with pytest.raises(FlexarmError, match="tip column differs.*2 mm"):
