@@ -210,8 +210,8 @@ def nonlinear_regulation(quick: bool) -> ExperimentPart:
         "nonlinear regulation of (theta_1, y_t2), 7th-order rest-to-rest polynomials to "
         "(pi/4, pi/2) in 2 s and (pi/4, pi/4) in 1.5 s: actual outputs follow the desired "
         "(error < 1 % of the stroke)",
-        "; ".join(f"{k}: largest error {out[k]['output_error_max_deg'].max():.3f} deg "
-                  f"({out[k]['error_over_stroke']:.2%} of the stroke), after T "
+        "; ".join(f"{k}: largest error {out[k]['output_error_max_deg'].max():.1e} deg "
+                  f"({out[k]['error_over_stroke']:.0e} of the stroke), after T "
                   f"{out[k]['output_error_after_T_deg'].max():.1e} deg" for k in keys)
         + " (FLEXARM stand-in, one forearm mode; started at rest: the pre-action of the "
           "bounded solution is left to the feedback)",
