@@ -32,7 +32,8 @@ EXPERIMENTS: tuple[ExperimentInfo, ...] = (
                    "InverseConfig"),
     ExperimentInfo("shaping", "shaping", "Input shaping of the joint references",
                    "ShapingConfig"),
-    ExperimentInfo("lecture", "lecture", "Lecture: inversion, regulation, rest-to-rest",
+    ExperimentInfo("lecture", "lecture",
+                   "Lecture: zeros, regulation, tracking, inversion, rest-to-rest",
                    "LectureConfig", False),
 )
 
