@@ -97,7 +97,7 @@ def test_bad_free_parameters_exit_2(tmp_path, capsys, free, msg):
     ("- loop: free\n  frequencies_hz: [-14.4]\n",
      "conditions[0].frequencies_hz[0]: Input should be greater than 0 (got -14.4)"),
     ("- loop: free\n  frequencies_hz: [{value: 14.4, tol: 0.1}]\n",
-     "conditions[0].frequencies_hz[0].tol: Extra inputs are not permitted"),
+     "conditions[0].frequencies_hz[0].tol: unknown field"),
     ("- loop: free\n  frequencies_hz: [14.4]\n  tolerance: 1\n",
      "conditions[0].tolerance: Input should be less than 1"),
     ("- loop: free\n  frequencies_hz: [14.4]\n  kp: 3\n", "kp and sample_period belong"),

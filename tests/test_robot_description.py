@@ -78,7 +78,7 @@ BAD = [
     (("joints", 1, "counterweight", "distance"), 0.0, "joints[1].counterweight.distance"),
     (("gravity",), [0, 0], "gravity: must be a vector"),
     (("home",), [0.0], "home must list one angle per joint"),
-    (("joints", 1, "link", "lenght"), 0.5, "joints[1].link.lenght: Extra inputs"),
+    (("joints", 1, "link", "lenght"), 0.5, "joints[1].link.lenght: unknown field"),
     (("joints", 1, "motor", "gear_ratio"), 0.0, "joints[1].motor.gear_ratio"),
     (("joints", 1, "link", "section"), {"shape": "raw", "rhoA": 1.0, "EI_out": 2.0},
      "joints[1].link.section.EI_in: Field required"),

@@ -120,7 +120,7 @@ def test_spread_about_the_nominal_and_for_each():
      ["--out is set by"]),
     ({"run": "modes", "parameters": {MASS: {"valus": [1]}}}, ["valus", "unknown field"]),
     ({"run": "modes", "parameters": {MASS: {"values": [[1]]}}},
-     ["values.0", "expected a number"]),
+     ["values[0]", "expected a number"]),
     ({"run": "modes", "parameters": {MASS: {"values": ["heavy"]}}}, ["takes numbers"]),
 ])
 def test_spec_errors_name_the_field(data, words):

@@ -36,7 +36,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from flexarm.errors import FlexarmError
+from flexarm.errors import FlexarmError, validation_message
 
 DEFAULT_TOLERANCE = 0.01
 """Relative tolerance of a target without its own (1 %)."""
@@ -130,42 +130,10 @@ class TargetsFile(_Strict):
         return self
 
 
-def _is_branch(part: Any) -> bool:
-    """A union-branch tag pydantic puts into an error location (not a field)."""
-    return isinstance(part, str) and (part in ("Value", "float", "constrained-float", "none")
-                                      or part.startswith(("function-", "tuple[", "list[",
-                                                          "union[", "literal[")))
-
-
-def _format_loc(loc: tuple[Any, ...]) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        elif not _is_branch(part):
-            out += ("." if out else "") + str(part)
-    return out
-
-
 def _message(exc: ValidationError, source: str) -> str:
-    """One line: the first bad field, with the error of the union branch that fits its
-    input (a mapping's own field error, else the number's), and how many more fields."""
-    groups: dict[str, list[dict]] = {}
-    for e in exc.errors():
-        loc = tuple(e.get("loc", ()))
-        cut = next((i for i, part in enumerate(loc) if _is_branch(part)), len(loc))
-        groups.setdefault(_format_loc(loc[:cut]), []).append(e)
-    field, errs = next(iter(groups.items()))
-    deeper = [e for e in errs if len(_format_loc(tuple(e["loc"]))) > len(field)]
-    plain = [e for e in errs if e.get("type") != "model_type"]
-    err = (deeper or plain or errs)[0]
-    loc = _format_loc(tuple(err.get("loc", ())))
-    msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
-    inp = err.get("input")
-    got = "" if err.get("type") == "missing" or isinstance(inp, (dict, list)) else \
-        f" (got {inp!r})"
-    more = f" [and {len(groups) - 1} more problem(s)]" if len(groups) > 1 else ""
-    return f"{source}: {loc}: {msg}{got}{more}" if loc else f"{source}: {msg}{more}"
+    """One line: the first bad field by path, the error of the union branch that fits its
+    input, and the other bad fields (:func:`flexarm.errors.validation_message`)."""
+    return f"{source}: {validation_message(exc.errors())}"
 
 
 def parse_targets(data: Any, source: str = "targets") -> TargetsFile:

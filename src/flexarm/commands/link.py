@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from flexarm.commands._common import add_json, print_json
+import numpy as np
+
+from flexarm.commands._common import add_json, print_json, warn
 from flexarm.errors import FlexarmError
+
+#: Largest --modes: the modal table of 30 modes takes about 2 s; the zero analysis
+#: (polynomials of degree 2N in s) runs out of double precision beyond.
+MAX_MODES = 30
 
 
 def add_parser(sub) -> None:
@@ -13,16 +19,22 @@ def add_parser(sub) -> None:
         "link",
         help="exact modes, frequencies and zeros of one flexible link",
         description="Exact Euler–Bernoulli link: roots β_i, ω_i², f_i, φ_i'(0), φ_i(ℓ) and the "
-        "zero-free point x* (lecture seed, single flexible link). SI units.",
+        "zero-free point x* (lecture seed, single flexible link). SI units. Scales that "
+        "double precision cannot carry (ρℓ, ρℓ³ or EI/(ρℓ⁴) outside 1e-150..1e150) are "
+        "errors; a first frequency outside 1 mHz..100 kHz is a warning (check the units).",
     )
-    p.add_argument("--length", type=float, required=True, help="link length ℓ [m]")
-    p.add_argument("--rho", type=float, required=True, help="mass per unit length ρ [kg/m]")
-    p.add_argument("--EI", type=float, required=True, help="bending stiffness EI [N m²]")
+    p.add_argument("--length", type=float, required=True,
+                   help="link length ℓ [m]")
+    p.add_argument("--rho", type=float, required=True,
+                   help="mass per unit length ρ [kg/m]")
+    p.add_argument("--EI", type=float, required=True,
+                   help="bending stiffness EI [N m²]")
     p.add_argument("--J0", type=float, default=None, help="hub inertia [kg m²] (default 0)")
     p.add_argument("--mp", type=float, default=0.0, help="payload mass [kg] (default 0)")
     p.add_argument("--Jp", type=float, default=0.0, help="payload inertia [kg m²] (default 0)")
     p.add_argument("--clamped", action="store_true", help="clamped base (no hub; J0 → ∞)")
-    p.add_argument("--modes", type=int, default=5, help="number of modes N (default 5)")
+    p.add_argument("--modes", type=int, default=5,
+                   help=f"number of modes N, 1..{MAX_MODES} (default 5)")
     p.add_argument("--damping", type=float, default=0.0, help="modal damping ζ (default 0)")
     p.add_argument(
         "--plot", metavar="DIR", default=None, help="write mode-shape, pole-zero, Bode PNGs"
@@ -33,12 +45,22 @@ def add_parser(sub) -> None:
 
 def compute(args: argparse.Namespace) -> dict:
     """The modal table as a JSON-able dict (the ``--json`` contract)."""
+    from flexarm.commands._validity import link_scales
+    from flexarm.errors import require_positive
     from flexarm.link import LinkParameters, link_modes, zero_crossings, zero_free_point
 
     if args.clamped and args.J0 is not None:
         raise FlexarmError("--J0 cannot be given with --clamped: a clamped base has no hub")
-    if args.modes < 1:
-        raise FlexarmError(f"--modes must be >= 1, got {args.modes}")
+    if not 1 <= args.modes <= MAX_MODES:
+        raise FlexarmError(f"--modes must be in 1..{MAX_MODES}, got {args.modes}")
+    for flag in ("length", "rho", "EI"):
+        require_positive(f"--{flag}", getattr(args, flag))
+    for flag in ("J0", "mp", "Jp"):
+        v = getattr(args, flag)
+        if v is not None and not 0.0 <= v < float("inf"):
+            raise FlexarmError(f"--{flag} must be non-negative and finite, got {v:g}")
+    link_scales("link", args.length, args.rho, args.EI,
+                masses=[args.mp], inertias=[args.J0 or 0.0, args.Jp])
     p = LinkParameters(
         length=args.length,
         rho=args.rho,
@@ -49,19 +71,35 @@ def compute(args: argparse.Namespace) -> dict:
         clamped=args.clamped,
         damping=args.damping,
     )
-    m = link_modes(p, args.modes)
+    with np.errstate(all="ignore"):
+        m = link_modes(p, args.modes)
+    table = np.column_stack([m.beta, m.omega, m.freq_hz, m.dphi0, m.phiL])
+    if not np.all(np.isfinite(table)) or not np.all(m.omega > 0):
+        raise FlexarmError("the modal table of these numbers is not finite in double "
+                           "precision (check the units: m, kg/m, N m²)")
     modes = [
         {"beta": b, "omega": w, "freq_hz": f, "dphi0": d, "phiL": pl}
         for b, w, f, d, pl in zip(m.beta, m.omega, m.freq_hz, m.dphi0, m.phiL)
     ]
     result = {"modes": modes, "x_star": None, "zero_crossings": []}
     if not p.clamped:
-        result["x_star"] = zero_free_point(m)
-        result["zero_crossings"] = list(zero_crossings(m))
+        try:
+            with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
+                result["x_star"] = zero_free_point(m)
+                result["zero_crossings"] = list(zero_crossings(m))
+        except (FloatingPointError, ValueError):
+            result["x_star"], result["zero_crossings"] = None, None
+            warn(f"the zero analysis (x*, zero crossings) is not available for {args.modes} "
+                 "modes at these scales: its numerator polynomials of degree 2N leave double "
+                 "precision (try fewer --modes)")
     return result, m
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.plot:
+        from flexarm.io import check_output_dir
+
+        check_output_dir(args.plot, "--plot")
     result, m = compute(args)
     if args.plot:
         from flexarm.link.plots import plot_all
@@ -89,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
         )
     c = Console()
     c.print(t)
-    if not m.params.clamped:
+    if not m.params.clamped and result["zero_crossings"] is not None:
         xs = result["x_star"]
         where = f"none for {m.n} modes" if xs is None else f"{xs:.6f} m"
         c.print(f"x* (no finite zeros): {where}")

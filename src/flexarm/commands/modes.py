@@ -62,10 +62,13 @@ def pose_of(model, pose: str | None, tip: str | None, deg: bool = False) -> np.n
 
 def compute(args: argparse.Namespace) -> dict:
     """The result object of the ``--json`` contract."""
-    from flexarm.dynamics import load_model, static_tip_deflection
+    from flexarm.commands._validity import check_deflection, load_arm
+    from flexarm.dynamics import static_tip_deflection
 
-    model = load_model(args.robot)
+    model = load_arm(args.robot)
     theta = pose_of(model, args.pose, args.tip, args.deg)
+    check_deflection(model, model.equilibrium(theta)[None, :],
+                     what="the static equilibrium under gravity")
     res = model.modal_analysis(theta, joints=args.joints)
     return {
         "frequencies_hz": [float(f) for f in res.frequencies_hz],

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flexarm.commands._common import add_json, add_out, add_robot, print_json
+from flexarm.commands._common import add_json, add_out, add_robot, print_json, warn
 from flexarm.errors import FlexarmError
 
 
@@ -19,18 +19,29 @@ def add_parser(sub) -> None:
         "with gravity) from its rest pose under a joint-input profile held over each sample "
         "(zero-order hold). Inputs are torques [N m] (torque actuator) or velocity commands "
         "[rad/s] (servo actuator, paper section 2), added to the rest input that holds the "
-        "arm at its static equilibrium unless --absolute is given.",
+        "arm at its static equilibrium unless --absolute is given. Warnings: a link "
+        "deflecting beyond 10 % of its length (the assumed-modes model's small-deflection "
+        "range), torques beyond the motors' torque_limit, servo commands that saturate the "
+        "amplifier, steps after the end, sines above Nyquist. A diverged run keeps its "
+        "partial log (the message names it).",
     )
     add_robot(p)
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--input", metavar="CSV", default=None,
-                     help="CSV with columns t, u1..uN (header line optional)")
+    src.add_argument("--input", metavar="FILE", default=None,
+                     help="CSV (header row of names, or no header: t, u1..uN) or NPZ (a "
+                     "simulate log, an identification record) with a time column t or time "
+                     "and the input columns --inputs; each row held until the next")
     src.add_argument("--step", action="append", default=None, metavar="J:AMP[@T]",
-                     help="step of AMP on joint J (1-based) at time T [s] (default 0)")
+                     help="step of AMP on joint J (1-based) at time T >= 0 [s] (default 0)")
     src.add_argument("--sine", action="append", default=None, metavar="J:AMP:FREQ",
-                     help="sine of amplitude AMP and frequency FREQ [Hz] on joint J")
-    p.add_argument("--duration", type=float, default=5.0, help="simulated time [s] (default 5)")
-    p.add_argument("--dt", type=float, default=0.01, help="sample period [s] (default 0.01)")
+                     help="sine of amplitude AMP and frequency FREQ > 0 [Hz] on joint J "
+                     "(a warning at or above the Nyquist frequency 1/(2 dt))")
+    p.add_argument("--inputs", default=None, metavar="NAMES",
+                   help="--input's columns, comma separated, one per joint (default u1..uN)")
+    p.add_argument("--duration", type=float, default=5.0,
+                   help="simulated time [s] (default 5; bounded by the memory of the log)")
+    p.add_argument("--dt", type=float, default=0.01,
+                   help="sample period [s], at most --duration (default 0.01)")
     p.add_argument("--actuator", choices=("torque", "servo"), default=None,
                    help="override the description's actuator")
     p.add_argument("--integrator", default="rk4",
@@ -44,76 +55,108 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _spec(text: str, kind: str, n_joints: int) -> tuple[int, list[float]]:
-    try:
-        head, *rest = text.replace("@", ":").split(":")
-        j = int(head)
-        vals = [float(v) for v in rest]
-    except ValueError:
-        raise FlexarmError(f"--{kind} {text!r}: expected numbers like "
-                           f"{'2:0.1@0.5' if kind == 'step' else '1:0.2:0.5'}") from None
-    if not 1 <= j <= n_joints:
-        raise FlexarmError(f"--{kind} {text!r}: joint must be 1..{n_joints}")
-    need = (1, 2) if kind == "step" else (2,)
-    if len(vals) not in need:
-        raise FlexarmError(f"--{kind} {text!r}: wrong number of values")
-    return j - 1, vals
+def _log_bytes(model, K: int) -> float:
+    """Memory a run of K samples holds [bytes]: the log (t, q, qd, tip, strain, u), the
+    input profile and the integrator's output arrays, about three copies in all."""
+    per_sample = 1 + 2 * model.nq + 3 + 3 * model.n_links + model.n_joints
+    return 8.0 * (K + 1) * (3 * per_sample + 2 * model.n_joints)
 
 
-def input_profile(args: argparse.Namespace, n_joints: int, K: int, dt: float) -> np.ndarray:
-    """(K, N) inputs held over each sample, from --input, --step or --sine (offsets)."""
-    t = np.arange(K) * dt
-    U = np.zeros((K, n_joints))
-    if args.input:
-        path = Path(args.input)
-        if not path.is_file():
-            raise FlexarmError(f"--input {args.input!r}: file not found")
-        try:
-            data = np.genfromtxt(path, delimiter=",", comments="#")
-        except ValueError as exc:
-            raise FlexarmError(f"--input {args.input!r}: not a numeric CSV: {exc}") from None
-        data = np.atleast_2d(data)
-        if np.isnan(data[0]).all():
-            data = data[1:]
-        if data.shape[1] != n_joints + 1 or not np.all(np.isfinite(data)):
-            raise FlexarmError(f"--input {args.input!r}: need {n_joints + 1} numeric columns "
-                               f"(t, u1..u{n_joints}), got {data.shape[1]}")
-        tt = data[:, 0]
-        if np.any(np.diff(tt) < 0):
-            raise FlexarmError(f"--input {args.input!r}: time column must be non-decreasing")
-        idx = np.searchsorted(tt, t + 1e-12, side="right") - 1
-        U = np.where(idx[:, None] >= 0, data[np.clip(idx, 0, None), 1:], 0.0)
-    for s in args.step or []:
-        j, v = _spec(s, "step", n_joints)
-        U[t >= (v[1] if len(v) > 1 else 0.0) - 1e-12, j] += v[0]
-    for s in args.sine or []:
-        j, v = _spec(s, "sine", n_joints)
-        U[:, j] += v[0] * np.sin(2 * np.pi * v[1] * t)
-    return U
+def _samples(duration: float, dt: float) -> int:
+    """K held samples for --duration and --dt (errors before any work; a warning when the
+    duration is not a whole number of samples)."""
+    from flexarm.errors import require_positive
+
+    dt = require_positive("--dt", dt)
+    duration = require_positive("--duration", duration)
+    if dt > duration:
+        raise FlexarmError(f"--dt {dt:g} s is longer than --duration {duration:g} s: not one "
+                           "sample to simulate")
+    K = int(round(duration / dt))
+    if abs(K * dt - duration) > 1e-9 * duration:
+        warn(f"--duration {duration:g} s is not a whole number of --dt {dt:g} s samples: "
+             f"simulating {K} samples ({K * dt:g} s)")
+    return K
+
+
+def _check_outputs(args, model, K: int, path: Path) -> None:
+    import shutil
+
+    from flexarm.commands._common import check_memory
+    from flexarm.io import check_output_dir
+
+    check_memory(_log_bytes(model, K), f"--duration {args.duration:g} s at --dt {args.dt:g} s "
+                 f"({K} samples)", "shorten --duration or raise --dt")
+    check_output_dir(args.out, "--out")
+    ncols = 1 + 2 * model.nq + 3 + 3 * model.n_links + model.n_joints
+    size = (K + 1) * ncols * (25 if args.format == "csv" else 8)
+    base = path.parent
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    free = shutil.disk_usage(base).free
+    if size > free:
+        raise FlexarmError(f"--out {args.out!r}: the log needs about {size / 1e9:.3g} GB, "
+                           f"{free / 1e9:.3g} GB are free there")
+
+
+def _run(sim, U, dt: float):
+    """sim.run over U in chunks (the same samples as one call), advancing the progress bar
+    with the simulated time; the log of the whole run."""
+    from flexarm.commands._progress import bar
+    from flexarm.sim.errors import SimulationDiverged
+    from flexarm.sim.log import SimulationLog
+
+    K = U.shape[0]
+    step = max(50, -(-K // 100))
+    logs = []
+    t0 = sim.t
+
+    def joined(parts):
+        log = SimulationLog.concatenate(parts)
+        log.t = t0 + dt * np.arange(len(log))  # as one call: no rounding of chunk offsets
+        return log
+
+    with bar("simulating", total=K * dt, unit="s") as advance:
+        for k0 in range(0, K, step):
+            try:
+                logs.append(sim.run(U[k0:k0 + step], dt))
+            except SimulationDiverged as exc:
+                if exc.log is not None and len(exc.log):
+                    exc.log = joined([*logs, exc.log])
+                raise
+            advance((k0 + U[k0:k0 + step].shape[0]) * dt)
+    return joined(logs)
 
 
 def run(args: argparse.Namespace) -> int:
-    from flexarm.dynamics import load_model
-    from flexarm.errors import require_positive
+    from flexarm.commands._profile import check_specs, input_profile
+    from flexarm.commands._validity import check_deflection, check_inputs, load_arm
+    from flexarm.io import keep_on_failure
     from flexarm.sim.errors import SimulationDiverged
     from flexarm.sim.simulator import ArmSimulator
 
-    dt = require_positive("--dt", args.dt)
-    duration = require_positive("--duration", args.duration)
-    model = load_model(args.robot, args.actuator)
+    K = _samples(args.duration, args.dt)
+    dt, duration = args.dt, K * args.dt
+    model = load_arm(args.robot, args.actuator)
+    out = Path(args.out) / f"simulation.{args.format}"
+    _check_outputs(args, model, K, out)
+    check_specs(args.step, args.sine, model.n_joints, duration, dt)
     sim = ArmSimulator(model, integrator=args.integrator)
-    K = int(round(duration / dt))
     U = input_profile(args, model.n_joints, K, dt)
     if not args.absolute:
         q0 = sim.rest_state()[: model.nq]
         U = U + model.rest_input(q0)[None, :]
-    out = Path(args.out) / f"simulation.{args.format}"
     try:
-        log = sim.run(U, dt)
+        log = _run(sim, U, dt)
     except SimulationDiverged as exc:
-        if exc.log is not None:
+        if exc.log is not None and len(exc.log):
             exc.log.save(out)
-        raise FlexarmError(f"{exc} (partial log written to {out})") from None
+            keep_on_failure(out)
+            check_deflection(model, exc.log.q, exc.log.t)
+            raise FlexarmError(f"{exc} (partial log written to {out})") from None
+        raise FlexarmError(str(exc)) from None
+    check_deflection(model, log.q, log.t)
+    check_inputs(model, log)
     log.save(out)
     summary = {"log": str(out)}
     if args.view:
@@ -122,6 +165,7 @@ def run(args: argparse.Namespace) -> int:
         summary["view"] = str(write_view(model, log, out.parent / "view.html"))
     summary |= {
         "samples": len(log),
+        "duration_s": duration,
         "final_tip_m": log.tip[-1],
         "max_abs_strain": float(np.max(np.abs(log.strain))) if log.strain.size else 0.0,
         "final_q_rad": log.theta[-1],

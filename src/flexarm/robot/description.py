@@ -20,7 +20,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from flexarm.errors import FlexarmError
+from flexarm.errors import FlexarmError, validation_message
 from flexarm.robot.materials import MATERIALS, Material
 
 PRESETS = ("gifu-3dof", "planar-2link", "planar-2link-horizontal")
@@ -299,32 +299,13 @@ def section_properties(link: Link) -> dict[str, float]:
                 rhoIp=mat.rho * 2 * Ib, h_in=D, h_out=D, r_tors=D / 2)
 
 
-def _format_loc(loc: tuple[Any, ...]) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        elif part in ("rectangle", "tube", "raw", "function-after") or str(part).startswith(
-            ("function-", "tuple[", "list[", "union[")
-        ):
-            continue
-        else:
-            out += ("." if out else "") + str(part)
-    return out
+#: The discriminator values of the section union (they appear in pydantic's locations).
+_SECTION_TAGS = ("rectangle", "tube", "raw")
 
 
 def _first_error(exc: ValidationError) -> str:
-    errs = exc.errors()
-    # prefer the most specific message (deepest location) among the first location group
-    err = errs[0]
-    loc = _format_loc(tuple(err.get("loc", ())))
-    msg = err.get("msg", "invalid").removeprefix("Value error, ")
-    inp = err.get("input")
-    got = ""
-    if err.get("type") not in ("missing", "model_type") and not isinstance(inp, (dict, list)):
-        got = f" (got {inp!r})"
-    more = f" [and {len(errs) - 1} more problem(s)]" if len(errs) > 1 else ""
-    return f"{loc}: {msg}{got}{more}" if loc else f"{msg}{more}"
+    """One line: the first bad field by path, its reason and value, the others by path."""
+    return validation_message(exc.errors(), tags=_SECTION_TAGS)
 
 
 def parse_robot(data: Any, source: str = "robot description") -> RobotDescription:
@@ -357,10 +338,16 @@ def load_robot(spec: str | os.PathLike[str] | RobotDescription) -> RobotDescript
             raise FlexarmError(
                 f"robot {name!r} is neither a preset ({', '.join(PRESETS)}) nor a readable file"
             )
-        text = path.read_text(encoding="utf-8")
         source = str(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise FlexarmError(f"{source}: not a text file (a robot description is YAML "
+                               "text, UTF-8)") from None
+        except OSError as exc:
+            raise FlexarmError(f"{source}: cannot read ({exc.strerror})") from None
     try:
         data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
+    except (yaml.YAMLError, RecursionError) as exc:
         raise FlexarmError(f"{source}: not valid YAML: {exc}".splitlines()[0]) from None
     return parse_robot(data, source)

@@ -50,6 +50,25 @@ class SimulationLog:
         """Modal coordinates (K, M)."""
         return self.q[:, self.n_joints :]
 
+    @classmethod
+    def concatenate(cls, logs: list[SimulationLog]) -> SimulationLog:
+        """One log of consecutive runs, each starting where the previous ended: every
+        run's rows but its last (the next run's first sample, with the next input), then
+        the last run's rows."""
+        logs = [g for g in logs if len(g)]
+        if not logs:
+            raise FlexarmError("no samples to concatenate")
+        if len(logs) == 1:
+            return logs[0]
+        parts = [*(g._rows(slice(0, -1)) for g in logs[:-1]), logs[-1]._rows(slice(None))]
+        first = logs[0]
+        return cls(**{k: np.concatenate([p[k] for p in parts]) for k in parts[0]},
+                   n_joints=first.n_joints, meta=dict(first.meta))
+
+    def _rows(self, s: slice) -> dict[str, np.ndarray]:
+        return {"t": self.t[s], "q": self.q[s], "qd": self.qd[s], "tip": self.tip[s],
+                "strain": self.strain[s], "u": self.u[s]}
+
     def columns(self) -> dict[str, np.ndarray]:
         """Flat named columns (time first), as written to CSV."""
         cols: dict[str, np.ndarray] = {"t": self.t}

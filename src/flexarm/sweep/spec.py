@@ -41,7 +41,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from flexarm.errors import FlexarmError
+from flexarm.errors import FlexarmError, validation_message
 
 Scalar = bool | int | float | str
 
@@ -167,25 +167,9 @@ class SweepSpec(BaseModel):
                                        "tip_peak_3hz_m.x")
 
 
-_UNION_TAGS = {"bool", "int", "float", "str"}
-
-
 def _first_error(exc: ValidationError) -> str:
-    """One line for pydantic's first problem (a failed union counts once)."""
-    groups: dict[tuple, list[dict]] = {}
-    for err in exc.errors():
-        loc = tuple(p for p in err["loc"] if p not in _UNION_TAGS)
-        groups.setdefault(loc, []).append(err)
-    loc, errs = next(iter(groups.items()))
-    err = errs[0]
-    where = ".".join(str(p) for p in loc) or "spec"
-    msg = err["msg"].removeprefix("Value error, ")
-    if err["type"] == "extra_forbidden":
-        msg = "unknown field"
-    elif len(errs) > 1 and len(errs) == len([e for e in errs if e["loc"][-1] in _UNION_TAGS]):
-        msg = f"expected a number, true/false or text, got {err['input']!r}"
-    more = len(groups) - 1
-    return f"{where}: {msg}" + (f" (and {more} more problem{'s' * (more > 1)})" if more else "")
+    """One line for pydantic's first problem (:func:`flexarm.errors.validation_message`)."""
+    return validation_message(exc.errors())
 
 
 def parse_spec(data: Any, source: str = "sweep spec") -> SweepSpec:
