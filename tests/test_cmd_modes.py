@@ -17,7 +17,9 @@ def _json(capsys, argv):
 
 def test_modes_json_contract(capsys):
     res = _json(capsys, ["modes", "--json"])
-    assert set(res) == {"frequencies_hz", "damping", "static_tip_deflection_m", "pose_rad"}
+    assert set(res) == {"frequencies_hz", "damping", "static_tip_deflection_m", "pose_rad",
+                        "warnings"}
+    assert res["warnings"] == []
     f = np.array(res["frequencies_hz"])
     assert len(res["damping"]) == f.size == 8
     assert 2.7 <= f[0] <= 3.3 and np.any(np.abs(f - 7.0) <= 0.7)
@@ -84,10 +86,10 @@ def test_simulate_bad_input_exit_2(tmp_path, capsys):
     csv = tmp_path / "u.csv"
     csv.write_text("t,u1\n0,0\n", encoding="utf-8")
     assert main(["simulate", "--input", str(csv), "--out", str(tmp_path)]) == 2
-    assert "need 4 numeric columns" in capsys.readouterr().err
+    assert "no column u2, u3" in capsys.readouterr().err
 
 
 def test_bench_json(capsys):
     res = _json(capsys, ["bench", "--json", "--seconds", "0.5"])
-    assert set(res) == {"realtime_factor", "eval_us"}
+    assert set(res) == {"realtime_factor", "eval_us", "warnings"}
     assert res["realtime_factor"] > 0 and res["eval_us"] > 0

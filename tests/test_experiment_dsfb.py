@@ -25,7 +25,7 @@ def test_metrics_keys_and_files(result):
                 "peak_joint_velocity_rad_s"} <= set(m["runs"][run])
     assert json.loads((out / "metrics.json").read_text())["ks"] == 0.4
     for name in ("fig7_strain_spectra", "fig8_dsfb_tip"):
-        assert res.figures[name].read_bytes()[:4] == b"\x89PNG"
+        assert res.figure(name).read_bytes()[:4] == b"\x89PNG"
 
 
 # gifu-3dof calibration (docs/robot-description.md): joint-2 Kv = 7 puts the in-plane

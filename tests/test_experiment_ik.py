@@ -25,7 +25,7 @@ def test_metrics_and_files(result):
     saved = json.loads((out / "metrics.json").read_text())
     assert saved["radius_error_m"] == pytest.approx(m["radius_error_m"])
     assert (out / "fig4_ik.png").read_bytes()[:4] == b"\x89PNG"
-    assert res.figures["fig4_ik"] == out / "fig4_ik.png"
+    assert res.figure("fig4_ik") == out / "fig4_ik.png"
 
 
 # gifu-3dof calibration (docs/robot-description.md): under the P loop the arm's lowest

@@ -57,7 +57,7 @@ def test_metric_keys_and_files(result):
     assert saved["fit_percent"] == pytest.approx(m["fit_percent"])
     for name in ("fig5_validation", "fig9_pole_zero", "fig10_bode", "fig12_filtered_bode",
                  "fig13_sim_error", "fig14_inverse_tip"):
-        assert res.figures[name] == out / f"{name}.png"
+        assert res.figure(name) == out / f"{name}.png"
         assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
 
 

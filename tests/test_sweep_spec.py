@@ -226,6 +226,7 @@ def test_experiment_kp_reaches_the_circle_experiments_only(tmp_path, capsys, mon
 
     monkeypatch.setattr(registry, "run", fake_run)
     assert main(["experiment", "ik", "--kp", "2.5", "--out", str(tmp_path), "--json"]) == 0
-    assert seen["kp"] == 2.5 and json.loads(capsys.readouterr().out) == {"kp": 2.5, "findings": []}
+    assert seen["kp"] == 2.5 and json.loads(capsys.readouterr().out) == {"kp": 2.5, "findings": [],
+                                                                   "warnings": []}
     assert main(["experiment", "link", "--kp", "2", "--out", str(tmp_path)]) == 2
     assert "--kp applies to the circle experiments" in capsys.readouterr().err

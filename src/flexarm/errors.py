@@ -171,6 +171,7 @@ def validation_message(errors: list[dict], tags: Iterable[str] = ()) -> str:
     msg = str(err.get("msg", "invalid"))
     for prefix in ("Value error, ", "Assertion failed, "):
         msg = msg.removeprefix(prefix)
+    msg = msg.replace(" after validation", "")
     if err.get("type") == "extra_forbidden":
         msg = "unknown field (not in the schema)"
     inp = err.get("input")

@@ -161,7 +161,7 @@ def check_output_file(path: str | os.PathLike[str], what: str,
         raise FlexarmError(f"{prefix}: is a folder, not a file")
     if suffixes is not None and p.suffix.lower() not in suffixes:
         raise FlexarmError(f"{prefix}: unknown file type {p.suffix or '(no suffix)'!r}; "
-                           f"use {', '.join(suffixes)}")
+                           f"use {', '.join(suffixes[:3])}{', ...' if len(suffixes) > 3 else ''}")
     _check_dir(p.parent, prefix)
     return p
 

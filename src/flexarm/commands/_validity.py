@@ -132,8 +132,9 @@ def check_deflection(model, q: np.ndarray, t: np.ndarray | None = None,
             continue
         length = model.built.links[i].length
         when = f" at t = {t[k]:.4g} s" if t is not None and len(t) > k else ""
+        when += f" in {what}" if what else ""
         warn(f"link {i + 1} deflects up to {ratio * length:.3g} m ({100 * ratio:.3g} % of its "
-             f"{length:g} m){when}{' in ' + what if what else ''}: beyond the small-deflection range of the "
+             f"{length:g} m){when}: beyond the small-deflection range of the "
              f"assumed-modes model ({100 * SMALL_DEFLECTION:g} %), the motion is not physical")
 
 

@@ -6,6 +6,9 @@ import argparse
 
 from flexarm.commands._common import add_json, add_robot, print_json
 
+#: Longest --seconds: three timed repeats of an hour of motion already take minutes.
+MAX_SECONDS = 3600.0
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
@@ -15,18 +18,27 @@ def add_parser(sub) -> None:
         "integration on one core, and the cost of one forward-dynamics evaluation [µs].",
     )
     add_robot(p)
-    p.add_argument("--seconds", type=float, default=10.0, help="simulated time (default 10 s)")
+    p.add_argument("--seconds", type=float, default=10.0,
+                   help=f"simulated time, at most {MAX_SECONDS:g} s (default 10 s)")
     add_json(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from flexarm.dynamics import load_model
+    from flexarm.commands._validity import load_arm
     from flexarm.dynamics.bench import eval_us, realtime_factor
-    from flexarm.errors import require_positive
+    from flexarm.errors import FlexarmError, require_positive
 
-    model = load_model(args.robot)
-    rt = realtime_factor(model, seconds=require_positive("--seconds", args.seconds))
+    seconds = require_positive("--seconds", args.seconds)
+    if seconds > MAX_SECONDS:
+        raise FlexarmError(f"--seconds must be at most {MAX_SECONDS:g}, got {seconds:g}")
+    model = load_arm(args.robot)
+    try:
+        rt = realtime_factor(model, seconds=seconds)
+    except RuntimeError as exc:  # the timed run diverged: the description, not the code
+        raise FlexarmError(f"{args.robot}: {exc} (the arm's fastest mode is beyond the "
+                           "benchmark's fixed integration step; simulate it with --integrator "
+                           "dopri5)") from None
     result = {"realtime_factor": rt["realtime_factor"], "eval_us": eval_us(model)}
     if args.json:
         print_json(result)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 
 from flexarm.commands._common import add_json, add_robot, print_json
 
@@ -79,19 +78,22 @@ def _table(res) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from flexarm.calibrate import calibrate
+    from flexarm.commands._common import warn
     from flexarm.errors import FlexarmError
+    from flexarm.io import check_output_file
     from flexarm.robot.paths import save_robot
 
     if args.max_evaluations is not None and args.max_evaluations < 1:
         raise FlexarmError("--max-evaluations must be at least 1")
+    check_output_file(args.out, "--out", (".yaml", ".yml"))
     res = calibrate(args.robot, args.targets, args.free,
                     max_evaluations=args.max_evaluations)
     save_robot(res.description, args.out, header=_header(args, res))
+    for w in res.warnings:
+        warn(w)
     if args.json:
         print_json({**res.to_dict(), "out": str(args.out)})
     else:
         _table(res)
         print(f"wrote {args.out}")
-    for w in res.warnings:
-        print(f"flexarm: warning: {w}", file=sys.stderr)
     return 0

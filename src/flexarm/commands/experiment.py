@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from flexarm.commands._common import add_json, add_out, add_robot, add_seed, print_json
+from flexarm.commands._common import (
+    add_json,
+    add_out,
+    add_robot,
+    add_seed,
+    check_seed,
+    print_json,
+)
+
+DEFAULT_ROBOT = "gifu-3dof"
 
 
 def add_parser(sub) -> None:
@@ -18,7 +27,10 @@ def add_parser(sub) -> None:
         + "; ".join(f"{e.name}: {e.title}" for e in EXPERIMENTS),
     )
     p.add_argument("name", choices=[e.name for e in EXPERIMENTS], help="which experiment")
-    add_robot(p)
+    add_robot(p, default=DEFAULT_ROBOT)
+    p._actions[-1].help += ("; another robot is an error for the experiments that run on their "
+                            "own model: "
+                            + ", ".join(e.name for e in EXPERIMENTS if not e.needs_robot))
     add_out(p, default="out")
     add_seed(p)
     p.add_argument("--quick", action="store_true", help="shorter runs (for a first look)")
@@ -37,6 +49,13 @@ def run(args: argparse.Namespace) -> int:
     from flexarm.io import write_json
 
     info = registry.get(args.name)
+    check_seed(args.seed)
+    if args.robot not in (None, DEFAULT_ROBOT) and not info.needs_robot:
+        from flexarm.errors import FlexarmError
+
+        raise FlexarmError(f"experiment {args.name} runs on its own model (the lecture's), not "
+                           f"on a robot description: drop --robot {args.robot}")
+    robot = args.robot or DEFAULT_ROBOT
     kwargs = {}
     for flag, key in (("--encoder-gear-ratio", "encoder_gear_ratio"), ("--kp", "kp")):
         if getattr(args, key) is None:
@@ -48,9 +67,19 @@ def run(args: argparse.Namespace) -> int:
                                + ", ".join(e.name for e in registry.EXPERIMENTS if e.needs_robot)
                                + f"), not to {args.name!r}")
         kwargs[key] = getattr(args, key)
+    from flexarm.commands._progress import bar, track_simulated_time
+    from flexarm.commands._validity import load_arm
+    from flexarm.io import check_output_dir
+
     out = Path(args.out) / args.name
-    result = registry.run(info, robot=args.robot, out=out, seed=args.seed, quick=args.quick,
-                          **kwargs)
+    check_output_dir(out, "--out")
+    registry.make_config(info, robot=robot, seed=args.seed, quick=args.quick, **kwargs)
+    if info.needs_robot:
+        load_arm(robot)  # the description's errors and scale warnings before the run
+    with bar(f"{args.name}: simulated", total=None, unit="s") as advance, \
+            track_simulated_time(advance):
+        result = registry.run(info, robot=robot, out=out, seed=args.seed, quick=args.quick,
+                              **kwargs)
     record = {**result.metrics, "findings": result.findings_json()}
     write_json(out / "metrics.json", record)
     if args.json:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import warnings
 
 import numpy as np
 
@@ -67,12 +66,13 @@ def add_parser(sub) -> None:
                    "damping (output-error Jacobian on the estimation data)")
     p.add_argument("--residuals", action="store_true",
                    help="residual analysis on the held-back data (99 %% bounds)")
-    p.add_argument("--save", metavar="MODEL", default=None, help="write the model as NPZ")
+    p.add_argument("--save", metavar="MODEL", default=None,
+                   help="write the model as NPZ (MODEL.npz)")
     p.add_argument("--export-mat", metavar="MAT", default=None,
-                   help="write A B C D K Ts to a MATLAB .mat file")
+                   help="write A B C D K Ts to a MATLAB .mat file (MAT.mat)")
     p.add_argument("--plot", metavar="PNG", default=None,
-                   help="comparison plot (and PNG-stem_order.png: stabilisation diagram, "
-                   "_bode.png with the Welch estimate, _resid.png)")
+                   help="comparison plot (.png, .pdf, .svg, ...; and PNG-stem_order.png: "
+                   "stabilisation diagram, _bode.png with the Welch estimate, _resid.png)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -119,6 +119,12 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, list]:
     from flexarm.ident.validation import compare
 
     inputs, outputs = _names(args.inputs, "inputs"), _names(args.outputs, "outputs")
+    both = [n for n in inputs if n in outputs]
+    if both:
+        raise FlexarmError(f"column {', '.join(both)} is both an input and an output: a model "
+                           "from a signal to itself says nothing about the system")
+    if args.time is not None and args.time in inputs + outputs:
+        raise FlexarmError(f"--time {args.time} is also an input or output column")
     frac = float(args.validation_fraction)
     if not 0.0 <= frac < 1.0:
         raise FlexarmError(f"--validation-fraction must be in [0, 1), got {frac:g}")
@@ -215,16 +221,22 @@ def _pin_blas_threads():
     return threadpool_limits(limits=1, user_api="blas")
 
 
-def run(args: argparse.Namespace) -> int:
-    from flexarm.ident.estimate import IdentWarning
+def check_outputs(args: argparse.Namespace) -> None:
+    """The output files can be written (before the identification runs)."""
+    from flexarm.io import FIGURE_SUFFIXES, check_output_file
 
+    if args.save:
+        check_output_file(args.save, "--save", (".npz",))
+    if args.export_mat:
+        check_output_file(args.export_mat, "--export-mat", (".mat",))
+    if args.plot:
+        check_output_file(args.plot, "--plot", FIGURE_SUFFIXES)
+
+
+def run(args: argparse.Namespace) -> int:
     _pin_blas_threads()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", IdentWarning)
-        result, model, cmp, val, notes = compute(args)
-    for w in caught:
-        if issubclass(w.category, IdentWarning):
-            print(f"flexarm: warning: {w.message}", file=sys.stderr)
+    check_outputs(args)
+    result, model, cmp, val, notes = compute(args)
     for n in notes:
         print(f"flexarm: note: {n}", file=sys.stderr)
     if args.save:

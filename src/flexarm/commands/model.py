@@ -9,6 +9,9 @@ import numpy as np
 from flexarm.commands._common import add_json, print_json
 from flexarm.errors import FlexarmError
 
+#: Longest step response: a million samples of every input/output pair.
+MAX_STEPS = 1_000_000
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("model", help="show, compare, Bode-plot or step a saved identified model",
@@ -19,8 +22,10 @@ def add_parser(sub) -> None:
                    help="CSV/NPZ record (compare: required; bode: Welch overlay)")
     p.add_argument("--time", default=None, help="time column of DATA")
     p.add_argument("--dt", type=float, default=None, help="sampling interval of DATA [s]")
-    p.add_argument("--steps", type=int, default=200, help="step: samples (default 200)")
-    p.add_argument("--plot", metavar="PNG", default=None, help="write the figure")
+    p.add_argument("--steps", type=int, default=200,
+                   help=f"step: samples, 2..{MAX_STEPS} (default 200)")
+    p.add_argument("--plot", metavar="PNG", default=None,
+                   help="write the figure (.png, .pdf, .svg, ...)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -39,6 +44,14 @@ def run(args: argparse.Namespace) -> int:
     from flexarm.ident import load_identified_model
 
     _pin_blas_threads()
+    if args.plot:
+        from flexarm.io import FIGURE_SUFFIXES, check_output_file
+
+        if args.action == "show":
+            raise FlexarmError("model show draws no figure: --plot is for compare, bode, step")
+        check_output_file(args.plot, "--plot", FIGURE_SUFFIXES)
+    if args.action == "step" and not 2 <= args.steps <= MAX_STEPS:
+        raise FlexarmError(f"--steps must be in 2..{MAX_STEPS}, got {args.steps}")
     model = load_identified_model(args.model)
     data = _data(args, model)
     out: dict = {"action": args.action, "order": model.order, "dt": model.dt,

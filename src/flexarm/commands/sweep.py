@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 import signal
-import sys
 
-from flexarm.commands._common import add_json, print_json
+from flexarm.commands._common import add_json, print_json, warn
+
+#: Most local worker processes (each holds an interpreter, numpy and the kernels).
+MAX_WORKERS = 64
 
 
 def add_parser(sub) -> None:
@@ -27,7 +29,7 @@ def add_parser(sub) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a running Dask scheduler, tcp://HOST:PORT (default: a local cluster)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="local worker processes (default: the core count)")
+                   help=f"local worker processes, 1..{MAX_WORKERS} (default: the core count)")
     p.add_argument("--resume", action="store_true",
                    help="skip the points whose results are already in DIR")
     p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
@@ -44,10 +46,14 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.markup import escape
 
-    from flexarm.errors import require_positive
+    from flexarm.errors import FlexarmError, require_positive
+    from flexarm.io import keep_all_on_failure
     from flexarm.sweep import run_sweep
 
     require_positive("--connect-timeout", args.connect_timeout)
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise FlexarmError(f"--workers must be in 1..{MAX_WORKERS}, got {args.workers}")
+    keep_all_on_failure()  # the point records stay for --resume, whatever ends the sweep
     console = Console(stderr=args.json)
     old = signal.signal(signal.SIGTERM, _interrupt)
     try:
@@ -57,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         signal.signal(signal.SIGTERM, old)
     s = res.summary
+    if s["missing_metrics"]:
+        warn("no run's JSON has the metric(s) " + ", ".join(s["missing_metrics"]))
     if args.json:
         print_json({k: s[k] for k in ("points", "ok", "failed", "results", "wall_s",
                                       "skipped", "report")})
@@ -73,7 +81,4 @@ def run(args: argparse.Namespace) -> int:
             console.print(f"  ... {len(res.failures) - 10} more in the report")
         console.print(f"table: {s['results']}   report: {s['report']}", soft_wrap=True,
                       highlight=False)
-    if s["missing_metrics"]:
-        print("flexarm: warning: no run's JSON has the metric(s) "
-              + ", ".join(s["missing_metrics"]), file=sys.stderr)
     return 0

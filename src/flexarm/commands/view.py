@@ -87,6 +87,9 @@ def run(args: argparse.Namespace) -> int:
         raise FlexarmError(f"--max-frames must be at least 1, got {args.max_frames}")
     if args.scale is not None and not 1.0 <= args.scale < 1e6:
         raise FlexarmError(f"--scale must be in [1, 1e6), got {args.scale:g}")
+    from flexarm.io import check_output_file
+
+    check_output_file(output_path(args.out), "--out", (".html", ".htm"))
     model = load_model(args.robot)
     names = [args.log, *(args.compare or [])]
     labels = [Path(n).name for n in names]

@@ -127,9 +127,11 @@ def run(config: DSFBConfig | None = None, out: str | Path | None = None) -> Expe
     figures = {}
     d = output_dir(out)
     if d is not None:
-        figures = {"fig7_strain_spectra": save_figure(plot_strain_spectra(r),
-                                                      d / "fig7_strain_spectra.png"),
-                   "fig8_dsfb_tip": save_figure(plot_dsfb_tip(r), d / "fig8_dsfb_tip.png")}
+        figures = {"Fig. 7: root-strain spectra of both links, with and without direct "
+                   "strain feedback": save_figure(plot_strain_spectra(r),
+                                                  d / "fig7_strain_spectra.png"),
+                   "Fig. 8: tip paths (x-z) and tip spectra with and without direct strain "
+                   "feedback": save_figure(plot_dsfb_tip(r), d / "fig8_dsfb_tip.png")}
         write_json(d / "metrics.json", metrics)
     return ExperimentResult("dsfb", metrics, figures, findings)
 

@@ -66,7 +66,8 @@ def run(config: IKConfig | None = None, out: str | Path | None = None) -> Experi
     figures = {}
     d = output_dir(out)
     if d is not None:
-        figures["fig4_ik"] = save_figure(plot_ik(r), d / "fig4_ik.png")
+        figures["Fig. 4: tip path of IK + P joint control against the ideal circle (x-z), "
+                "and the x, y, z tip spectra"] = save_figure(plot_ik(r), d / "fig4_ik.png")
         write_json(d / "metrics.json", metrics)
     return ExperimentResult("ik", metrics, figures, findings)
 

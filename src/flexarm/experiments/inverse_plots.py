@@ -165,4 +165,20 @@ def save_all(r, d: Path, labels: dict) -> dict[str, Path]:
     figs = {"fig5_validation": plot_validation(r), "fig9_pole_zero": plot_pole_zero(r),
             "fig10_bode": plot_bode(r), "fig12_filtered_bode": plot_filtered_bode(r),
             "fig13_sim_error": plot_sim_error(r), "fig14_inverse_tip": plot_inverse_tip(r, labels)}
-    return {name: save_figure(fig, Path(d) / f"{name}.png") for name, fig in figs.items()}
+    return {CAPTIONS[name]: save_figure(fig, Path(d) / f"{name}.png")
+            for name, fig in figs.items()}
+
+
+#: What each figure shows (its caption in the report), by file name.
+CAPTIONS = {
+    "fig5_validation": "Fig. 5: each identified model's output against its validation data",
+    "fig9_pole_zero": "Fig. 9: poles and zeros of the identified model and of its inverse",
+    "fig10_bode": "Fig. 10: diagonal channels of the identified model G(jω) and of its "
+                  "inverse G(jω)⁻¹",
+    "fig12_filtered_bode": "Fig. 12: G(jω) H(jω) with the filtered inverse H = G⁻¹ F: the "
+                           "diagonal and the largest off-diagonal channel",
+    "fig13_sim_error": "Fig. 13: each identified model driven by its filtered inverse: the "
+                       "error to the circle",
+    "fig14_inverse_tip": "Fig. 14: tip paths and spectra of IK + P and of the filtered "
+                         "inverses' runs on the arm",
+}

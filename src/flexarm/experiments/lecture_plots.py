@@ -148,14 +148,21 @@ def plot_iterations(item) -> Figure:
 
 
 FIGURES = (
-    ("worked_example", "worked_example", "lecture_worked_example.png", plot_worked_example),
-    ("tip_inversion", "stable_inversion_tip", "lecture_tip_inversion.png", plot_tip_inversion),
-    ("regulation", "regulation", "lecture_regulation.png", plot_regulation),
-    ("rest_to_rest", "rest_to_rest", "lecture_rest_to_rest.png", plot_rest_to_rest),
-    ("bang_bang_frequency", "bang_bang_frequency", "lecture_bang_bang_fft.png",
+    ("Worked example of stable inversion: the non-causal input and the bounded state, per α",
+     "worked_example", "lecture_worked_example.png", plot_worked_example),
+    ("Stable inversion against FFT inversion of the tip: torque, tip angle and modal "
+     "coordinates", "stable_inversion_tip", "lecture_tip_inversion.png", plot_tip_inversion),
+    ("Tip tracking by output regulation: joint angle, deflections and tip error",
+     "regulation", "lecture_regulation.png", plot_regulation),
+    ("Rest-to-rest motion: polynomial and bang-bang torques, joint angle and modal "
+     "coordinates", "rest_to_rest", "lecture_rest_to_rest.png", plot_rest_to_rest),
+    ("Bang-bang tip acceleration and the torque of its FFT inversion, with the support",
+     "bang_bang_frequency", "lecture_bang_bang_fft.png",
      plot_bang_bang_fft),
-    ("two_link_flat", "two_link_flat", "lecture_two_link_flat.png", plot_two_link_flat),
-    ("multilink_iteration", "multilink_iteration", "lecture_iterations.png", plot_iterations),
+    ("Two-link arm planned by flat outputs: joint angles, torques and forearm deflection",
+     "two_link_flat", "lecture_two_link_flat.png", plot_two_link_flat),
+    ("Iterated FFT inversion of the multi-link arm: torques per iteration and the "
+     "convergence", "multilink_iteration", "lecture_iterations.png", plot_iterations),
 )
 """(figure name, item key, file name, plot function) of every lecture figure."""
 

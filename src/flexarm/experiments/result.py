@@ -16,8 +16,9 @@ class ExperimentResult:
     """What every experiment returns.
 
     ``metrics`` is a JSON-able dict under stable keys (written to ``metrics.json``);
-    ``figures`` maps a short name to a PNG path; ``findings`` lists the seed's claims
-    with ours beside them.
+    ``figures`` maps each figure's caption (what it shows, as the report prints it under
+    the figure) to its PNG path (:meth:`figure` finds one by file name); ``findings``
+    lists the seed's claims with ours beside them.
     """
 
     name: str
@@ -29,6 +30,13 @@ class ExperimentResult:
     def all_match(self) -> bool:
         """True when every finding is reproduced."""
         return all(f.match for f in self.findings)
+
+    def figure(self, stem: str) -> Path:
+        """The path of the figure whose file is ``stem.png`` (KeyError if none)."""
+        for path in self.figures.values():
+            if Path(path).stem == stem:
+                return Path(path)
+        raise KeyError(f"{self.name} has no figure {stem}.png")
 
     def findings_json(self) -> list[dict[str, Any]]:
         """The findings as JSON objects (:meth:`Finding.to_dict`)."""
@@ -58,6 +66,6 @@ def output_dir(out) -> Path | None:
     """The folder ``out`` (created), or None for no output."""
     if out is None:
         return None
-    p = Path(out)
-    p.mkdir(parents=True, exist_ok=True)
-    return p
+    from flexarm.io import ensure_dir
+
+    return ensure_dir(out)

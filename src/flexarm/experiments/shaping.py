@@ -136,7 +136,8 @@ def run(config: ShapingConfig | None = None, out: str | Path | None = None) -> E
     figures = {}
     d = output_dir(out)
     if d is not None:
-        figures["shaping_tip"] = save_figure(plot_shaping_tip(r), d / "shaping_tip.png")
+        figures["Tip paths and tip spectra of IK + P with unshaped, ZV- and ZVD-shaped joint "
+                "references"] = save_figure(plot_shaping_tip(r), d / "shaping_tip.png")
         write_json(d / "metrics.json", metrics)
     return ExperimentResult("shaping", metrics, figures, findings)
 

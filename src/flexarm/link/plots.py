@@ -80,10 +80,13 @@ def plot_bode(m: LinkModes) -> Figure:
 
 
 def plot_all(m: LinkModes, out_dir: str | Path) -> dict[str, Path]:
-    """Write the three link figures into ``out_dir``; return name → path."""
+    """Write the three link figures into ``out_dir``; return caption → path."""
     d = Path(out_dir)
     return {
-        "mode_shapes": save_figure(plot_mode_shapes(m), d / "link_mode_shapes.png"),
-        "pole_zero": save_figure(plot_pole_zero(m), d / "link_pole_zero.png"),
-        "bode": save_figure(plot_bode(m), d / "link_bode.png"),
+        "The first bending mode shapes of the link, each scaled to unit peak":
+            save_figure(plot_mode_shapes(m), d / "link_mode_shapes.png"),
+        "Pole-zero maps of P_c(s) (joint angle) and P_t(s) (tip)":
+            save_figure(plot_pole_zero(m), d / "link_pole_zero.png"),
+        "Bode magnitude and phase of P_c and P_t":
+            save_figure(plot_bode(m), d / "link_bode.png"),
     }

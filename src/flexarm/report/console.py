@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from flexarm.experiments.result import ExperimentResult
@@ -12,15 +13,15 @@ def print_findings(title: str, result: ExperimentResult, console: Console | None
     """One table: what the seed reports, ours, and the verdict (with the fraction of runs
     in which it held, for Monte Carlo findings), then the verdict count."""
     c = console or Console()
-    t = Table(title=title)
+    t = Table(title=escape(title))
     t.add_column("seed reports")
     t.add_column("ours", justify="right")
     t.add_column("verdict", justify="center")
     for f in result.findings:
-        t.add_row(f.claim, f.ours, verdict_cell(f))
+        t.add_row(escape(f.claim), escape(f.ours), verdict_cell(f))
     c.print(t)
     if result.findings:
-        c.print(f"{title}: {result.summary()}")
+        c.print(f"{escape(title)}: {result.summary()}", highlight=False)
 
 
 _COLOURS = {"reproduced": "green", "partly": "yellow", "not": "red"}
@@ -43,11 +44,11 @@ def print_controllers(results, console: Console | None = None) -> None:
     t = Table(title="All controllers on the same circle")
     t.add_column("controller")
     for _, head, _, _ in CONTROLLER_COLUMNS:
-        t.add_column(head, justify="right")
+        t.add_column(escape(head), justify="right")  # "[mm]" is a unit, not rich markup
     for label, m in rows:
         cells = []
         for key, _, scale, fmt in CONTROLLER_COLUMNS:
             v = m.get(key)
             cells.append("—" if v is None else fmt.format(v * scale))
-        t.add_row(label, *cells)
+        t.add_row(escape(label), *cells)
     c.print(t)
