@@ -23,6 +23,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from flexarm.errors import FlexarmError, validation_message
 from flexarm.robot.materials import MATERIALS, Material
 
+# libyaml's safe loader when PyYAML was built with it (10x faster), else the pure-Python one
+SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 PRESETS = ("gifu-3dof", "planar-2link", "planar-2link-horizontal")
 
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -347,7 +350,7 @@ def load_robot(spec: str | os.PathLike[str] | RobotDescription) -> RobotDescript
         except OSError as exc:
             raise FlexarmError(f"{source}: cannot read ({exc.strerror})") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=SAFE_LOADER)
     except (yaml.YAMLError, RecursionError) as exc:
         raise FlexarmError(f"{source}: not valid YAML: {exc}".splitlines()[0]) from None
     return parse_robot(data, source)
