@@ -94,6 +94,7 @@ def test_reproduce_on_an_arm_the_circle_does_not_fit(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2
     assert "ik, dsfb: the circle experiments need the 3-joint spatial arm" in err
+    assert err.count("\n") == 1
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert "link" in metrics and set(metrics["errors"]) == {"ik", "dsfb"}
     assert "This stage failed" in (tmp_path / "report.html").read_text()

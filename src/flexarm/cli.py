@@ -59,6 +59,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_PARSER: argparse.ArgumentParser | None = None
+
+
+def _parser() -> argparse.ArgumentParser:
+    """The parser, built once per process (argparse parsers are not changed by parsing)."""
+    global _PARSER
+    if _PARSER is None:
+        _PARSER = build_parser()
+    return _PARSER
+
+
 def _say(text: str) -> None:
     """One line on stderr, whatever the terminal's encoding."""
     line = " ".join(str(text).split()) + "\n"
@@ -76,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     from flexarm import io
     from flexarm.commands import _common
 
-    parser = build_parser()
+    parser = _parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version and usage errors

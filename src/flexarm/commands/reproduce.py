@@ -176,7 +176,8 @@ def run(args: argparse.Namespace) -> int:
         by_msg.setdefault(msg, []).append(name)
     raise FlexarmError(f"{len(failed)} of {len(infos)} stages failed: "
                        + "; ".join(f"{', '.join(n)}: {m}" for m, n in by_msg.items())
-                       + f" (the other stages' results are in {report})")
+                       + f" (the other stages' results are kept in {out}/: report.html, "
+                       "metrics.json and their figures)")
 
 
 def _run_all(args, infos, console):
