@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import tempfile
+import zipfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -19,6 +21,11 @@ from typing import Any
 import numpy as np
 
 from flexarm.errors import FlexarmError
+
+#: What numpy and the zip module raise for a file that is not the NPZ it should be (empty,
+#: truncated, another format, pickled objects refused): a user error, not a bug.
+READ_ERRORS = (OSError, ValueError, EOFError, KeyError, TypeError, zipfile.BadZipFile,
+               pickle.UnpicklingError)
 
 
 class OutputJournal:

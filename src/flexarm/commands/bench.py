@@ -19,7 +19,7 @@ def add_parser(sub) -> None:
     )
     add_robot(p)
     p.add_argument("--seconds", type=float, default=10.0,
-                   help=f"simulated time, at most {MAX_SECONDS:g} s (default 10 s)")
+                   help=f"simulated time, 0.01 to at most {MAX_SECONDS:g} s (default 10 s)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -30,8 +30,9 @@ def run(args: argparse.Namespace) -> int:
     from flexarm.errors import FlexarmError, require_positive
 
     seconds = require_positive("--seconds", args.seconds)
-    if seconds > MAX_SECONDS:
-        raise FlexarmError(f"--seconds must be at most {MAX_SECONDS:g}, got {seconds:g}")
+    if not 0.01 <= seconds <= MAX_SECONDS:
+        raise FlexarmError(f"--seconds must be in 0.01..{MAX_SECONDS:g} (one 10 ms sample at "
+                           f"least), got {seconds:g}")
     model = load_arm(args.robot)
     try:
         rt = realtime_factor(model, seconds=seconds)

@@ -125,6 +125,10 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, list]:
                            "from a signal to itself says nothing about the system")
     if args.time is not None and args.time in inputs + outputs:
         raise FlexarmError(f"--time {args.time} is also an input or output column")
+    if args.dt is not None:
+        from flexarm.errors import require_positive
+
+        require_positive("--dt", args.dt)
     frac = float(args.validation_fraction)
     if not 0.0 <= frac < 1.0:
         raise FlexarmError(f"--validation-fraction must be in [0, 1), got {frac:g}")

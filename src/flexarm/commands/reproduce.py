@@ -18,6 +18,7 @@ from flexarm.commands._common import (
     print_json,
 )
 
+DEFAULT_ROBOT = "gifu-3dof"
 _QUEUE = None  # a worker's channel for its stage's simulated time (set by _init_worker)
 
 
@@ -109,6 +110,9 @@ def _preflight(args, infos) -> None:
     robot_stages = [i for i in infos if i.needs_robot]
     if robot_stages:
         load_arm(args.robot)
+    elif args.robot != DEFAULT_ROBOT:
+        raise FlexarmError(f"the stages {', '.join(i.name for i in infos)} run on their own "
+                           f"models, not on a robot description: drop --robot {args.robot}")
     for i in infos:
         registry.make_config(i, robot=args.robot, seed=args.seed, quick=args.quick)
 

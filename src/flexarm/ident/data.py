@@ -19,6 +19,7 @@ import numpy as np
 
 from flexarm.errors import FlexarmError
 from flexarm.ident.loaders import check_time
+from flexarm.io import READ_ERRORS
 
 
 @dataclass(frozen=True)
@@ -247,7 +248,7 @@ def load_npz(path: str | os.PathLike[str]) -> IOData:
     try:
         with np.load(p, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as exc:
+    except READ_ERRORS as exc:
         raise FlexarmError(f"cannot read {p} as NPZ: {exc}") from None
     for key in ("u", "y"):
         if key not in arrays:

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from flexarm.errors import FlexarmError
+from flexarm.io import READ_ERRORS
 
 DT_AGREEMENT = 1e-6
 JITTER_WARN = 1e-6
@@ -58,6 +59,8 @@ def _csv_columns(p: Path) -> dict[str, np.ndarray]:
         data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
     except ValueError:
         data = _csv_slow(p, header)
+    if data.size == 0:
+        raise FlexarmError(f"{p}: no data rows below the header")
     if data.shape[1] != len(header):
         raise FlexarmError(f"{p}: {data.shape[1]} values per row, {len(header)} column names")
     return {name: data[:, k] for k, name in enumerate(header)}
@@ -88,7 +91,7 @@ def _npz_columns(p: Path) -> dict[str, np.ndarray]:
     try:
         with np.load(p, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as exc:
+    except READ_ERRORS as exc:
         raise FlexarmError(f"cannot read {p} as NPZ: {exc}") from None
     if {"t", "q", "qd", "tip", "strain", "u", "n_joints"} <= set(arrays):
         from flexarm.sim.log import SimulationLog
@@ -100,9 +103,16 @@ def _npz_columns(p: Path) -> dict[str, np.ndarray]:
     cols: dict[str, np.ndarray] = {}
     if "u" in arrays and "y" in arrays and "input_names" in arrays:
         for key, names in (("u", "input_names"), ("y", "output_names")):
-            a = np.atleast_2d(arrays[key].T).T
-            nm = [str(s) for s in arrays.get(names, [])] or [f"{key}{j + 1}"
-                                                              for j in range(a.shape[1])]
+            a = np.asarray(arrays[key])
+            if a.dtype.kind not in "fiub" or a.ndim not in (1, 2):
+                raise FlexarmError(f"{p}: array {key!r} must be numeric, (N,) or (N, k); got "
+                                   f"{a.dtype} {a.shape}")
+            a = a.reshape(a.shape[0], -1).astype(float)
+            nm = [str(s) for s in np.atleast_1d(arrays.get(names, []))] or [
+                f"{key}{j + 1}" for j in range(a.shape[1])]
+            if len(nm) != a.shape[1]:
+                raise FlexarmError(f"{p}: {names} names {len(nm)} columns, array {key!r} has "
+                                   f"{a.shape[1]}")
             cols.update({n: a[:, j] for j, n in enumerate(nm)})
         if "time" in arrays:
             cols["time"] = np.asarray(arrays["time"], float).ravel()
@@ -141,6 +151,9 @@ def load_record(path: str | os.PathLike[str], inputs: list[str], outputs: list[s
                            f"(available: {', '.join(k for k in cols if k != 'dt')})")
     u = np.column_stack([cols[c] for c in inputs])
     y = np.column_stack([cols[c] for c in outputs])
+    if time is not None and time not in cols and time.lower() != "none":
+        raise FlexarmError(f"{path}: no time column {time!r} (available: "
+                           f"{', '.join(k for k in cols if k != 'dt')})")
     tname = time if time is not None else ("t" if "t" in cols else "time")
     t = cols.get(tname) if tname not in list(inputs) + list(outputs) else None
     if dt is None and "dt" in cols and cols["dt"].size == 1:

@@ -11,6 +11,7 @@ import numpy as np
 import scipy.linalg
 
 from flexarm.errors import FlexarmError
+from flexarm.io import READ_ERRORS
 
 if TYPE_CHECKING:  # python-control is imported where it is used (import time)
     import control
@@ -322,5 +323,5 @@ def load_identified_model(path: str | os.PathLike[str]) -> IdentifiedModel:
                 raw_spectral_radius=float(z["raw_spectral_radius"])
                 if "raw_spectral_radius" in z.files else float("nan"),
             )
-    except (OSError, KeyError, ValueError) as exc:
+    except READ_ERRORS as exc:
         raise FlexarmError(f"{p} is not a flexarm model file: {exc}") from None

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from flexarm.errors import FlexarmError
-from flexarm.io import atomic_path
+from flexarm.io import READ_ERRORS, atomic_path
 
 
 @dataclass
@@ -121,7 +121,7 @@ class SimulationLog:
                     t=z["t"], q=z["q"], qd=z["qd"], tip=z["tip"], strain=z["strain"], u=z["u"],
                     n_joints=int(z["n_joints"]),
                 )
-        except (OSError, ValueError, KeyError) as exc:
+        except READ_ERRORS as exc:
             raise FlexarmError(f"log file {str(path)!r} is not a flexarm log (.npz with t, q, "
                                f"qd, tip, strain, u, n_joints): {exc}") from None
 
