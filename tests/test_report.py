@@ -98,3 +98,50 @@ def test_reproduce_on_an_arm_the_circle_does_not_fit(tmp_path, capsys):
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert "link" in metrics and set(metrics["errors"]) == {"ik", "dsfb"}
     assert "This stage failed" in (tmp_path / "report.html").read_text()
+
+
+def _big_result(tmp_path):
+    fig = Figure(figsize=(12, 8))  # over 1000 px wide at 120 dpi: shown smaller in the page
+    fig.subplots().plot([0, 1], [0, 1])
+    png = save_figure(fig, tmp_path / "big.png")
+    return ExperimentResult("ik", {}, {"Tip path against the ideal circle (x-z)": png}, [])
+
+
+def test_report_figures_have_captions_and_failed_stages_in_place(tmp_path):
+    page = render_report([_big_result(tmp_path)], {"ik": "Experiment 1", "link": "Link"},
+                         {"link": "robot 'x' not found"}, stages=["link", "ik"],
+                         own_model=["link"])
+    assert "<figcaption>Tip path against the ideal circle (x-z)</figcaption>" in page
+    assert "big</" not in page and 'alt="big"' not in page  # no file names as captions
+    summary = page[page.index("<div class='summary failed'>"):]
+    assert summary.index("1 of 2 stages failed (link)") < summary.index("findings")
+    assert page.index("<h2 id='link'>") < page.index("<h2 id='ik'>")  # in stage order
+    assert '<a href="#link" class=failed>Link (failed)</a>' in page
+    assert "is not used here" in page
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not installed (Debian: chromium)")
+def test_report_figure_opens_full_size_on_click(tmp_path):
+    from tests._browser import browser_context, playwright_missing
+
+    if playwright_missing():
+        pytest.skip(playwright_missing())
+    path = tmp_path / "report.html"
+    path.write_text(render_report([_big_result(tmp_path)], {"ik": "Experiment 1"}))
+    with browser_context(tmp_path / "profile", width=900, height=700) as ctx:
+        page = ctx.new_page()
+        page.goto(path.as_uri())
+        shown = page.evaluate("document.querySelector('figure.fig img').getBoundingClientRect()"
+                              ".width")
+        natural = page.evaluate("document.querySelector('figure.fig img').naturalWidth")
+        assert natural > 1000 and shown < 600
+        assert page.evaluate("document.getElementById('selfcheck').dataset.total") == "1"
+        page.click("figure.fig img")
+        assert page.evaluate("document.getElementById('zoom').open")
+        full = page.evaluate("document.getElementById('zoom-img').getBoundingClientRect().width")
+        assert full == pytest.approx(natural, abs=1)
+        assert page.evaluate("document.getElementById('zoom-caption').textContent") == \
+            "Tip path against the ideal circle (x-z)"
+        page.click("#zoom")
+        assert not page.evaluate("document.getElementById('zoom').open")

@@ -39,7 +39,8 @@ figure.fig{display:inline-block;margin:.4rem;vertical-align:top;max-width:520px}
 .error{background:#fdecea;border-left:4px solid #b3261e;padding:.6rem 1rem;white-space:pre-wrap}
 .note{color:#555;font-style:italic}
 nav a{margin-right:1rem} nav a.failed{color:#b3261e}
-#zoom{border:0;padding:0;max-width:98vw;max-height:98vh;background:#fff;cursor:zoom-out}
+#zoom{border:0;padding:0;max-width:98vw;max-height:98vh;overflow:auto;background:#fff;
+cursor:zoom-out}
 #zoom::backdrop{background:rgba(0,0,0,.6)}
 #zoom img{display:block;max-width:none}
 #zoom p{margin:.4rem .8rem;font-size:.9rem;color:#333}
