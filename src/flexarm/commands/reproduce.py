@@ -258,6 +258,7 @@ class _StageProgress:
         self.total = self.p.add_task("stages", total=len(infos), info="")
         self.tasks = {i.name: self.p.add_task(f"  {i.title}", total=1, info="waiting")
                       for i in infos}
+        self.finished: set[str] = set()
 
     def start(self) -> None:
         self.p.start()
@@ -266,9 +267,11 @@ class _StageProgress:
         self.p.stop()
 
     def simulated(self, name: str, seconds: float) -> None:
-        self.p.update(self.tasks[name], info=f"{seconds:.0f} s simulated")
+        if name not in self.finished:  # a late report must not hide "done"
+            self.p.update(self.tasks[name], info=f"{seconds:.0f} s simulated")
 
     def finish(self, name: str, status: str) -> None:
+        self.finished.add(name)
         self.p.update(self.tasks[name], completed=1, info=status)
         self.p.advance(self.total)
 
