@@ -44,8 +44,12 @@ def add_parser(sub) -> None:
                    help="sample period [s], at most --duration (default 0.01)")
     p.add_argument("--actuator", choices=("torque", "servo"), default=None,
                    help="override the description's actuator")
-    p.add_argument("--integrator", default="rk4",
-                   help="rk4 (default, 1 kHz), dopri5, or a scipy method (DOP853, Radau, ...)")
+    p.add_argument("--integrator", default="auto",
+                   help="auto (default: chosen from the linearised arm, Gauss collocation "
+                   "for stiff arms), gauss, rk4 (sub-steps from the stability limit, or "
+                   "--max-step), dopri5, or a scipy method (DOP853, Radau, ...)")
+    p.add_argument("--max-step", type=float, default=None,
+                   help="RK4 sub-step [s] (default: from the fastest mode's stability limit)")
     p.add_argument("--absolute", action="store_true", help="inputs are absolute, not offsets")
     p.add_argument("--format", choices=("csv", "npz"), default="csv", help="log file format")
     p.add_argument("--view", action="store_true",
@@ -137,11 +141,15 @@ def run(args: argparse.Namespace) -> int:
 
     K = _samples(args.duration, args.dt)
     dt, duration = args.dt, K * args.dt
+    if args.max_step is not None:
+        from flexarm.errors import require_positive
+
+        require_positive("--max-step", args.max_step)
     model = load_arm(args.robot, args.actuator)
     out = Path(args.out) / f"simulation.{args.format}"
     _check_outputs(args, model, K, out)
     check_specs(args.step, args.sine, model.n_joints, duration, dt)
-    sim = ArmSimulator(model, integrator=args.integrator)
+    sim = ArmSimulator(model, integrator=args.integrator, max_step=args.max_step)
     U = input_profile(args, model.n_joints, K, dt)
     if not args.absolute:
         q0 = sim.rest_state()[: model.nq]
@@ -163,7 +171,12 @@ def run(args: argparse.Namespace) -> int:
         from flexarm.report.view import write_view
 
         summary["view"] = str(write_view(model, log, out.parent / "view.html"))
+    plan = sim.plan(dt)
     summary |= {
+        "integration": {"integrator": args.integrator,
+                        **({"method": plan.method, "substeps": plan.substeps,
+                            "reason": plan.reason} if plan is not None else {}),
+                        **sim.integration_statistics()},
         "samples": len(log),
         "duration_s": duration,
         "final_tip_m": log.tip[-1],
