@@ -139,6 +139,9 @@ def make_workspace(root: Path) -> dict[str, str]:
     for j in limited["joints"]:
         j["motor"] = {"torque_limit": 5.0}
     put("limited.yaml", yaml.safe_dump(limited))
+    buckle = yaml.safe_load(PLANAR)  # gravity pushing the hanging arm up: it buckles
+    buckle["gravity"] = [0.0, 5000.0, 0.0]
+    put("buckle.yaml", yaml.safe_dump(buckle))
     damp = yaml.safe_load(PLANAR)
     damp["joints"][0]["link"]["damping"] = [1.5, "x"]
     put("damping.yaml", yaml.safe_dump(damp))

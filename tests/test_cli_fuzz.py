@@ -119,7 +119,8 @@ ROBOTS = ("gifu-3dof", "planar-2link", "planar-2link-horizontal")
 def robots(f, root):
     return st.one_of(st.sampled_from(ROBOTS),
                      paths(f, root, "planar.yaml", "thirteen.yaml", "length1e30.yaml",
-                           "stiff.yaml", "damping.yaml", "limited.yaml", "record.csv"))
+                           "stiff.yaml", "buckle.yaml", "damping.yaml", "limited.yaml",
+                           "record.csv"))
 
 
 def _spec(kind: str):
@@ -259,7 +260,7 @@ def costly_commands(f, root):
                       ["--out", "c.txt"], ["--robot", f["binary.yaml"]],
                       ["--targets", "nope.yaml"]],
         "bench": [["--seconds", "1e9"], ["--seconds", "-1"], ["--seconds", "nan"],
-                  ["--robot", f["binary.yaml"]], ["--robot", f["stiff.yaml"]]],
+                  ["--robot", f["binary.yaml"]], ["--robot", f["buckle.yaml"]]],
     }
     rest = {
         "experiment": {"--robot": robots(f, root), "--seed": numbers("0", "1"),
