@@ -172,28 +172,39 @@ def _more_figures():
     from flexarm.experiments import lecture_plots_link as link
 
     return (
-        ("link_zeros", None, "lecture_link_zeros.png", link.plot_link_zeros),
-        ("zero_free_point", "zero_free_point", "lecture_zero_free_point.png",
-         link.plot_zero_free_point),
-        ("dma", None, "lecture_dma.png", link.plot_dma),
-        ("pd_gravity", "pd_gravity", "lecture_pd_gravity.png", arm.plot_pd_gravity),
-        ("joint_tracking", "joint_tracking", "lecture_joint_tracking.png",
-         arm.plot_joint_tracking),
-        ("nonlinear_regulation", "nonlinear_regulation", "lecture_nonlinear_regulation.png",
-         arm.plot_nonlinear_regulation),
+        ("Zeros of the single link: the joint-clamped transfer P_c against its poles, the tip "
+         "and the centre of mass", None, "lecture_link_zeros.png", link.plot_link_zeros),
+        ("Zeros of P_x along the link for n = 1..10 modes and the zero-free point",
+         "zero_free_point", "lecture_zero_free_point.png", link.plot_zero_free_point),
+        ("The DMA link: calibration residuals and its rest-to-rest slews", None, "lecture_dma.png",
+         link.plot_dma),
+        ("PD + gravity regulation with the gain condition failing (alpha = 17)", "pd_gravity",
+         "lecture_pd_gravity.png", arm.plot_pd_gravity),
+        ("Joint tracking by inversion on the two- and three-mode arms", "joint_tracking",
+         "lecture_joint_tracking.png", arm.plot_joint_tracking),
+        ("Nonlinear regulation of (θ_1, y_t2): outputs, errors, torques", "nonlinear_regulation",
+         "lecture_nonlinear_regulation.png", arm.plot_nonlinear_regulation),
     )
 
 
 FIGURES = (
-    ("worked_example", "worked_example", "lecture_worked_example.png", plot_worked_example),
-    ("tip_inversion", "stable_inversion_tip", "lecture_tip_inversion.png", plot_tip_inversion),
-    ("regulation", "regulation", "lecture_regulation.png", plot_regulation),
-    ("rest_to_rest", "rest_to_rest", "lecture_rest_to_rest.png", plot_rest_to_rest),
-    ("bang_bang_frequency", "bang_bang_frequency", "lecture_bang_bang_fft.png",
+    ("Worked example of stable inversion: the non-causal input and the bounded state, per α",
+     "worked_example", "lecture_worked_example.png", plot_worked_example),
+    ("Stable inversion against FFT inversion of the tip: torque, tip angle and modal "
+     "coordinates", "stable_inversion_tip", "lecture_tip_inversion.png", plot_tip_inversion),
+    ("Tip tracking by output regulation: joint angle, deflections and tip error",
+     "regulation", "lecture_regulation.png", plot_regulation),
+    ("Rest-to-rest motion: polynomial and bang-bang torques, joint angle and modal "
+     "coordinates", "rest_to_rest", "lecture_rest_to_rest.png", plot_rest_to_rest),
+    ("Bang-bang tip acceleration and the torque of its FFT inversion, with the support",
+     "bang_bang_frequency", "lecture_bang_bang_fft.png",
      plot_bang_bang_fft),
-    ("two_link_flat", "two_link_flat", "lecture_two_link_flat.png", plot_two_link_flat),
-    ("multilink_iteration", "multilink_iteration", "lecture_iterations.png", plot_iterations),
-    ("multilink_iteration_preset", "multilink_iteration_preset",
+    ("Two-link arm planned by flat outputs: joint angles, torques and forearm deflection",
+     "two_link_flat", "lecture_two_link_flat.png", plot_two_link_flat),
+    ("Iterated FFT inversion of the multi-link arm: torques per iteration and the "
+     "convergence", "multilink_iteration", "lecture_iterations.png", plot_iterations),
+    ("Newton and frozen-inertia iterations on the assumed-modes two-link arm: torques and "
+     "the equation-of-motion residual", "multilink_iteration_preset",
      "lecture_iterations_two_link.png", plot_iterations_preset),
 )
 """(figure name, item key, file name, plot function) of the lecture's inversion figures;
