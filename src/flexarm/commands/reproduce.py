@@ -43,6 +43,9 @@ def add_parser(sub) -> None:
                    help="comma-separated experiment names to run (link, ik, dsfb, inverse, "
                    "shaping, lecture)")
     p.add_argument("--jobs", type=int, default=2, help="parallel worker processes (default 2)")
+    from flexarm.commands._monte_carlo import add_options
+
+    add_options(p, "default 20, with --quick 4; each run by ik, dsfb and inverse")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -115,6 +118,24 @@ def _preflight(args, infos) -> None:
                            f"models, not on a robot description: drop --robot {args.robot}")
     for i in infos:
         registry.make_config(i, robot=args.robot, seed=args.seed, quick=args.quick)
+    cfg = mc_config(args, infos)
+    if cfg is not None:
+        from flexarm.experiments.monte_carlo import calibrated_free_paths
+        from flexarm.robot import load_robot
+
+        if not calibrated_free_paths(load_robot(args.robot)):
+            raise FlexarmError(f"--robot {args.robot}: none of the calibrated free parameters "
+                               "the Monte Carlo spreads has a non-zero value; run with "
+                               "--draws 0")
+
+
+def mc_config(args, infos):
+    """The Monte Carlo of the selected paper experiments (None: none, or ``--draws 0``)."""
+    from flexarm.commands import _monte_carlo
+    from flexarm.experiments.monte_carlo import DRAWS, QUICK_DRAWS
+
+    draws = args.draws if args.draws is not None else (QUICK_DRAWS if args.quick else DRAWS)
+    return _monte_carlo.config([i.name for i in infos], draws, args.spread, args.quick)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -122,9 +143,10 @@ def run(args: argparse.Namespace) -> int:
 
     from flexarm.errors import FlexarmError
     from flexarm.experiments import registry
+    from flexarm.experiments.deviations import paper_deviations
     from flexarm.experiments.findings import summary_line
     from flexarm.io import keep_on_failure, write_json, write_text
-    from flexarm.report.console import print_controllers, print_findings
+    from flexarm.report.console import print_controllers, print_deviations, print_findings
     from flexarm.report.html import banner, render_report
 
     robot = args.robot
@@ -139,21 +161,40 @@ def run(args: argparse.Namespace) -> int:
         console.print(f"{', '.join(own)}: run{'s' * (len(own) == 1)} on the lecture's own "
                       f"model{'s' * (len(own) > 1)}, not on --robot {robot}", highlight=False)
     t_start = time.monotonic()
-    results, errors, user_errors = _run_all(args, infos, console)
+    mc_cfg, mc_run = mc_config(args, infos), {}
+
+    def start_mc() -> None:  # after the stage pool has started its workers
+        from flexarm.commands import _monte_carlo
+
+        mc_run["pool"], mc_run["future"] = _monte_carlo.start(
+            mc_cfg, robot, out / "monte_carlo", args.jobs)
+
+    results, errors, user_errors = _run_all(args, infos, console,
+                                            start_mc if mc_cfg is not None else None)
+    mc = _finish_mc(mc_run, errors, user_errors, console, t_start)
+    mc_single = {} if mc is None else _apply_mc(results, mc)
     ordered = [results[i.name] for i in infos if i.name in results]
     titles = {i.name: i.title for i in registry.EXPERIMENTS}
     failed = [i.name for i in infos if i.name in errors or i.name in user_errors]
+    failed += [n for n in ("monte_carlo",) if n in errors or n in user_errors]
     every = [f for r in ordered for f in r.findings]
-    line = banner(len(infos), failed, summary_line(every))
+    line = banner(len(infos) + ("future" in mc_run), failed, summary_line(every))
     metrics = {r.name: r.metrics for r in ordered}
     metrics["findings"] = {r.name: r.findings_json() for r in ordered}
     metrics["errors"] = errors | user_errors
+    if mc is not None:
+        metrics["findings_single_run"] = mc_single
+        metrics["monte_carlo"] = {k: v for k, v in mc.to_dict().items() if k != "findings"}
+    devs = paper_deviations()
+    metrics["paper_deviations"] = [d.to_dict() for d in devs]
     metrics["summary"] = {"stages": [i.name for i in infos], "failed": failed,
                           "own_model": own, "robot": robot, "line": line}
     report, mfile = out / "report.html", out / "metrics.json"
     write_json(mfile, metrics)
     write_text(report, render_report(ordered, titles, errors | user_errors, robot,
-                                     stages=[i.name for i in infos], own_model=own))
+                                     stages=[i.name for i in infos], own_model=own,
+                                     deviations=devs,
+                                     monte_carlo=metrics.get("monte_carlo")))
     keep_on_failure(report)
     keep_on_failure(mfile)
     if args.json:
@@ -162,6 +203,7 @@ def run(args: argparse.Namespace) -> int:
         for r in ordered:
             print_findings(titles[r.name], r, console)
         print_controllers(ordered, console)
+        print_deviations(devs, console)
         wall = time.monotonic() - t_start
         console.print(f"{line} ({wall:.0f} s)", highlight=False)
         console.print(f"report: {report}   metrics: {mfile}", highlight=False)
@@ -184,9 +226,40 @@ def run(args: argparse.Namespace) -> int:
                        "metrics.json and their figures)")
 
 
-def _run_all(args, infos, console):
+def _apply_mc(results, mc) -> dict:
+    from flexarm.commands import _monte_carlo
+
+    return _monte_carlo.apply(results, mc)
+
+
+def _finish_mc(mc_run: dict, errors: dict, user_errors: dict, console, t_start: float):
+    """Wait for the Monte Carlo (if one started); its failure is a failed stage
+    ``monte_carlo`` (the single runs' findings are kept)."""
+    if "future" not in mc_run:
+        return None
+    from flexarm.errors import FlexarmError
+
+    try:
+        mc = mc_run["future"].result()
+    except FlexarmError as exc:
+        user_errors["monte_carlo"] = str(exc)
+        return None
+    except Exception:  # noqa: BLE001 - keep the stages' results
+        errors["monte_carlo"] = traceback.format_exc(limit=6)
+        return None
+    finally:
+        mc_run["pool"].shutdown()
+    n = sum(len(v) for v in mc.runs.values())
+    console.print(f"Monte Carlo: {n} runs ({mc.design['draws']} draws x "
+                  f"{', '.join(mc.design['experiments'])}) done after "
+                  f"{time.monotonic() - t_start:.0f} s", highlight=False)
+    return mc
+
+
+def _run_all(args, infos, console, after_submit=None):
     """Run the stages in worker processes; the progress shows stages done and each
-    running stage's simulated seconds."""
+    running stage's simulated seconds. ``after_submit`` is called once the stages are
+    submitted (the pool's workers exist: the Monte Carlo's thread starts there)."""
     import multiprocessing as mp
 
     results, errors, user_errors = {}, {}, {}
@@ -203,6 +276,8 @@ def _run_all(args, infos, console):
                                  initializer=_init_worker, initargs=(queue,)) as pool:
             pending = {pool.submit(_run_stage, i.name, args.robot, str(args.out), args.seed,
                                    args.quick) for i in infos}
+            if after_submit is not None:
+                after_submit()
             while pending:
                 done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
                 _drain(queue, progress)

@@ -52,3 +52,19 @@ def print_controllers(results, console: Console | None = None) -> None:
             cells.append("—" if v is None else fmt.format(v * scale))
         t.add_row(escape(label), *cells)
     c.print(t)
+
+
+def print_deviations(deviations, console: Console | None = None) -> None:
+    """The table "where we deviate from the paper" in the terminal (one line when the
+    list is empty)."""
+    c = console or Console()
+    if not deviations:
+        c.print("where we deviate from the paper: the list "
+                "(flexarm.experiments.config.PAPER_DEVIATIONS) is empty", highlight=False)
+        return
+    t = Table(title="Where we deviate from the paper")
+    for head in ("setting", "paper", "ours", "measured reason"):
+        t.add_column(head)
+    for d in deviations:
+        t.add_row(escape(d.setting), escape(d.paper), escape(d.ours), escape(d.reason))
+    c.print(t)

@@ -162,6 +162,56 @@ def _controller_table(results: Sequence[ExperimentResult]) -> str:
     )
 
 
+def deviations_table(deviations: Sequence) -> str:
+    """The table "where we deviate from the paper": setting, the paper's value, ours and
+    the measured reason, one row per :class:`~flexarm.experiments.deviations.PaperDeviation`
+    (a sentence saying that the list is empty when it is)."""
+    head = "<h2 id=deviations>Where we deviate from the paper</h2>"
+    if not deviations:
+        return (head + "<p>The list of deviations from the paper's settings "
+                "(<code>flexarm.experiments.config.PAPER_DEVIATIONS</code>) is empty.</p>")
+    rows = "".join(
+        f"<tr><td>{html.escape(d.setting)}</td><td>{html.escape(d.paper)}</td>"
+        f"<td>{html.escape(d.ours)}</td><td>{html.escape(d.reason)}</td></tr>"
+        for d in deviations)
+    return (head + "<table><tr><th>setting</th><th>paper</th><th>ours</th>"
+            f"<th>measured reason</th></tr>{rows}</table>")
+
+
+def monte_carlo_section(mc: dict | None) -> str:
+    """How the paper's findings were judged: draws, seeds, spread and the parameters
+    spread (nominal and range), from :meth:`MonteCarloResult.to_dict
+    <flexarm.experiments.monte_carlo.MonteCarloResult.to_dict>`; failed runs listed."""
+    if not mc:
+        return ""
+    from flexarm.experiments.findings import PARTLY_FRACTION, REPRODUCED_FRACTION
+
+    s = float(mc["spread"])
+    runs = ", ".join(f"{k}: {v}" for k, v in mc.get("runs", {}).items())
+    rows = "".join(
+        f"<tr><td><code>{html.escape(p)}</code></td><td class=num>{v:.4g}</td>"
+        f"<td class=num>{v * (1 - s):.4g} to {v * (1 + s):.4g}</td></tr>"
+        for p, v in mc["parameters"].items())
+    fails = mc.get("failures") or []
+    fail_html = "" if not fails else (
+        "<p>Failed runs (counted as runs in which none of the experiment's findings "
+        "held):</p><ul>" + "".join(
+            f"<li>{html.escape(f['experiment'])} (seed {f['values'].get('seed')}): "
+            f"{html.escape(str(f['error']))}</li>" for f in fails) + "</ul>")
+    return (
+        "<h2 id=monte-carlo>How the paper's findings are judged</h2>"
+        f"<p>Each paper experiment ran {mc['draws']} times "
+        f"({'short runs, ' if mc.get('quick') else ''}{html.escape(runs)}): a Latin "
+        f"hypercube (seed {mc['sampling']['seed']}) over the noise seeds "
+        f"{', '.join(map(str, mc['seeds']))} and every calibrated free parameter, uniform "
+        f"within ±{s * 100:.0f} % of its value. A finding is <i>reproduced</i> when it "
+        f"holds in at least {REPRODUCED_FRACTION * 100:.0f} % of the runs, <i>partly</i> "
+        f"from {PARTLY_FRACTION * 100:.0f} %; the verdict column gives that fraction. "
+        f"Wall time {mc.get('wall_s', 0.0):.0f} s.</p>"
+        "<table><tr><th>parameter</th><th>value</th><th>spread</th></tr>"
+        f"{rows}</table>{fail_html}")
+
+
 def render_report(
     results: Sequence[ExperimentResult],
     titles: dict[str, str],
@@ -170,13 +220,17 @@ def render_report(
     headline: str = "",
     stages: Sequence[str] | None = None,
     own_model: Sequence[str] = (),
+    deviations: Sequence = (),
+    monte_carlo: dict | None = None,
 ) -> str:
     """The whole report as one HTML string (figures inlined as base64 PNG).
 
     ``stages``: every stage in report order (default: the results', then the failed
     ones); a failed stage (``errors``) sits in its place, in the navigation, and is
     counted first in the summary; the stages in ``own_model`` say that they do not use
-    ``robot``."""
+    ``robot``; ``deviations``: the settings that differ from the paper
+    (:func:`deviations_table`); ``monte_carlo``: the design of the runs behind the held
+    fractions (:func:`monte_carlo_section`)."""
     from flexarm import __version__
 
     errors = errors or {}
@@ -206,6 +260,8 @@ def render_report(
         f"{' ' + html.escape(headline) if headline else ''}</div>",
         f"<nav>{nav}</nav>",
         _controller_table(results),
+        monte_carlo_section(monte_carlo),
+        deviations_table(deviations),
     ]
     for name in order:
         if name not in by_name and name not in errors:

@@ -1,0 +1,57 @@
+"""The Monte Carlo of the paper findings beside ``reproduce``'s and ``experiment``'s single
+runs: started in a thread (its Dask workers are processes of their own) and swapped into
+the results when it ends (:mod:`flexarm.experiments.monte_carlo`)."""
+
+from __future__ import annotations
+
+from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
+
+
+def add_options(p, default_help: str) -> None:
+    """``--draws N`` and ``--spread S`` of a command that runs the Monte Carlo."""
+    p.add_argument("--draws", type=int, default=None, metavar="N",
+                   help="Monte Carlo draws of the seeds and the calibrated parameters for the "
+                   f"paper's findings ({default_help}; 0: single runs only)")
+    p.add_argument("--spread", type=float, default=None, metavar="S",
+                   help="relative spread of each calibrated free parameter in the Monte Carlo "
+                   "(default 0.1: +-10 %%)")
+
+
+def config(names, draws: int, spread: float | None, quick: bool):
+    """The :class:`~flexarm.experiments.monte_carlo.MonteCarloConfig` of the paper
+    experiments among ``names`` (None when there is none or ``draws`` is 0; a
+    FlexarmError names a bad ``--draws`` / ``--spread``)."""
+    from flexarm.errors import FlexarmError
+    from flexarm.experiments.monte_carlo import PAPER_EXPERIMENTS, SPREAD, MonteCarloConfig
+
+    if draws < 0:
+        raise FlexarmError(f"--draws must be >= 0, got {draws}")
+    if spread is not None and not 0.0 < spread < 1.0:
+        raise FlexarmError(f"--spread must lie in (0, 1), got {spread!r}")
+    exps = tuple(n for n in PAPER_EXPERIMENTS if n in names)
+    if not exps or draws == 0:
+        return None
+    return MonteCarloConfig(experiments=exps, draws=draws,
+                            spread=SPREAD if spread is None else spread, quick=quick)
+
+
+def start(cfg, robot: str, out: Path, workers: int) -> tuple[ThreadPoolExecutor, Future]:
+    """Start :func:`~flexarm.experiments.monte_carlo.run_monte_carlo` in a thread (the
+    sweep's records in ``out``); the caller shuts the executor down."""
+    from flexarm.experiments.monte_carlo import run_monte_carlo
+
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="monte-carlo")
+    return pool, pool.submit(run_monte_carlo, cfg, robot, out, workers=workers)
+
+
+def apply(results: dict, mc) -> dict:
+    """Replace the single-run findings of the Monte Carlo's experiments in ``results``
+    (name -> ExperimentResult) by the aggregated ones; returns the single runs' findings
+    as JSON (name -> list), kept in the metrics as ``findings_single_run``."""
+    single = {}
+    for name, fs in mc.findings.items():
+        if name in results:
+            single[name] = results[name].findings_json()
+            results[name].findings = list(fs)
+    return single
