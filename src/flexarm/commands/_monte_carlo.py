@@ -18,10 +18,11 @@ def add_options(p, default_help: str) -> None:
                    "(default 0.1: +-10 %%)")
 
 
-def config(names, draws: int, spread: float | None, quick: bool):
+def config(names, draws: int, spread: float | None, quick: bool, robot=None):
     """The :class:`~flexarm.experiments.monte_carlo.MonteCarloConfig` of the paper
-    experiments among ``names`` (None when there is none or ``draws`` is 0; a
-    FlexarmError names a bad ``--draws`` / ``--spread``)."""
+    experiments among ``names`` (None when there is none, ``draws`` is 0 or ``robot`` is
+    not a 3-joint arm; a FlexarmError names a bad ``--draws`` / ``--spread`` or a robot
+    without a calibrated free parameter to spread)."""
     from flexarm.errors import FlexarmError
     from flexarm.experiments.monte_carlo import PAPER_EXPERIMENTS, SPREAD, MonteCarloConfig
 
@@ -32,6 +33,17 @@ def config(names, draws: int, spread: float | None, quick: bool):
     exps = tuple(n for n in PAPER_EXPERIMENTS if n in names)
     if not exps or draws == 0:
         return None
+    if robot is not None:
+        from flexarm.experiments.monte_carlo import calibrated_free_paths
+        from flexarm.robot import load_robot
+
+        desc = load_robot(robot)
+        if len(desc.joints) != 3:
+            return None
+        if not calibrated_free_paths(desc):
+            raise FlexarmError(f"--robot {robot}: none of the calibrated free parameters "
+                               "the Monte Carlo spreads has a non-zero value; run with "
+                               "--draws 0")
     return MonteCarloConfig(experiments=exps, draws=draws,
                             spread=SPREAD if spread is None else spread, quick=quick)
 

@@ -40,6 +40,11 @@ def add_parser(sub) -> None:
                    "puts them on the motor shafts, 31 urad)")
     p.add_argument("--kp", type=float, default=None, metavar="GAIN",
                    help="circle experiments: joint P gain [(rad/s)/rad] (default the paper's 3)")
+    from flexarm.commands._monte_carlo import add_options
+
+    add_options(p, "ik, dsfb, inverse; default 0; 20 as in reproduce")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="with --draws: Dask worker processes (default the core count)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -74,13 +79,22 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) / args.name
     check_output_dir(out, "--out")
     registry.make_config(info, robot=robot, seed=args.seed, quick=args.quick, **kwargs)
+    mc_cfg = _mc_config(args, info, robot, kwargs)
     if info.needs_robot:
         load_arm(robot)  # the description's errors and scale warnings before the run
     with bar(f"{args.name}: simulated", total=None, unit="s") as advance, \
             track_simulated_time(advance):
         result = registry.run(info, robot=robot, out=out, seed=args.seed, quick=args.quick,
                               **kwargs)
-    record = {**result.metrics, "findings": result.findings_json()}
+    extra = {}
+    if mc_cfg is not None:
+        from flexarm.commands import _monte_carlo
+        from flexarm.experiments.monte_carlo import run_monte_carlo
+
+        mc = run_monte_carlo(mc_cfg, robot, out / "monte_carlo", workers=args.workers)
+        extra["findings_single_run"] = _monte_carlo.apply({info.name: result}, mc)[info.name]
+        extra["monte_carlo"] = {k: v for k, v in mc.to_dict().items() if k != "findings"}
+    record = {**result.metrics, "findings": result.findings_json(), **extra}
     write_json(out / "metrics.json", record)
     if args.json:
         print_json(record)
@@ -90,3 +104,27 @@ def run(args: argparse.Namespace) -> int:
     print_findings(info.title, result)
     print(f"figures and metrics.json written to {out}/")
     return 0
+
+
+def _mc_config(args, info, robot, options):
+    """The Monte Carlo that ``--draws N`` asks for (None for 0 or no draws), with the run's
+    options in every draw; an experiment outside the paper's is an error."""
+    from flexarm.commands import _monte_carlo
+    from flexarm.errors import FlexarmError
+    from flexarm.experiments.monte_carlo import PAPER_EXPERIMENTS
+
+    if args.workers is not None and args.workers < 1:
+        raise FlexarmError(f"--workers must be >= 1, got {args.workers}")
+    if not args.draws and args.spread is None:
+        return _monte_carlo.config([info.name], 0, None, args.quick)  # checks --draws < 0
+    if info.name not in PAPER_EXPERIMENTS:
+        raise FlexarmError(f"--draws/--spread apply to the paper's experiments "
+                           f"({', '.join(PAPER_EXPERIMENTS)}), not to {info.name!r}")
+    if not args.draws:
+        raise FlexarmError("--spread needs --draws N (N >= 1)")
+    cfg = _monte_carlo.config([info.name], args.draws, args.spread, args.quick, robot)
+    if cfg is None:
+        raise FlexarmError(f"--draws: the Monte Carlo needs the 3-joint arm, not {robot}")
+    from dataclasses import replace
+
+    return replace(cfg, options=((info.name, tuple(options.items())),))

@@ -118,24 +118,18 @@ def _preflight(args, infos) -> None:
                            f"models, not on a robot description: drop --robot {args.robot}")
     for i in infos:
         registry.make_config(i, robot=args.robot, seed=args.seed, quick=args.quick)
-    cfg = mc_config(args, infos)
-    if cfg is not None:
-        from flexarm.experiments.monte_carlo import calibrated_free_paths
-        from flexarm.robot import load_robot
-
-        if not calibrated_free_paths(load_robot(args.robot)):
-            raise FlexarmError(f"--robot {args.robot}: none of the calibrated free parameters "
-                               "the Monte Carlo spreads has a non-zero value; run with "
-                               "--draws 0")
+    mc_config(args, infos)
 
 
 def mc_config(args, infos):
-    """The Monte Carlo of the selected paper experiments (None: none, or ``--draws 0``)."""
+    """The Monte Carlo of the selected paper experiments (None: none, ``--draws 0``, or a
+    robot that is not a 3-joint arm, on which the circle stages fail on their own)."""
     from flexarm.commands import _monte_carlo
     from flexarm.experiments.monte_carlo import DRAWS, QUICK_DRAWS
 
     draws = args.draws if args.draws is not None else (QUICK_DRAWS if args.quick else DRAWS)
-    return _monte_carlo.config([i.name for i in infos], draws, args.spread, args.quick)
+    return _monte_carlo.config([i.name for i in infos], draws, args.spread, args.quick,
+                               args.robot)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -62,7 +62,7 @@ import numpy as np
 
 from flexarm.analysis.circle_run import F1, CircleMetrics
 from flexarm.control import JointPController
-from flexarm.experiments import circle_setup
+from flexarm.experiments import circle_setup, inverse_fig13
 from flexarm.experiments.config import CircleConfig, check_choice, config_record
 from flexarm.experiments.inverse_data import EXCITATIONS, LoopRecord, collect, excitation_references
 from flexarm.experiments.inverse_models import (
@@ -303,7 +303,9 @@ def run(config: InverseConfig | None = None, out: str | Path | None = None) -> E
 
         figures = inverse_plots.save_all(r, d, LABELS)
     metrics["runtime_s"] = time.perf_counter() - t_start
+    metrics["fig13_treatments"] = inverse_fig13.treatments(metrics)
     findings = findings_inverse(metrics)
+    findings += inverse_fig13.findings_fig13(metrics, SIM_ERROR_MAX)
     if d is not None:
         write_json(d / "metrics.json", metrics)
     return ExperimentResult("inverse", metrics, figures, findings)

@@ -148,8 +148,9 @@ def _finding(d: dict[str, Any]) -> Finding:
 class FindingsEvaluator:
     """The sweep evaluator of the Monte Carlo: runs ``point.options["experiment"]`` on the
     point's description (the drawn parameter values applied) at the point's seed and
-    returns ``{"experiment", "held": [0/1 per finding], "findings": [...]}``; an
-    experiment that raises becomes ``{"experiment", "error"}`` (a run that held nothing).
+    returns ``{"experiment", "cpu_s", "held": [0/1 per finding], "findings": [...]}``
+    (``cpu_s``: the run's processor time [s]); an experiment that raises becomes
+    ``{"experiment", "cpu_s", "error"}`` (a run that held nothing).
     """
 
     def __init__(self, config: MonteCarloConfig):
@@ -178,6 +179,7 @@ class FindingsEvaluator:
 
         name = point.options["experiment"]
         info = registry.get(name)
+        cpu0 = time.process_time()
         try:
             cfg = registry.make_config(info, robot=point.robot, seed=int(point.seed),
                                        quick=self.config.quick,
@@ -185,9 +187,9 @@ class FindingsEvaluator:
             result = registry.run(info, cfg, out=None)
         except Exception as exc:  # noqa: BLE001 - a failed run is data: it held nothing
             text = str(exc).strip().splitlines()
-            return {"result": {"experiment": name,
+            return {"result": {"experiment": name, "cpu_s": time.process_time() - cpu0,
                                "error": f"{type(exc).__name__}: {text[0] if text else ''}"}}
-        return {"result": {"experiment": name,
+        return {"result": {"experiment": name, "cpu_s": time.process_time() - cpu0,
                            "held": [int(f.holds) for f in result.findings],
                            "findings": [finding_record(f) for f in result.findings]}}
 
@@ -276,4 +278,8 @@ def run_monte_carlo(config: MonteCarloConfig | None = None, robot: str | Path = 
               "parameters": {p: get_value(desc, p) for p in paths},
               "draw_options": {e: config.experiment_options(e) for e in config.experiments},
               "experiments": list(config.experiments)}
+    design["cpu_s"] = {e: float(sum((r.get("result") or {}).get("cpu_s", 0.0)
+                                    for r in res.records
+                                    if r["values"].get("options.experiment") == e))
+                       for e in config.experiments}
     return MonteCarloResult(findings, runs, design, failures, time.perf_counter() - t0)
