@@ -342,3 +342,19 @@ def test_ramp_in_keeps_the_start_step_like_for_the_3hz_modes(result):
     m = result[0].metrics
     assert m["ramp_time"] == inverse.RAMP_TIME
     assert m["ramp_step_excitation_3hz"] == pytest.approx(excitation(inverse.RAMP_TIME, 3.0))
+
+
+def test_fig13_with_the_papers_treatment_beside_ours(result):
+    """Fig. 13 with the closest minimum-phase model (the paper's treatment of the unstable
+    zeros) is its own metric and finding, checked by the same 5 mm."""
+    res = result[0]
+    m = res.metrics
+    t = m["fig13_treatments"]
+    assert t["paper_treatment"] == "mirror" and t["main"] == m["nmp"]
+    for kind in ("paper", "deviation"):
+        assert t[kind]["stable"] == m["models"][kind]["sim_error_max_m"]
+        assert t[kind]["mirror"] == m["models"][kind]["sim_error_other_nmp"]["sim_error_max_m"]
+        assert len(t[kind]["unstable_zeros_hz"]) == m["models"][kind]["unstable_zeros"]
+        f = next(f for f in res.findings if f.key == f"fig13 mirror {kind}")
+        assert f.match == (t[kind]["mirror"] <= inverse.SIM_ERROR_MAX)
+        assert f.value == t[kind]["mirror"] and "closest minimum-phase" in f.claim

@@ -44,7 +44,7 @@ def test_report_holds_findings_figures_and_controller_table(tmp_path):
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
-    rc = main(["reproduce", "--quick", "--out", str(out)])
+    rc = main(["reproduce", "--quick", "--draws", "1", "--out", str(out)])
     assert rc == 0
     return out
 
@@ -53,8 +53,20 @@ def test_reproduce_writes_report_and_metrics(quick_report):
     metrics = json.loads((quick_report / "metrics.json").read_text())
     assert "link" in metrics and metrics["errors"] == {}
     assert all(f["verdict"] == "reproduced" for f in metrics["findings"]["link"])
+    assert all(f["held_fraction"] is None for f in metrics["findings"]["lecture"])
+    # the paper's findings come from the Monte Carlo (one draw here): fractions of 1 run
+    mc = metrics["monte_carlo"]
+    assert mc["draws"] == 1 and mc["runs"] == {"ik": 1, "dsfb": 1, "inverse": 1}
+    for name in ("ik", "dsfb", "inverse"):
+        fs = metrics["findings"][name]
+        assert fs and all(f["runs"] == 1 and f["held_fraction"] in (0.0, 1.0) for f in fs)
+        assert all((f["held_fraction"] == 1.0) == (f["verdict"] == "reproduced") for f in fs)
+        assert len(metrics["findings_single_run"][name]) == len(fs)
+    assert isinstance(metrics["paper_deviations"], list)
     page = (quick_report / "report.html").read_text()
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
+    assert "How the paper's findings are judged" in page and "Where we deviate" in page
+    assert "% of 1 runs)" in page
 
 
 from tests._browser import CHROMIUM, FLAGS  # noqa: E402
