@@ -45,7 +45,7 @@ def add_parser(sub) -> None:
     p.add_argument("--jobs", type=int, default=2, help="parallel worker processes (default 2)")
     from flexarm.commands._monte_carlo import add_options
 
-    add_options(p, "default 20, with --quick 4; each run by ik, dsfb and inverse")
+    add_options(p, "default 20, with --quick 2; each run by ik, dsfb and inverse")
     add_json(p)
     p.set_defaults(func=run)
 

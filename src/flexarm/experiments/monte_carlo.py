@@ -40,8 +40,9 @@ SPREAD = 0.10
 """Relative half-width of the uniform spread of each free parameter about its value."""
 DRAWS = 20
 """Draws of a full reproduction (each run by every paper experiment)."""
-QUICK_DRAWS = 4
-"""Draws of ``--quick`` (held fractions then come in quarters)."""
+QUICK_DRAWS = 2
+"""Draws of ``--quick`` (held fractions then come in halves: a first look, inside the
+minute ``--quick`` has)."""
 SAMPLING_SEED = 11
 """Seed of the Latin hypercube (fixed: the same draws on every machine)."""
 SAMPLING_KIND = "latin-hypercube"
