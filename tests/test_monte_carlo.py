@@ -134,3 +134,18 @@ def test_monte_carlo_section_lists_the_design():
     assert "<td class=num>0.45 to 0.55</td>" in section
     assert "ik (seed 3): boom" in section
     assert monte_carlo_section(None) == ""
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["experiment", "lecture", "--draws", "2"], "apply to the paper's experiments"),
+    (["experiment", "ik", "--spread", "0.2"], "--spread needs --draws"),
+    (["experiment", "ik", "--draws", "-1"], "--draws must be >= 0"),
+    (["reproduce", "--only", "ik", "--spread", "1.5"], "--spread must lie in (0, 1)"),
+])
+def test_command_line_errors_name_the_option(argv, msg, tmp_path, capsys):
+    from flexarm.cli import main
+
+    rc = main([*argv, "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and msg in err and err.count("\n") == 1
+    assert not (tmp_path / "o").exists()
