@@ -4,7 +4,8 @@ the results when it ends (:mod:`flexarm.experiments.monte_carlo`)."""
 
 from __future__ import annotations
 
-from concurrent.futures import Future, ThreadPoolExecutor
+import threading
+from concurrent.futures import Future
 from pathlib import Path
 
 
@@ -48,13 +49,24 @@ def config(names, draws: int, spread: float | None, quick: bool, robot=None):
                             spread=SPREAD if spread is None else spread, quick=quick)
 
 
-def start(cfg, robot: str, out: Path, workers: int) -> tuple[ThreadPoolExecutor, Future]:
-    """Start :func:`~flexarm.experiments.monte_carlo.run_monte_carlo` in a thread (the
-    sweep's records in ``out``); the caller shuts the executor down."""
+def start(cfg, robot: str, out: Path, workers: int) -> Future:
+    """Start :func:`~flexarm.experiments.monte_carlo.run_monte_carlo` in a daemon thread
+    (the sweep's records in ``out``; an interrupted command does not wait for it) and
+    return the future of its result."""
     from flexarm.experiments.monte_carlo import run_monte_carlo
 
-    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="monte-carlo")
-    return pool, pool.submit(run_monte_carlo, cfg, robot, out, workers=workers)
+    fut: Future = Future()
+
+    def work() -> None:
+        if not fut.set_running_or_notify_cancel():
+            return
+        try:
+            fut.set_result(run_monte_carlo(cfg, robot, out, workers=workers))
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller
+            fut.set_exception(exc)
+
+    threading.Thread(target=work, name="monte-carlo", daemon=True).start()
+    return fut
 
 
 def apply(results: dict, mc) -> dict:

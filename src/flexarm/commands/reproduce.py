@@ -160,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
     def start_mc() -> None:  # after the stage pool has started its workers
         from flexarm.commands import _monte_carlo
 
-        mc_run["pool"], mc_run["future"] = _monte_carlo.start(
+        mc_run["future"] = _monte_carlo.start(
             mc_cfg, robot, out / "monte_carlo", args.jobs)
 
     results, errors, user_errors = _run_all(args, infos, console,
@@ -241,8 +241,6 @@ def _finish_mc(mc_run: dict, errors: dict, user_errors: dict, console, t_start: 
     except Exception:  # noqa: BLE001 - keep the stages' results
         errors["monte_carlo"] = traceback.format_exc(limit=6)
         return None
-    finally:
-        mc_run["pool"].shutdown()
     n = sum(len(v) for v in mc.runs.values())
     console.print(f"Monte Carlo: {n} runs ({mc.design['draws']} draws x "
                   f"{', '.join(mc.design['experiments'])}) done after "

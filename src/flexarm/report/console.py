@@ -28,8 +28,9 @@ _COLOURS = {"reproduced": "green", "partly": "yellow", "not": "red"}
 
 
 def verdict_cell(f) -> str:
-    """Rich markup of a finding's verdict, e.g. ``reproduced (90 %)``."""
-    held = "" if f.held_fraction is None else f" ({f.held_fraction * 100:.0f} %)"
+    """Rich markup of a finding's verdict, e.g. ``reproduced (90 % of 20)``."""
+    held = "" if f.held_fraction is None else (
+        f" ({f.held_fraction * 100:.0f} %{f' of {f.runs}' if f.runs else ''})")
     return f"[{_COLOURS[f.verdict]}]{f.verdict}{held}[/]"
 
 
