@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
 
     from flexarm.errors import FlexarmError
     from flexarm.experiments import registry
-    from flexarm.experiments.deviations import paper_deviations
+    from flexarm.experiments.deviations import deviation_record, paper_deviations
     from flexarm.experiments.findings import summary_line
     from flexarm.io import keep_on_failure, write_json, write_text
     from flexarm.report.console import print_controllers, print_deviations, print_findings
@@ -180,7 +180,7 @@ def run(args: argparse.Namespace) -> int:
         metrics["findings_single_run"] = mc_single
         metrics["monte_carlo"] = {k: v for k, v in mc.to_dict().items() if k != "findings"}
     devs = paper_deviations()
-    metrics["paper_deviations"] = [d.to_dict() for d in devs]
+    metrics["paper_deviations"] = [deviation_record(d) for d in devs]
     metrics["summary"] = {"stages": [i.name for i in infos], "failed": failed,
                           "own_model": own, "robot": robot, "line": line}
     report, mfile = out / "report.html", out / "metrics.json"

@@ -31,8 +31,7 @@ class PaperDeviation:
 
     def to_dict(self) -> dict[str, str]:
         """The JSON form (``metrics.json``)."""
-        return {"setting": self.setting, "paper": self.paper, "ours": self.ours,
-                "reason": self.reason}
+        return deviation_record(self)
 
 
 def paper_deviations() -> tuple[PaperDeviation, ...]:
@@ -41,3 +40,12 @@ def paper_deviations() -> tuple[PaperDeviation, ...]:
     from flexarm.experiments import config
 
     return tuple(getattr(config, "PAPER_DEVIATIONS", ()))
+
+
+FIELDS = ("setting", "paper", "ours", "reason")
+
+
+def deviation_record(d) -> dict[str, str]:
+    """The JSON form of one deviation: any object with the attributes of
+    :class:`PaperDeviation` (``setting``, ``paper``, ``ours``, ``reason``) as text."""
+    return {k: str(getattr(d, k)) for k in FIELDS}
