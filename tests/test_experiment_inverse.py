@@ -16,8 +16,9 @@ import scipy.signal
 from flexarm.errors import FlexarmError
 from flexarm.experiments import circle_setup, inverse, inverse_models
 from flexarm.experiments.inverse import InverseConfig
-from flexarm.experiments.inverse_data import excitation_references, shaped_multisine
+from flexarm.experiments.inverse_data import excitation_references
 from flexarm.ident import IdentifiedModel, refit_input_matrix
+from flexarm.ident.excitation import shaped_multisine
 from flexarm.inversion.design import build_inverse
 from flexarm.inversion.filtered import interval_mean
 from flexarm.lti import abcd, bounded_response, steady_state

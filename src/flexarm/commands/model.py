@@ -129,15 +129,13 @@ def _dc_gain(model):
 
 
 def _plot_step(out, model, path):
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from flexarm.io import save_figure
 
     p, m = model.n_outputs, model.n_inputs
-    fig, axs = plt.subplots(p, m, figsize=(3.5 * m, 2.2 * p), squeeze=False, sharex=True)
+    fig = Figure(figsize=(3.5 * m, 2.2 * p))
+    axs = fig.subplots(p, m, squeeze=False, sharex=True)
     for i in range(p):
         for j in range(m):
             axs[i, j].plot(out["time"], out["step"][:, i, j])

@@ -19,38 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexarm.control import PAPER_KP, JointPController
-from flexarm.errors import FlexarmError, require_positive
-from flexarm.ident.excitation import multisine, prbs
+from flexarm.errors import FlexarmError
+from flexarm.ident.excitation import multisine, prbs, shaped_multisine
 from flexarm.trajectory import SampledTrajectory
 
 EXCITATIONS = ("multisine", "prbs", "circle")
-
-
-def shaped_multisine(duration: float, dt: float, amplitude, operating_point, period: float,
-                     f_band: float = 2.0, floor: float = 0.2, seed: int = 0):
-    """Joint references ``q0 + a * (w_low + floor * w_full) / max|.|`` [rad].
-
-    ``w_low`` is a Schroeder multisine over ``[1/period, f_band]`` Hz, ``w_full`` one over
-    ``[1/period, Nyquist)`` (independent phases, :func:`flexarm.ident.excitation.multisine`),
-    so most of the power lies where the P-controlled arm responds (its joint loops have a
-    ~0.5 Hz bandwidth) while the full-band floor keeps the input block Hankel matrix well
-    conditioned for a horizon of 30 block rows (a band-limited input alone is not
-    persistently exciting: ``identify`` refuses it). Peak per channel: ``amplitude``.
-
-    Returns ``(t, u)`` with t (N,) [s] and u (N, m) [rad]; periodic with ``period``.
-    """
-    amp = np.asarray(amplitude, dtype=float)
-    q0 = np.asarray(operating_point, dtype=float)
-    m = q0.size
-    f_band = require_positive("f_band", f_band)
-    t, w1 = multisine(duration, dt, m, amplitude=1.0, f_min=1.0 / period, f_max=f_band,
-                      seed=seed, period=period)
-    w = w1
-    if floor > 0:
-        _, w2 = multisine(duration, dt, m, amplitude=1.0, f_min=1.0 / period,
-                          seed=seed + 1, period=period)
-        w = w1 + float(floor) * w2
-    return t, q0 + amp * w / np.max(np.abs(w), axis=0)
 
 
 def excitation_references(s, excitation: str = "multisine", quick: bool = False,

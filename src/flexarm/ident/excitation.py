@@ -81,6 +81,33 @@ def multisine(duration: float, dt: float, n_channels: int = 3, amplitude=0.05,
     return t, u
 
 
+def shaped_multisine(duration: float, dt: float, amplitude, operating_point, period: float,
+                     f_band: float = 2.0, floor: float = 0.2, seed: int = 0):
+    """Joint references ``q0 + a * (w_low + floor * w_full) / max|.|`` [rad].
+
+    ``w_low`` is a Schroeder multisine over ``[1/period, f_band]`` Hz, ``w_full`` one over
+    ``[1/period, Nyquist)`` (independent phases, :func:`multisine`), so most of the power
+    lies where the system responds (the paper's P-controlled arm, experiment 3: joint loops
+    of ~0.5 Hz bandwidth) while the full-band floor keeps the input block Hankel matrix well
+    conditioned for a horizon of 30 block rows (a band-limited input alone is not
+    persistently exciting: ``identify`` refuses it). Peak per channel: ``amplitude``.
+
+    Returns ``(t, u)`` with t (N,) [s] and u (N, m) [rad]; periodic with ``period``.
+    """
+    amp = np.asarray(amplitude, dtype=float)
+    q0 = np.asarray(operating_point, dtype=float)
+    m = q0.size
+    f_band = require_positive("f_band", f_band)
+    t, w1 = multisine(duration, dt, m, amplitude=1.0, f_min=1.0 / period, f_max=f_band,
+                      seed=seed, period=period)
+    w = w1
+    if floor > 0:
+        _, w2 = multisine(duration, dt, m, amplitude=1.0, f_min=1.0 / period,
+                          seed=seed + 1, period=period)
+        w = w1 + float(floor) * w2
+    return t, q0 + amp * w / np.max(np.abs(w), axis=0)
+
+
 def prbs(duration: float, dt: float, n_channels: int = 3, amplitude=0.05, hold: int = 1,
          operating_point=None, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Pseudo-random binary sequences of levels ``+-amplitude`` [rad], held ``hold`` samples.

@@ -9,15 +9,13 @@ def plot_order_scan(model, path, data=None):
     """PNG: left, the scan's held-out fit and AIC per order; right, the stabilisation
     diagram -- the poles' frequencies [Hz] of every scanned order (from the singular
     values' subspace at that order) -- with the chosen order marked."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from flexarm.io import save_figure
 
     scan = [s for s in model.order_scan if s["fit_percent"] is not None]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig = Figure(figsize=(10, 3.8))
+    a1, a2 = fig.subplots(1, 2)
     n = [s["order"] for s in scan]
     a1.plot(n, [s["fit_percent"] for s in scan], "o-", label="held-out fit [%]")
     a1.axvline(model.order, color="k", ls=":", lw=1)

@@ -97,16 +97,14 @@ def residual_analysis(model, data, max_lag: int = 25, skip: int | None = None
 
 def plot_residuals(res: ResidualAnalysis, path) -> object:
     """PNG: residual auto-correlations (top row) and input cross-correlations, 99 % band."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from flexarm.io import save_figure
 
     p = res.auto.shape[1]
     m = res.cross.shape[1]
-    fig, axs = plt.subplots(1 + m, p, figsize=(3.2 * p, 2.2 * (1 + m)), squeeze=False)
+    fig = Figure(figsize=(3.2 * p, 2.2 * (1 + m)))
+    axs = fig.subplots(1 + m, p, squeeze=False)
     for i in range(p):
         ax = axs[0, i]
         ax.stem(res.lags, res.auto[:, i], basefmt=" ")

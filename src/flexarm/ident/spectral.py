@@ -56,10 +56,7 @@ def model_frf(model, f: np.ndarray) -> np.ndarray:
 def plot_bode(model, path, data=None, nperseg: int | None = None):
     """PNG: magnitude [dB] and phase [deg] of every input/output pair; with ``data`` the
     Welch estimate is overlaid (dots)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from flexarm.io import save_figure
 
@@ -68,7 +65,8 @@ def plot_bode(model, path, data=None, nperseg: int | None = None):
     G = model_frf(model, f)
     est = welch_frf(data, nperseg) if data is not None else None
     p, m = G.shape[1:]
-    fig, axs = plt.subplots(2 * p, m, figsize=(3.6 * m, 2.4 * p), squeeze=False, sharex=True)
+    fig = Figure(figsize=(3.6 * m, 2.4 * p))
+    axs = fig.subplots(2 * p, m, squeeze=False, sharex=True)
     for i in range(p):
         for j in range(m):
             am, ap = axs[2 * i, j], axs[2 * i + 1, j]

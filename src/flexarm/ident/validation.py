@@ -212,10 +212,7 @@ def compare(model: IdentifiedModel, data: IOData, kind: str = "simulation") -> C
 def plot_comparison(comparisons: Comparison | list[Comparison], path: str | os.PathLike[str],
                     title: str | None = None) -> Path:
     """PNG with one panel per output: measured vs model (one line per comparison)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from flexarm.io import save_figure
 
@@ -224,7 +221,8 @@ def plot_comparison(comparisons: Comparison | list[Comparison], path: str | os.P
         raise FlexarmError("nothing to plot: no comparison given")
     first = comps[0]
     p = first.y.shape[1]
-    fig, axes = plt.subplots(p, 1, figsize=(8, 2.2 * p), sharex=True, squeeze=False)
+    fig = Figure(figsize=(8, 2.2 * p))
+    axes = fig.subplots(p, 1, sharex=True, squeeze=False)
     for i in range(p):
         ax = axes[i, 0]
         ax.plot(first.time, first.y[:, i], color="0.3", lw=1.0, label="measured")
