@@ -222,14 +222,15 @@ def make_iodata(u, y, dt: float | None = None, time=None, input_names=(),
 
 
 def load_csv(path: str | os.PathLike[str], inputs: list[str], outputs: list[str],
-             time: str | None = "t", dt: float | None = None) -> IOData:
+             time: str | None = None, dt: float | None = None) -> IOData:
     """Load a CSV file with a header row; pick the named time, input and output columns.
 
     Parameters
     ----------
     path : file with a header line of column names and numeric rows.
     inputs, outputs : column names for u (m) and y (p).
-    time : name of the time column [s]; if the file has none, ``dt`` or the sample index.
+    time : name of the time column [s] (a named column that is absent is an error); by
+        default ``t`` if the file has one, else ``dt`` or the sample index.
     dt : sampling interval [s]; with a time column it must agree with its step.
     """
     from flexarm.ident.loaders import load_record

@@ -158,8 +158,6 @@ def load_record(path: str | os.PathLike[str], inputs: list[str], outputs: list[s
     t = cols.get(tname) if tname not in list(inputs) + list(outputs) else None
     if dt is None and "dt" in cols and cols["dt"].size == 1:
         dt = float(cols["dt"][0])
-    if time is not None and t is None and dt is None:
-        pass  # no time column: the sample index
     return make_iodata(u, y, dt=dt, time=t, input_names=inputs, output_names=outputs,
                        dt_default=1.0)
 
