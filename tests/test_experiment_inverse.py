@@ -97,10 +97,8 @@ def test_three_hz_finding_is_the_metric_comparison(result):
     for kind in inverse.MODELS:
         (f,) = _finding(res, f"{inverse.LABELS[kind]} on the arm: 3 Hz")
         assert f.match == (c[inverse.LABELS[kind]]["peak_3hz"] < ik)
-        # Fig. 14b on this run (seed 0, quick: ratios 0.64 and 0.76). It depends on the
-        # seed: over seeds 0-2, quick and full, it holds on 5 of 6 runs for each model
-        # (docs/robot-description.md); the inverse cancels what IK's start excites
-        assert c[inverse.LABELS[kind]]["peak_3hz"] < 0.9 * ik
+        # whether Fig. 14b holds depends on the seed and the arm: the Monte Carlo of
+        # reproduce judges it (docs/experiments.md, "Findings that hold"), not one run
 
 
 def test_inverse_poles_are_model_zeros(result):
@@ -257,9 +255,8 @@ def test_circle_operating_point_is_the_mean_over_whole_revolutions(result):
 
 def test_quantisation_check_reruns_the_circles_with_motor_shaft_encoders(result):
     """The 3 Hz peaks once more with the encoders on the 50:1 motor shafts: a 50x finer
-    resolution, and the paper model's inverse then rings less at 3 Hz than IK + P does
-    (with the joint-side 1.57 mrad counts all three runs ring alike, see QUANTISATION_NOTE).
-    """
+    resolution, and IK + P's peak drops (quantisation excites the 3 Hz modes too, see
+    QUANTISATION_NOTE)."""
     res, _ = result
     runs = res.metrics["runs"]
     qf = {k: runs[k]["quantisation_free"] for k in inverse.RUNS}
@@ -268,9 +265,8 @@ def test_quantisation_check_reruns_the_circles_with_motor_shaft_encoders(result)
         assert v["encoder_gear_ratio"] == [50.0, 50.0, 50.0]
         assert v["encoder_resolution_rad"] == pytest.approx([2 * np.pi / 4000 / 50] * 3)
         assert v["tip_peak_3hz_m"] > 0
-    assert qf["paper"]["tip_peak_3hz_m"] < qf["ik"]["tip_peak_3hz_m"]
-    # in the cylindrical frame the deviation model's inverse does not ring the sway either
-    assert qf["deviation"]["tip_peak_3hz_m"] < qf["ik"]["tip_peak_3hz_m"]
+    # whether the inverses then ring less than IK + P is Fig. 14b's finding: the Monte
+    # Carlo of reproduce judges it over seeds and arms (docs/experiments.md), not this run
     # quantisation excites the 3 Hz modes too: IK's peak drops with the finer encoder
     assert qf["ik"]["tip_peak_3hz_m"] < max(runs["ik"]["tip_peak_3hz_m"].values())
     f = _finding(res, inverse.LABELS["paper"] + " on the arm: 3 Hz")[0]
