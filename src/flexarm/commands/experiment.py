@@ -36,8 +36,8 @@ def add_parser(sub) -> None:
     p.add_argument("--quick", action="store_true", help="shorter runs (for a first look)")
     p.add_argument("--encoder-gear-ratio", type=float, default=None, metavar="N",
                    help="circle experiments: motor turns per joint turn seen by the 1000 "
-                   "pulse/rev encoders (default 1: 1.57 mrad at the joint; the preset's 50 "
-                   "puts them on the motor shafts, 31 urad)")
+                   "pulse/rev encoders (default: on the motor shafts, each joint's gear "
+                   "ratio, as the paper; gifu-3dof 50, 31 urad; 1: on the joint, 1.57 mrad)")
     p.add_argument("--kp", type=float, default=None, metavar="GAIN",
                    help="circle experiments: joint P gain [(rad/s)/rad] (default the paper's 3)")
     add_json(p)

@@ -6,9 +6,9 @@ the robot's description) turns the circle (r = 0.15 m, centre (0, 0.8, 0.5) m, x
 1.25 rad/s) into joint references; the arm rests at the circle's first point (static
 equilibrium under gravity) and the loop first holds that point for ``settle`` seconds,
 then traces the circle starting from rest (the angular rate steps to 1.25 rad/s, as the
-paper). Loop at T = 0.01 s with 1000 pulse/rev encoders (x4), root strain gauges (2-gauge
-method, amplifier output in V) and a 100 Hz motion-capture marker
-(:class:`flexarm.sim.rig.PaperSensors`); the tip metrics and spectra use the
+paper). Loop at T = 0.01 s with 1000 pulse/rev encoders (x4) on the motor shafts, root
+strain gauges (2-gauge method, amplifier output in V, one fixed range) and a 100 Hz
+motion-capture marker (:class:`flexarm.sim.rig.PaperSensors`); the tip metrics and spectra use the
 motion-capture data, the strain spectra the amplifier outputs
 (:func:`flexarm.analysis.circle_run.circle_run_metrics`).
 """
@@ -25,6 +25,7 @@ from flexarm.errors import FlexarmError
 from flexarm.experiments.config import CircleConfig
 from flexarm.sim.loop import LoopLog
 from flexarm.sim.rig import PaperSensors, Rig, strain_gauge
+from flexarm.sim.sensors import motor_encoder_gear_ratio
 from flexarm.trajectory import (
     CircleTrajectory,
     DelayedTrajectory,
@@ -132,14 +133,15 @@ def setup(config: CircleConfig) -> CircleSetup:
 
     Duration: the hold plus ``config.periods`` circle revolutions (full: 3, quick: 1.5).
     Encoders: ``config.encoder_gear_ratio`` motor turns per joint turn
-    (:class:`flexarm.sim.sensors.Encoder`). At 1, the paper's resolution referred to the
-    joint, 2 pi / 4000 = 1.57 mrad, the count steps through the P loop keep the lightly
-    damped 3 Hz modes ringing during the circle (the resonance of Fig. 4b); the preset's
-    gear ratio (50) puts the encoder on the motor shaft: 31 urad, quantisation then
-    negligible.
+    (:class:`flexarm.sim.sensors.Encoder`); ``"motor"`` (default): on the motor shafts,
+    each joint's ``motor.gear_ratio`` (the paper; gifu-3dof 50:1, 31 urad at the joint).
+    At 1 the encoder sits on the joint, 2 pi / 4000 = 1.57 mrad, and the count steps
+    through the P loop excite the arm's modes during the whole circle.
 
     Strain amplifiers (``config.strain_range``): the full-scale range [indicated
-    microstrain at 5 V]. ``"auto"``: the standard range with which the paper's K_S = 0.4
+    microstrain at 5 V], by default
+    :data:`~flexarm.experiments.config.STRAIN_RANGE_UE` for every run and controller.
+    ``"auto"``: the standard range with which the paper's K_S = 0.4
     about triples the damping of the closed-loop mode nearest 3 Hz (paper: the 3 Hz peak
     "significantly suppressed"; :func:`flexarm.control.joint.strain_amplifier_range`);
     when DSFB cannot reach that mode, the lowest mode it acts on is used instead
@@ -178,7 +180,9 @@ def setup(config: CircleConfig) -> CircleSetup:
     else:
         R = float(c.strain_range)
         info.update(range_ue=R, volts_per_microstrain=5.0 / R)
+    enc = (motor_encoder_gear_ratio(model) if isinstance(c.encoder_gear_ratio, str)
+           else c.encoder_gear_ratio)
     sensors = PaperSensors(c.seed, tuple(pol), info["volts_per_microstrain"],
-                           c.encoder_gear_ratio)
+                           enc if np.ndim(enc) == 0 else tuple(np.ravel(enc)))
     rig = Rig(model, ref, duration, sensors, c.period)
     return CircleSetup(c, model, circle, rig, (a1, a2), info)

@@ -7,14 +7,13 @@ pose subtracted (the compensation the paper proposes at the end of section 4).
 
 Scaling: the strain signal is the amplifier output in volts, the command a joint rate
 [rad/s], so K_S = 0.4 (rad/s)/V. The paper does not give the amplifier setting, without
-which K_S has no meaning; the range is chosen among standard settings (+-5 V at 100 ...
-20000 indicated microstrain) so that K_S = 0.4 about triples the damping of the closed-loop
-mode near 3 Hz, or, if DSFB cannot reach that mode, of the lowest mode it acts on
-(``strain_range="auto"``, recorded under ``metrics["strain_amplifier"]``; a number fixes
-the range). E.g. the 10000 ue range: 0.0005 V per indicated ue, 0.001 V per ue of surface
-bending strain with the 2-gauge bridge (:class:`flexarm.sim.sensors.StrainGauge`). The gauge
-polarity is wired so that the feedback adds damping (:func:`flexarm.control.dsfb_polarity`,
-from the linearised closed loop).
+which K_S has no meaning; all runs use one fixed range,
+:data:`~flexarm.experiments.config.STRAIN_RANGE_UE` (1000 indicated ue at 5 V: 0.005 V per
+indicated ue, 0.01 V per ue of surface bending strain with the 2-gauge bridge,
+:class:`flexarm.sim.sensors.StrainGauge`), recorded under ``metrics["strain_amplifier"]``
+(``strain_range="auto"`` chooses a range per arm instead). The gauge polarity is wired so
+that the feedback adds damping (:func:`flexarm.control.dsfb_polarity`, from the
+linearised closed loop).
 
 References
 ----------
@@ -103,6 +102,7 @@ def run(config: DSFBConfig | None = None, out: str | Path | None = None) -> Expe
     metrics = {"experiment": "dsfb", "kp": config.kp, "ks": config.ks,
                "controllers": {LABELS[n]: res[n].summary() for n in RUNS if n != "p"},
                "periods": s.revolutions,
+               "encoder_gear_ratio": np.asarray(s.encoder_gear_ratio).tolist(),
                "gauge_polarity": s.gauge_polarity.tolist(), "strain_amplifier": s.strain_range,
                **res["dsfb"].trajectory(),
                "resonance_hz": dict(res["dsfb"].resonance_hz),

@@ -17,6 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from flexarm.analysis.circle_run import CircleMetrics
 from flexarm.control import JointPController
 from flexarm.experiments import circle_setup
@@ -60,7 +62,9 @@ def run(config: IKConfig | None = None, out: str | Path | None = None) -> Experi
     config = IKConfig() if config is None else config
     r = simulate(config)
     metrics = {"experiment": "ik", "kp": config.kp, "feedforward": config.feedforward,
-               "periods": r.setup.revolutions, **r.metrics.to_dict(),
+               "periods": r.setup.revolutions,
+               "encoder_gear_ratio": np.asarray(r.setup.encoder_gear_ratio).tolist(),
+               "strain_amplifier": r.setup.strain_range, **r.metrics.to_dict(),
                "controllers": {LABEL: r.metrics.summary()}, "config": config_record(config)}
     findings = findings_ik(metrics)
     figures = {}

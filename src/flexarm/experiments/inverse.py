@@ -39,9 +39,8 @@ capture) as experiment 1:
    runs see the same sensor noise sequence (common random numbers), so their spectra
    differ by the motion only.
 
-Circle start: the three circle runs of this experiment ramp the angular rate in over
-:data:`RAMP_TIME` instead of the paper's step (see there). Results per seed and the design
-choices behind the defaults: ``docs/experiments.md``.
+Circle start: the paper's rate step (``ramp_time`` = 0), as experiments 1 and 2. Results
+per seed and the design choices behind the defaults: ``docs/experiments.md``.
 
 References
 ----------
@@ -97,24 +96,11 @@ FIT_MIN = 90.0
 """Validation fit the finding asks of the identified model [%]."""
 SIM_ERROR_MAX = 5e-3
 """Paper, Fig. 13: error of identified model + inverse within 5 mm in x, y and z [m]."""
-RAMP_TIME = 0.1
-"""Quintic ramp-in of the circle's angular rate in experiment 3 [s], the same for all three
-compared runs (IK + P and both inverses; recorded as ``ramp_time`` in the metrics). The
-paper's rate step (0 -> 1.25 rad/s at the circle's start) is a kink in the tip target; the
-filtered inverse of a model with lightly damped modes near 3 Hz (link 1's sway, zeta 0.013,
-and the in-plane servo + arm mode, zeta 0.044) turns it, through the 50 Hz low-pass, into a
-correction that leaves the workspace (seeds 0-2: unreachable tip targets on 5 of 6 runs).
-0.1 s is 5 periods of the 50 Hz low-pass's cut-off and 0.3 periods of the 3 Hz modes: the
-start keeps 94 % of the step's excitation of the modes
-(:meth:`~flexarm.trajectory.CircleTrajectory.start_excitation`), so IK + P rings as
-after the paper's step, while the inverses' references stay within the workspace.
-Experiments 1 and 2 keep the paper's step (its transient is part of their findings)."""
 QUANTISATION_NOTE = (
-    "encoder quantisation: with the paper's 1000 pulse/rev (x4) read at the joint, each "
-    "1.57 mrad count steps the P loop's velocity command by Kp r = 4.7 mrad/s and keeps "
-    "link 1's sway (2.83 Hz, zeta 0.013) ringing at about 0.1 mm during the whole circle, "
-    "in every run alike; a feedforward cannot remove it, only the part the references "
-    "excite (the circle's start), which the filtered inverse cancels")
+    "encoder quantisation: with the 1000 pulse/rev (x4) encoders read at the joint, each "
+    "1.57 mrad count steps the P loop's velocity command by Kp r = 4.7 mrad/s and excites "
+    "the arm's modes during the whole circle, in every run alike; a feedforward cannot "
+    "remove it, only the part the references excite")
 """The share of the 3 Hz tip peaks that no reference changes (joint-side encoders)."""
 
 
@@ -122,7 +108,7 @@ QUANTISATION_NOTE = (
 class InverseConfig(CircleConfig):
     """Experiment 3: the circle set-up (:class:`~flexarm.experiments.config.CircleConfig`;
     quick: 1.5 circle periods and a shorter excitation, 3 periods of 20 s instead of 4 of
-    40 s; the circle's rate ramps in over :data:`RAMP_TIME`) and:
+    40 s) and:
 
     Attributes
     ----------
@@ -153,7 +139,6 @@ class InverseConfig(CircleConfig):
         (default) or ``"cartesian"`` (:mod:`flexarm.trajectory.cylindrical`).
     """
 
-    ramp_time: float = RAMP_TIME
     order: int = 10
     method: str = "cva"
     horizon: int = 30
