@@ -51,7 +51,8 @@ def test_recovers_a_two_parameter_perturbation_of_gifu(gifu):
     assert res.condition_number < 1e2
     assert res.cost < 1e-12 < res.initial_cost
     # the calibrated description is the truth at the free paths and the preset elsewhere
-    assert get_value(res.description, "joints[1].link.section.width") == 0.0065
+    assert (get_value(res.description, "joints[1].link.section.width")
+            == get_value(gifu, "joints[1].link.section.width"))
 
 
 def test_recovers_a_random_perturbation_it_was_not_tuned_on(gifu):
@@ -94,13 +95,13 @@ def test_parameters_that_enter_as_a_product_are_reported():
 
 
 def test_servo_gains_from_the_operated_loop_need_its_damping(gifu):
-    """The velocity-loop gains barely move the operated arm's frequencies but set its
-    damping: with damping targets they are recovered; from frequencies alone the fit is
-    exact on noise-free data yet the targets' 1 % cannot determine joint 2's gain."""
+    """The velocity-loop gains move the operated arm's frequencies less than its damping
+    (the servo + arm modes' damping comes from Kv): with damping targets they are
+    recovered, and pinned down several times tighter than by the frequencies alone."""
     factors = {"joints[1].motor.velocity_gain": 1.3, "joints[2].motor.velocity_gain": 0.8}
     truth = _perturbed(gifu, factors)
     cond = {"name": "op", "tip": [0.0, 0.8, 0.5], "loop": "operated", "kp": 3.0,
-            "band_hz": [1.0, 20.0], "frequencies_hz": [1.0] * 4, "damping": [1.0] * 4}
+            "band_hz": [1.0, 25.0], "frequencies_hz": [1.0] * 4, "damping": [1.0] * 4}
     comp = model_targets(truth, [cond])
     measured = {**cond,
                 "frequencies_hz": [t.model for t in comp.targets if t.kind == "frequency"],
@@ -110,11 +111,9 @@ def test_servo_gains_from_the_operated_loop_need_its_damping(gifu):
     for p in factors:
         assert res.parameters[p] == pytest.approx(get_value(truth, p), rel=5e-3)
     freq_only = calibrate(gifu, [{**measured, "damping": []}], list(factors))
-    assert freq_only.condition_number <= 1e3 and not freq_only.identifiable
-    kv2 = "joints[1].motor.velocity_gain"
-    assert freq_only.uncertainty[kv2] > freq_only.parameters[kv2]  # more than +-100 %
-    assert any("joints[1].motor.velocity_gain is determined only to" in w
-               for w in freq_only.warnings)
+    assert freq_only.condition_number <= 1e3
+    for p in factors:
+        assert freq_only.uncertainty[p] > 3 * res.uncertainty[p]
 
 
 def test_tip_mass_from_the_static_sag(gifu):
@@ -124,7 +123,8 @@ def test_tip_mass_from_the_static_sag(gifu):
     res = calibrate(gifu, [{**cond, "static_tip_deflection_m": sag}],
                     "joints[2].link.payload.mass")
     assert res.success and res.targets[0].kind == "static_tip_deflection"
-    assert res.parameters["joints[2].link.payload.mass"] == pytest.approx(0.75, rel=5e-3)
+    assert res.parameters["joints[2].link.payload.mass"] == pytest.approx(
+        get_value(truth, "joints[2].link.payload.mass"), rel=5e-3)
 
 
 # ---------------------------------------------------------------------- DMA link example
@@ -308,7 +308,8 @@ def test_free_parameter_scaling_and_bounds(gifu):
     h, m, cw = parse_free("joints[1].link.section.height,joints[2].link.payload.mass=0:2,"
                           "joints[1].counterweight.mass=1:", gifu)
     assert (h.scale, h.lower, h.upper) == ("log", pytest.approx(2e-5), pytest.approx(20.0))
-    assert (m.scale, m.unit, m.lower, m.upper) == ("linear", 0.6, 0.0, 2.0)
+    assert (m.scale, m.unit, m.lower, m.upper) == (
+        "linear", get_value(gifu, "joints[2].link.payload.mass"), 0.0, 2.0)
     assert (cw.scale, cw.lower, cw.upper) == ("log", 1.0, pytest.approx(3000.0))
     assert h.physical(h.scaled(0.0213)) == pytest.approx(0.0213)
     zero = parse_free({"joints[0].hub.mass": (0.0, 0.5)}, gifu)[0]

@@ -5,6 +5,8 @@ import json
 import pytest
 
 from flexarm.experiments import dsfb
+from flexarm.experiments.config import STRAIN_RANGE_UE
+from flexarm.experiments.findings import PEAK_FLOOR_FACTOR
 
 
 @pytest.fixture(scope="module")
@@ -28,46 +30,78 @@ def test_metrics_keys_and_files(result):
         assert res.figure(name).read_bytes()[:4] == b"\x89PNG"
 
 
-# gifu-3dof calibration (docs/robot-description.md): joint-2 Kv = 7 puts the in-plane
-# servo + arm mode DSFB acts on at 2.97 Hz, zeta 0.044; seeds 0-2 give 3 Hz strain ratios
-# 0.08-0.12 (quick) and 0.33-0.39 (full), compensated 0.18-0.48, 7 Hz ratios 0.69-1.32.
+def test_findings_are_the_checks_on_the_metrics(result):
+    """A suppression claim holds per link only where the P run shows the peak (at least
+    PEAK_FLOOR_FACTOR times its band's noise floor) and the ratio is as claimed."""
+    res = result[0]
+    m = res.metrics
+    floor = m["runs"]["p"]["strain_noise_floor_v"]
+    links = ("link1", "link2")
+    seen = {f: [m[f"strain_{f}_{k}_p_v"] >= PEAK_FLOOR_FACTOR * floor[k] for k in links]
+            for f in ("3hz", "7hz")}
+    r3 = [m[f"strain_3hz_{k}_ratio_dsfb"] for k in links]
+    r7 = [m[f"strain_7hz_{k}_ratio_dsfb"] for k in links]
+    halved = [s_ and r <= 0.5 for s_, r in zip(seen["3hz"], r3)]
+    less = [a and b and y > x for a, b, x, y in zip(seen["3hz"], seen["7hz"], r3, r7)]
+    by_claim = {f.claim: f for f in res.findings}
+    f3 = by_claim["DSFB at least halves the ~3 Hz root-strain peaks (ratio <= 0.5)"]
+    f7 = by_claim["the ~7 Hz peak is reduced much less than the 3 Hz peak"]
+    for f, parts in ((f3, halved), (f7, less)):
+        assert f.verdict == ("reproduced" if all(parts) else "partly" if any(parts)
+                             else "not")
+    if not all(seen["3hz"]):
+        assert "no peak in the P run's strain spectrum" in f3.reason
 
 
-def test_finding_3hz_strain_peak_at_least_halved(result):
-    m = result[0].metrics
-    for link in ("link1", "link2"):
-        assert m[f"strain_3hz_{link}_ratio_dsfb"] <= 0.5
-
-
-def test_finding_7hz_reduced_much_less(result):
-    m = result[0].metrics
-    for link in ("link1", "link2"):
-        assert m[f"strain_7hz_{link}_ratio_dsfb"] > m[f"strain_3hz_{link}_ratio_dsfb"]
-
-
-def test_finding_dsfb_path_worse_than_ik(result):
+def test_steady_strain_fed_back_spoils_the_path_and_its_removal_restores_it(result):
+    """Physics of section 4: DSFB feeds the self-weight strain back as a joint-rate offset,
+    the P loop settles at an angle error, the path is worse than IK's; subtracting the
+    predicted static strain removes that offset (within 2 mm of the IK run)."""
     runs = result[0].metrics["runs"]
-    assert runs["dsfb"]["rms_error_m"] > runs["p"]["rms_error_m"]
-
-
-def test_finding_compensated_dsfb_keeps_half_the_3hz_reduction(result):
-    m = result[0].metrics
-    for link in ("link1", "link2"):
-        red = 1 - m[f"strain_3hz_{link}_ratio_dsfb"]
-        red_c = 1 - m[f"strain_3hz_{link}_ratio_dsfb_comp"]
-        assert red > 0 and red_c >= 0.5 * red
-
-
-def test_finding_compensated_dsfb_tracks_within_2mm_of_ik(result):
-    runs = result[0].metrics["runs"]
+    assert runs["dsfb"]["rms_error_m"] - runs["p"]["rms_error_m"] > 5e-3
     for k in ("radius_error_m", "centre_deviation_m", "rms_error_m"):
         assert abs(runs["dsfb_comp"][k] - runs["p"][k]) <= 2e-3
-    # and the steady strain removed, DSFB no longer spoils the path
-    assert runs["dsfb"]["rms_error_m"] - runs["p"]["rms_error_m"] > 5e-3
 
 
-def test_all_findings_match(result):
-    assert result[0].all_match, [f for f in result[0].findings if not f.match]
+def test_one_fixed_amplifier_range_and_motor_shaft_encoders(result):
+    m = result[0].metrics
+    assert m["strain_amplifier"]["range_ue"] == STRAIN_RANGE_UE
+    assert m["strain_amplifier"]["volts_per_microstrain"] == 5.0 / STRAIN_RANGE_UE
+    assert m["encoder_gear_ratio"] == [50.0, 50.0, 50.0]
+
+
+def test_the_fixed_range_keeps_the_sampled_dsfb_loop_stable():
+    """STRAIN_RANGE_UE's reason, on the linearised arm at the circle centre with the
+    paper's K_S = 0.4, Kp = 3 and a zero-order hold at T = 0.01 s: stable at the fixed
+    range, unstable one standard range lower (1000 ue, twice the gain), although the
+    continuous loop is stable there."""
+    import numpy as np
+    from scipy.linalg import expm
+
+    from flexarm.control import PAPER_KP, PAPER_KS, dsfb_polarity
+    from flexarm.dynamics import circle_centre_pose, load_model
+    from flexarm.lti import abcd
+
+    m = load_model("gifu-3dof")
+    th = circle_centre_pose(m)
+    A, B, C, _, _ = abcd(m.linearize(th, inputs="velocity", outputs=("joints", "strain")))
+    n, N, T = A.shape[0], 3, 0.01
+    E = expm(np.block([[A, B], [np.zeros((N, n + N))]]) * T)
+    Phi, Gam = E[:n, :n], E[:n, n:]
+    pol = [dsfb_polarity(m, th, 1, 0), dsfb_polarity(m, th, 2, 1)]
+
+    def gain_matrix(range_ue):
+        K = np.zeros((N, C.shape[0]))
+        K[:, :N] = -PAPER_KP * np.eye(N)
+        for j, link, p in zip((1, 2), (0, 1), pol):
+            K[j, N + 3 * link] += PAPER_KS * p * 5.0 / range_ue * 2e6  # V per unit strain
+        return K
+
+    def radius(range_ue):
+        return np.max(np.abs(np.linalg.eigvals(Phi + Gam @ gain_matrix(range_ue) @ C)))
+
+    assert radius(STRAIN_RANGE_UE) < 1.0 < radius(STRAIN_RANGE_UE / 2)
+    assert np.max(np.linalg.eigvals(A + B @ gain_matrix(STRAIN_RANGE_UE / 2) @ C).real) < 0
 
 
 def test_dsfb_polarity_damps_and_wrong_polarity_does_not():

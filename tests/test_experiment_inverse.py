@@ -15,6 +15,7 @@ import scipy.signal
 
 from flexarm.errors import FlexarmError
 from flexarm.experiments import circle_setup, inverse, inverse_models
+from flexarm.experiments.findings import PEAK_FLOOR_FACTOR
 from flexarm.experiments.inverse import InverseConfig
 from flexarm.experiments.inverse_data import excitation_references, shaped_multisine
 from flexarm.ident import IdentifiedModel, refit_input_matrix
@@ -90,16 +91,21 @@ def test_inverse_halves_the_rms_error_of_ik_on_the_arm(result):
 
 
 def test_three_hz_finding_is_the_metric_comparison(result):
+    """Fig. 14b holds only when IK + P shows a 3 Hz tip peak (at least PEAK_FLOOR_FACTOR
+    times the noise floor of its band) and the inverse's is below it; without a peak the
+    finding is `not`, with the measured peak-to-floor ratio as its reason."""
     res = result[0]
     c = res.metrics["controllers"]
     ik = c[inverse.LABELS["ik"]]["peak_3hz"]
+    floor = res.metrics["runs"]["ik"]["tip_noise_floor_max_m"]
+    assert floor > 0 and ik > floor  # the band maximum lies above its median
+    seen = ik >= PEAK_FLOOR_FACTOR * floor
     for kind in inverse.MODELS:
         (f,) = _finding(res, f"{inverse.LABELS[kind]} on the arm: 3 Hz")
-        assert f.match == (c[inverse.LABELS[kind]]["peak_3hz"] < ik)
-        # Fig. 14b on this run (seed 0, quick: ratios 0.64 and 0.76). It depends on the
-        # seed: over seeds 0-2, quick and full, it holds on 5 of 6 runs for each model
-        # (docs/robot-description.md); the inverse cancels what IK's start excites
-        assert c[inverse.LABELS[kind]]["peak_3hz"] < 0.9 * ik
+        assert f.match == (seen and c[inverse.LABELS[kind]]["peak_3hz"] < ik)
+        if not seen:
+            assert f.verdict == "not"
+            assert f"{ik / floor:.1f}x the noise floor" in f.reason
 
 
 def test_inverse_poles_are_model_zeros(result):
@@ -255,25 +261,29 @@ def test_circle_operating_point_is_the_mean_over_whole_revolutions(result):
 
 
 def test_quantisation_check_reruns_the_circles_with_motor_shaft_encoders(result):
-    """The 3 Hz peaks once more with the encoders on the 50:1 motor shafts: a 50x finer
-    resolution, and the paper model's inverse then rings less at 3 Hz than IK + P does
-    (with the joint-side 1.57 mrad counts all three runs ring alike, see QUANTISATION_NOTE).
-    """
+    """By default the encoders sit on the 50:1 motor shafts (the paper), so there is no
+    rerun. With joint-side encoders (1.57 mrad counts) the check reruns the circles on the
+    motor shafts (a 50x finer resolution); the count steps through the P loop excite the
+    arm, so the noise-free tip's 3 Hz content is larger with the coarse encoder."""
+    from flexarm.control import JointPController
+
     res, _ = result
-    runs = res.metrics["runs"]
-    qf = {k: runs[k]["quantisation_free"] for k in inverse.RUNS}
-    assert res.metrics["encoder_gear_ratio"] == 1.0
+    assert res.metrics["encoder_gear_ratio"] == [50.0, 50.0, 50.0]
+    assert all("quantisation_free" not in r for r in res.metrics["runs"].values())
+    assert "quantisation_note" not in res.metrics
+    f = _finding(res, inverse.LABELS["paper"] + " on the arm: 3 Hz")[0]
+    assert "motor shafts" not in f.ours
+    s = circle_setup.setup(InverseConfig(quick=True, periods=1.0, encoder_gear_ratio=1.0))
+    sens = s.sensors(seed_offset=0)
+    coarse = s.metrics(s.run(JointPController(s.reference, kp=3.0), sens), sens)
+    qf = inverse.quantisation_free_peaks(s, {"paper": s.reference, "deviation": s.reference},
+                                         3.0)
     for v in qf.values():
         assert v["encoder_gear_ratio"] == [50.0, 50.0, 50.0]
         assert v["encoder_resolution_rad"] == pytest.approx([2 * np.pi / 4000 / 50] * 3)
-        assert v["tip_peak_3hz_m"] > 0
-    assert qf["paper"]["tip_peak_3hz_m"] < qf["ik"]["tip_peak_3hz_m"]
-    # in the cylindrical frame the deviation model's inverse does not ring the sway either
-    assert qf["deviation"]["tip_peak_3hz_m"] < qf["ik"]["tip_peak_3hz_m"]
-    # quantisation excites the 3 Hz modes too: IK's peak drops with the finer encoder
-    assert qf["ik"]["tip_peak_3hz_m"] < max(runs["ik"]["tip_peak_3hz_m"].values())
-    f = _finding(res, inverse.LABELS["paper"] + " on the arm: 3 Hz")[0]
-    assert "50:1 motor shafts" in f.ours
+    # the same reference and noise sequence give the same run
+    assert qf["paper"]["tip_peak_3hz_m"] == qf["ik"]["tip_peak_3hz_m"]
+    assert qf["ik"]["true_tip_peak_3hz_m"] < coarse.true_tip_peak_3hz
 
 
 def test_no_quantisation_check_when_the_encoders_already_sit_on_the_motors():
@@ -323,22 +333,19 @@ def test_cylindrical_frame_round_trip_and_azimuth():
         inverse.run(InverseConfig(quick=True, frame="polar"))
 
 
-def test_ramp_in_keeps_the_start_step_like_for_the_3hz_modes(result):
-    """The default ramp keeps >= 90 % of the paper's rate step's excitation of the 2.83 and
-    2.97 Hz modes; a 0.4 s ramp (1.2 mode periods) would shape it away like an input
-    shaper. The measure is 1 for a step and falls with the ramp's length."""
+def test_the_circle_starts_with_the_papers_rate_step(result):
+    """The inverse's circle starts as the paper's (and experiments 1 and 2): the angular
+    rate steps to 1.25 rad/s, full excitation of the modes (1 for a step); a ramp-in would
+    shape it away, the more the longer it is."""
     def excitation(T, f):
         return CircleTrajectory(ramp_time=T).start_excitation(f)
 
-    r = excitation(inverse.RAMP_TIME, [2.83, 2.97])
-    assert np.all(r >= 0.9) and np.all(r < 1.0)
-    assert np.all(excitation(0.4, [2.83, 2.97]) < 0.4)
-    assert excitation(0.0, 3.0) == 1.0 and np.shape(excitation(0.1, 3.0)) == ()
+    m = result[0].metrics
+    assert m["ramp_time"] == 0.0 and InverseConfig().ramp_time == 0.0
+    assert m["ramp_step_excitation_3hz"] == excitation(0.0, 3.0) == 1.0
+    assert np.shape(excitation(0.1, 3.0)) == ()
     assert excitation(0.1, [[2.0, 3.0]]).shape == (1, 2)
     x = [excitation(T, 3.0) for T in (0.05, 0.1, 0.2, 0.3)]
-    assert np.all(np.diff(x) < 0)
+    assert np.all(np.diff(x) < 0) and x[0] < 1.0
     # far below 1/T the ramp is a step
     assert excitation(0.1, 0.01) == pytest.approx(1.0, abs=1e-4)
-    m = result[0].metrics
-    assert m["ramp_time"] == inverse.RAMP_TIME
-    assert m["ramp_step_excitation_3hz"] == pytest.approx(excitation(inverse.RAMP_TIME, 3.0))

@@ -15,12 +15,15 @@ def result():
 
 def test_design_mode_is_the_closed_loop_resonance():
     """The shaper is designed on the arm as operated (servos + P loop), not with the joints
-    held: that lowers the 2.96 Hz held-joint mode and damps it."""
+    held: the servos' compliance lowers the first held-joint mode and their velocity loops
+    dissipate, so it is more damped than the held mode (structural damping alone) and still
+    lightly damped (below design_modes' 0.3)."""
     model = load_model("gifu-3dof")
     pose = circle_centre_pose(model)
     f, z = shaping.design_modes(model, pose)
-    held = model.modal_analysis(pose).frequencies_hz[0]
-    assert 2.0 < f[0] < held and 0.01 < z[0] < 0.3
+    held = model.modal_analysis(pose)
+    assert 0.5 * held.frequencies_hz[0] < f[0] < held.frequencies_hz[0]
+    assert held.damping[0] < z[0] < 0.3
 
 
 def test_shapers_cancel_the_design_mode(result):
@@ -37,9 +40,8 @@ def test_shaped_runs_ring_less_and_report_standard_keys(result):
         assert set(summary) == set(SUMMARY_KEYS)
         assert np.isfinite(list(summary.values())).all()
     vib = result.metrics["start_vibration_rms_m"]
-    # both shapers cancel the start transient; what remains (~0.15 mm, the same after 4 s
-    # in all three runs) is the vibration the circle itself keeps exciting in the lightly
-    # damped 2.83 Hz sway and 2.97 Hz in-plane modes, so ZVD need not beat ZV here
+    # both shapers cancel the start transient; what remains is the vibration the circle
+    # itself keeps exciting, so ZVD need not beat ZV here
     assert vib["zv"] < 0.6 * vib["p"]
     assert vib["zvd"] < 0.6 * vib["p"]
     assert result.all_match

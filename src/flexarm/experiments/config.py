@@ -24,14 +24,17 @@ MOTOR_SHAFT = "motor"
 """``encoder_gear_ratio`` value that puts the encoders on the motor shafts, behind each
 joint's gear (:func:`flexarm.sim.sensors.motor_encoder_gear_ratio`; paper, section 2: "the
 motor shaft encoder"; gifu-3dof: 50:1, 2 pi / 4000 / 50 = 31 urad at the joint)."""
-STRAIN_RANGE_UE = 1000.0
+STRAIN_RANGE_UE = 2000.0
 """Full-scale range of the strain amplifiers [indicated microstrain at 5 V], the same for
-every run and controller: 0.005 V per indicated ue (the
-:class:`~flexarm.sim.sensors.StrainGauge` default). The paper does not give its DPM-713B /
-DPM-913B setting; 1000 ue is the smallest standard range
-(:data:`flexarm.control.joint.AMPLIFIER_RANGES_UE`) that holds twice the largest static
-root strain of gifu-3dof on the circle (337 indicated ue at link 1), room for the
-vibration on top of the self-weight strain."""
+every run and controller: 0.0025 V per indicated ue. The paper does not give its
+DPM-713B / DPM-913B setting, so K_S = 0.4 has no scale of its own; the range is the
+smallest standard one (:data:`flexarm.control.joint.AMPLIFIER_RANGES_UE`) that (a) holds
+twice the largest static root strain of gifu-3dof on the circle (337 indicated ue at
+link 1: room for the vibration on top of the self-weight strain; 1000 ue and up) and
+(b) leaves the paper's DSFB loop (K_S = 0.4, Kp = 3, T = 0.01 s) stable, as the paper ran
+it: at 1000 ue the sampled loop has a pole at the Nyquist frequency growing at 29 1/s
+(|z| = 1.33, centre pose; the continuous loop is stable), at 2000 ue its largest |z| is
+0.98 (the lightly damped 6.8 Hz mode)."""
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,8 @@ pose subtracted (the compensation the paper proposes at the end of section 4).
 Scaling: the strain signal is the amplifier output in volts, the command a joint rate
 [rad/s], so K_S = 0.4 (rad/s)/V. The paper does not give the amplifier setting, without
 which K_S has no meaning; all runs use one fixed range,
-:data:`~flexarm.experiments.config.STRAIN_RANGE_UE` (1000 indicated ue at 5 V: 0.005 V per
-indicated ue, 0.01 V per ue of surface bending strain with the 2-gauge bridge,
+:data:`~flexarm.experiments.config.STRAIN_RANGE_UE` (2000 indicated ue at 5 V: 0.0025 V
+per indicated ue, 0.005 V per ue of surface bending strain with the 2-gauge bridge,
 :class:`flexarm.sim.sensors.StrainGauge`), recorded under ``metrics["strain_amplifier"]``
 (``strain_range="auto"`` chooses a range per arm instead). The gauge polarity is wired so
 that the feedback adds damping (:func:`flexarm.control.dsfb_polarity`, from the
@@ -35,6 +35,7 @@ from flexarm.analysis.circle_run import STRAIN_CHANNELS, CircleMetrics
 from flexarm.control import PAPER_KS, DSFBController, JointPController
 from flexarm.experiments import circle_setup
 from flexarm.experiments.config import CircleConfig, config_record
+from flexarm.experiments.findings import PEAK_FLOOR_FACTOR, peak_detected
 from flexarm.experiments.result import ExperimentResult, Finding, output_dir
 from flexarm.io import save_figure, write_json
 from flexarm.sim.loop import LoopLog
@@ -155,26 +156,47 @@ def plot_dsfb_tip(r: DSFBRuns):
 
 
 def findings_dsfb(m: dict) -> list[Finding]:
-    """The paper's claims of experiment 2 beside our numbers."""
+    """The paper's claims of experiment 2 beside our numbers. A suppression claim needs the
+    P run's peak to be a peak (:func:`~flexarm.experiments.findings.peak_detected`: at least
+    5x the noise floor of its band), else there is nothing to suppress."""
     r3 = [m[f"strain_3hz_{k}_ratio_dsfb"] for k in STRAIN_CHANNELS]
     r7 = [m[f"strain_7hz_{k}_ratio_dsfb"] for k in STRAIN_CHANNELS]
     r3c = [m[f"strain_3hz_{k}_ratio_dsfb_comp"] for k in STRAIN_CHANNELS]
     runs = m["runs"]
+    floor = runs["p"]["strain_noise_floor_v"]
+    snr = {fk: [m[f"strain_{fk}_{k}_p_v"] / floor[k] for k in STRAIN_CHANNELS]
+           for fk in ("3hz", "7hz")}
+    seen = {fk: [peak_detected(m[f"strain_{fk}_{k}_p_v"], floor[k]) for k in STRAIN_CHANNELS]
+            for fk in ("3hz", "7hz")}
+
+    def why(fks) -> str:
+        miss = [f"{fk[0]} Hz at link {i + 1} ({snr[fk][i]:.1f}x its floor)"
+                for fk in fks for i, ok in enumerate(seen[fk]) if not ok]
+        return ("no peak in the P run's strain spectrum at " + ", ".join(miss)
+                + f" (a peak needs {PEAK_FLOOR_FACTOR:g}x)") if miss else ""
+
     worse = runs["dsfb"]["rms_error_m"] > runs["p"]["rms_error_m"]
     comp_track = all(abs(runs["dsfb_comp"][k] - runs["p"][k]) <= 2e-3
                      for k in ("radius_error_m", "centre_deviation_m", "rms_error_m"))
     keeps = all(d < 1 and (1 - c) >= 0.5 * (1 - d) for c, d in zip(r3c, r3))  # a reduction to keep
     fmt = lambda v: ", ".join(f"link {i + 1}: {x:.2f}" for i, x in enumerate(v))
+    peaks = lambda fks: "; P-run peak / floor " + ", ".join(
+        f"{fk[0]} Hz link {i + 1}: {x:.1f}" for fk in fks for i, x in enumerate(snr[fk]))
     return [
         Finding.check("DSFB at least halves the ~3 Hz root-strain peaks (ratio <= 0.5)",
-                fmt(r3), all(x <= 0.5 for x in r3), SOURCE + ", Fig. 7"),
+                fmt(r3) + peaks(["3hz"]),
+                [s_ and x <= 0.5 for s_, x in zip(seen["3hz"], r3)], SOURCE + ", Fig. 7",
+                reason=why(["3hz"])),
         Finding.check("the ~7 Hz peak is reduced much less than the 3 Hz peak",
-                fmt(r7), all(b > a for a, b in zip(r3, r7)), SOURCE + ", Fig. 7"),
+                fmt(r7) + peaks(["3hz", "7hz"]),
+                [s3 and s7 and b > a for s3, s7, a, b in zip(seen["3hz"], seen["7hz"], r3, r7)],
+                SOURCE + ", Fig. 7", reason=why(["3hz", "7hz"])),
         Finding.check("the tip path is worse than with IK alone (steady strain fed back)",
                 f"rms {runs['dsfb']['rms_error_m'] * 1e3:.2f} mm vs "
                 f"{runs['p']['rms_error_m'] * 1e3:.2f} mm", worse, SOURCE + ", Fig. 8a"),
         Finding.check("compensated DSFB keeps >= half the 3 Hz reduction",
-                fmt(r3c), keeps, SOURCE + " (steady-strain subtraction)"),
+                fmt(r3c), keeps and all(seen["3hz"]), SOURCE + " (steady-strain subtraction)",
+                reason=why(["3hz"])),
         Finding.check("compensated DSFB tracks within 2 mm of the IK run",
                 "radius/centre/rms differences " + ", ".join(
                     f"{abs(runs['dsfb_comp'][k] - runs['p'][k]) * 1e3:.2f}"

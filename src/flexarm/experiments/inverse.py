@@ -63,6 +63,7 @@ from flexarm.analysis.circle_run import F1, CircleMetrics
 from flexarm.control import JointPController
 from flexarm.experiments import circle_setup
 from flexarm.experiments.config import CircleConfig, check_choice, config_record
+from flexarm.experiments.findings import PEAK_FLOOR_FACTOR, peak_detected
 from flexarm.experiments.inverse_data import EXCITATIONS, LoopRecord, collect, excitation_references
 from flexarm.experiments.inverse_models import (
     MODELS,
@@ -386,7 +387,9 @@ def _ratio_text(g) -> str:
 
 
 def findings_inverse(m: dict) -> list[Finding]:
-    """The paper's claims of section 5 beside our numbers."""
+    """The paper's claims of section 5 beside our numbers. The 3 Hz comparison (Fig. 14b)
+    needs IK + P's peak to be a peak (:func:`~flexarm.experiments.findings.peak_detected`:
+    at least 5x the noise floor of its band), else the inverse has nothing to suppress."""
     c = m["controllers"]
     ik = c[LABELS["ik"]]
     out = []
@@ -419,8 +422,15 @@ def findings_inverse(m: dict) -> list[Finding]:
                      f"shafts ({max(qf['encoder_resolution_rad']) * 1e6:.0f} urad or finer, "
                      f"quantisation negligible): {qf['tip_peak_3hz_m'] * 1e3:.3f} vs "
                      f"{qi['tip_peak_3hz_m'] * 1e3:.3f} mm")
-        out.append(Finding.check(f"{LABELS[kind]} on the arm: 3 Hz tip peak below IK's", ours,
-                           r["peak_3hz"] < ik["peak_3hz"], SOURCE + ", Fig. 14b"))
+        ik_floor = m["runs"]["ik"].get("tip_noise_floor_max_m", float("nan"))
+        seen = peak_detected(ik["peak_3hz"], ik_floor)
+        out.append(Finding.check(
+            f"{LABELS[kind]} on the arm: 3 Hz tip peak below IK's", ours,
+            seen and r["peak_3hz"] < ik["peak_3hz"], SOURCE + ", Fig. 14b",
+            reason="" if seen else (
+                f"IK + P shows no 3 Hz tip peak to suppress: {ik['peak_3hz'] * 1e3:.3f} mm is "
+                f"{ik['peak_3hz'] / ik_floor:.1f}x the noise floor of its band (a peak needs "
+                f"{PEAK_FLOOR_FACTOR:g}x)")))
     mp = m["models"]["paper"]
     ok = mp["inverse_poles_vs_model_zeros"] < 1e-3 and mp["inverse_zeros_vs_model_poles"] < 1e-3
     out.append(Finding.check("the inverse's poles are the model's zeros (and its zeros the poles)",
