@@ -22,8 +22,10 @@ def test_modes_json_contract(capsys):
     assert res["warnings"] == []
     f = np.array(res["frequencies_hz"])
     assert len(res["damping"]) == f.size == 14  # 2 links x (3 + 3 bending + 1 torsion)
-    assert 2.7 <= f[0] <= 3.3 and np.any(np.abs(f - 7.0) <= 0.7)
-    assert 0.003 <= res["static_tip_deflection_m"] <= 0.015
+    # held joints: the paper's 3 and 7 Hz within their printed digit (the operated arm the
+    # preset is calibrated on rings at 3.13 and 6.83 Hz; the servos' stiffness adds)
+    assert abs(f[0] - 3.0) <= 0.5 and np.any(np.abs(f - 7.0) <= 0.5)
+    assert 0.003 <= res["static_tip_deflection_m"] <= 0.009  # Fig. 4a's target, 6 mm +- 50 %
     assert res["pose_rad"][0] == pytest.approx(np.pi / 2)
     assert res["pose_rad"][2] > 0  # eq. 3.13 branch: theta3 = +acos(...)
 

@@ -47,25 +47,35 @@ def test_equilibrium_residual_is_zero(gifu):
 
 def test_gifu_calibration_targets(gifu):
     """Paper, sections 3-4: resonance near 3 Hz with a second peak near 7 Hz; tip sag
-    under self-weight of a few millimetres (docs/robot-description.md)."""
+    under self-weight of a few millimetres. The preset is calibrated on the operated arm
+    (examples/gifu-3dof_targets.yaml, tests/test_calibrate_gifu.py); held by the servos
+    its first modes stay within the paper's printed digit, above the operated ones (the
+    servo loops are springs in series with the links')."""
     th = circle_centre_pose(gifu)
     assert np.allclose(gifu.tip_position(gifu.join(th)), [0, 0.8, 0.5], atol=1e-9)
     f = gifu.modal_analysis(th).frequencies_hz
-    assert 2.7 <= f[0] <= 3.3
-    assert np.any((f >= 6.3) & (f <= 7.7))
+    assert abs(f[0] - 3.0) <= 0.5
+    assert np.any(np.abs(f - 7.0) <= 0.5)
     sag = static_tip_deflection(gifu, th)
-    assert 0.003 <= sag <= 0.015
+    assert 0.003 <= sag <= 0.009
 
 
 def test_gifu_targets_hold_with_more_modes():
+    """Convergence: with 4 bending modes per plane and 2 torsion modes per link the
+    operated arm still meets the targets it was calibrated to with 3 + 3 + 1."""
+    from pathlib import Path
+
+    from flexarm.calibrate import model_targets
+
+    targets = Path(__file__).resolve().parent.parent / "examples" / "gifu-3dof_targets.yaml"
     d = load_robot("gifu-3dof").model_dump()
     for j in d["joints"]:
         if j.get("link"):
-            j["link"]["modes"] = {"in_plane": 4, "out_of_plane": 4, "torsion": 0}
-    m = load_model(parse_robot(d))
-    th = circle_centre_pose(m)
-    f = m.modal_analysis(th).frequencies_hz
-    assert 2.7 <= f[0] <= 3.3 and np.any((f >= 6.3) & (f <= 7.7))
+            j["link"]["modes"] = {"in_plane": 4, "out_of_plane": 4, "torsion": 2}
+    base = {t.name: t.model for t in model_targets(load_robot("gifu-3dof"), targets).targets}
+    for t in model_targets(parse_robot(d), targets).targets:
+        assert t.within_tolerance, (t.name, t.model)
+        assert t.model == pytest.approx(base[t.name], rel=0.02)  # converged to 2 %
 
 
 def test_linearize_state_space(gifu):

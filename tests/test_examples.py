@@ -31,7 +31,7 @@ def test_single_link(tmp_path, capsys):
 def test_arm_modes(capsys):
     out = _run("arm_modes.py", capsys)
     first = float(out.split("frequencies [Hz]: [")[1].split()[0])
-    assert 2.7 < first < 3.3
+    assert abs(first - 3.0) <= 0.5  # the paper's 3 Hz within its printed digit
     assert "37 states, 3 inputs, 3 outputs" in out  # (q, qd) and 3 servo integrators
 
 

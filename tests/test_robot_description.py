@@ -37,7 +37,8 @@ def test_gifu_geometry_is_the_papers():
 def test_rectangle_section_properties():
     d = load_robot("gifu-3dof")
     p = section_properties(d.joints[1].link)
-    h, b = 0.020, 0.0065
+    h, b = d.joints[1].link.section.height, d.joints[1].link.section.width
+    assert (h, b) == (0.020, 0.0068)  # the calibrated flat bar (docs/robot-description.md)
     assert p["rhoA"] == pytest.approx(7930 * h * b)
     assert p["EI_in"] == pytest.approx(193e9 * b * h**3 / 12)
     assert p["EI_out"] == pytest.approx(193e9 * h * b**3 / 12)

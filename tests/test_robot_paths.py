@@ -36,9 +36,9 @@ def test_malformed_paths_are_user_errors(bad):
 
 def test_get_value_reads_the_file_values(gifu):
     assert get_value(gifu, "joints[1].link.section.height") == 0.020
-    assert get_value(gifu, "joints[2].link.payload.mass") == 0.6
+    assert get_value(gifu, "joints[2].link.payload.mass") == 0.402
     assert get_value(gifu, "joints[0].hub.inertia[2]") == 0.02
-    assert get_value(gifu, "joints[1].motor.velocity_gain") == 7.0
+    assert get_value(gifu, "joints[1].motor.velocity_gain") == 60.0
     # a named material is addressed by its values
     assert get_value(gifu, "joints[1].link.material.E") == 193e9
 
@@ -69,7 +69,7 @@ def test_with_values_changes_only_the_named_numbers(gifu):
     changed = [p for p in numeric_paths(gifu) if get_value(gifu, p) != get_value(new, p)]
     assert sorted(changed) == sorted(["joints[2].link.payload.mass", "joints[0].hub.inertia[2]",
                                       "joints[1].link.material.E"])
-    assert get_value(gifu, "joints[2].link.payload.mass") == 0.6   # the original is untouched
+    assert get_value(gifu, "joints[2].link.payload.mass") == 0.402   # the original is untouched
 
 
 def test_link_length_keeps_dh_a_in_step():

@@ -68,7 +68,11 @@ def test_circle_takes_one_step_per_sample(gifu):
     task = reference_task(gifu, 3.0)
     r = simulate_batch(gifu, task.q_ref)
     st = r.statistics
-    assert r.ok.all() and st["steps"] == st["samples"] == 300
+    # one step per sample; a sample after a velocity-command jump takes a graded first
+    # sub-step (the servo's real pole) and so one step more
+    assert r.ok.all() and st["samples"] == 300
+    assert st["steps"] == st["samples"] + st["graded_samples"]
+    assert st["graded_samples"] < 0.1 * st["samples"]
     # one Newton iteration (two evaluations) per step, one more for the step end, and a
     # second iteration now and then to measure the contraction
     assert st["newton_iterations"] / st["steps"] < 1.2

@@ -36,9 +36,8 @@ def test_pi_loop_holds_gravity_exactly():
 
 def test_p_loop_droops_by_g_over_kv_kp_when_disturbed():
     """With Ki = 0 a load change is resisted only by Kv Kp: perturb the rest input away
-    and the joint settles g/(Kv Kp) below the reference. Checked with stiff velocity loops
-    (Kv = 60 on joints 1 and 2): with the preset's soft joint-2 loop (Kv = 7) the droop
-    would be ~0.8 rad, far outside the small-angle regime of g/(Kv Kp)."""
+    and the joint settles g/(Kv Kp) below the reference (velocity loops Kv = 60, 60, 30;
+    a soft loop, Kv = 7, would droop ~0.8 rad, outside the small-angle regime)."""
     model = _gifu(0.0, kv=(60.0, 60.0, 30.0))
     sim = ArmSimulator(model)
     sim.reset()

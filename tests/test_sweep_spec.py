@@ -8,6 +8,8 @@ import pytest
 
 from flexarm.cli import main
 from flexarm.errors import FlexarmError
+from flexarm.robot import load_robot
+from flexarm.robot.paths import get_value
 from flexarm.sweep import make_plan, parse_spec, run_command
 from flexarm.sweep.command import build_argv, resolve_command
 from flexarm.sweep.evaluate import CallableEvaluator, CommandEvaluator, Job, run_point
@@ -78,14 +80,16 @@ def test_spread_about_the_nominal_and_for_each():
                     "samples": {"kind": "random", "n": 20, "seed": 1, "for_each": ["seed"]}})
     assert len(plan.points) == 100
     masses = [p[MASS] for p in plan.points]
-    assert min(masses) >= 0.54 and max(masses) <= 0.66  # the preset's 0.6 kg +- 10 %
+    nominal = get_value(load_robot("gifu-3dof"), MASS)
+    assert min(masses) >= 0.9 * nominal and max(masses) <= 1.1 * nominal  # preset +- 10 %
     assert [p["seed"] for p in plan.points[:5]] == [0, 1, 2, 3, 4]
     assert len(set(masses[:5])) == 1 and len(set(masses)) == 20
     normal = plan_of({"run": "modes", "parameters": {MASS: {"distribution": "normal",
                                                              "spread": 0.1}},
                       "samples": {"kind": "random", "n": 400, "seed": 0}})
     m = np.array([p[MASS] for p in normal.points])
-    assert abs(m.mean() - 0.6) < 3 * 0.06 / math.sqrt(400) and abs(m.std() / 0.06 - 1) < 0.15
+    sd = 0.1 * nominal
+    assert abs(m.mean() - nominal) < 3 * sd / math.sqrt(400) and abs(m.std() / sd - 1) < 0.15
 
 
 @pytest.mark.parametrize("data, words", [
