@@ -8,7 +8,7 @@ import pytest
 
 from flexarm.errors import FlexarmError
 from flexarm.experiments import monte_carlo as mc
-from flexarm.experiments.deviations import PaperDeviation, paper_deviations
+from flexarm.experiments.deviations import PaperDeviation, deviation_record, paper_deviations
 from flexarm.experiments.findings import Finding, aggregate, summary_line
 from flexarm.report.html import deviations_table, monte_carlo_section
 from flexarm.robot import load_robot
@@ -119,9 +119,10 @@ def test_deviations_table_renders_each_row():
     assert "<td>motor shafts, 50:1</td><td>joint side</td><td>measured: x &lt; y</td>" in page
     assert "&lt;b&gt;" in page and "<b>" not in page  # escaped
     assert "is empty" in deviations_table(())
-    assert isinstance(paper_deviations(), tuple)
-    assert devs[0].to_dict() == {"setting": "encoders", "paper": "motor shafts, 50:1",
-                                 "ours": "joint side", "reason": "measured: x < y"}
+    listed = paper_deviations()
+    assert isinstance(listed, tuple) and deviations_table(listed).count("<tr><td>") == len(listed)
+    assert deviation_record(devs[0]) == {"setting": "encoders", "paper": "motor shafts, 50:1",
+                                         "ours": "joint side", "reason": "measured: x < y"}
 
 
 def test_monte_carlo_section_lists_the_design():
