@@ -49,15 +49,11 @@ SAMPLING_KIND = "latin-hypercube"
 DRAW_OPTIONS: dict[str, dict[str, Any]] = {"inverse": {"quantisation_check": False}}
 """Configuration fields set in every draw of an experiment (see the module notes)."""
 
-CANDIDATE_PATHS = tuple(
-    [f"joints[{j}].hub.mass" for j in range(3)]
-    + [f"joints[{j}].counterweight.mass" for j in (1, 2)]
-    + [f"joints[{j}].link.section.{d}" for j in (1, 2) for d in ("height", "width")]
-    + ["joints[2].link.payload.mass"]
-    + [f"joints[{j}].motor.{g}" for j in range(3)
-       for g in ("velocity_gain", "velocity_integral_gain")])
-"""The physically plausible free parameters of the gifu-3dof calibration (issue 11,
-section 2: hub, counterweight and tip masses, section sizes, servo gains)."""
+CANDIDATE_PATHS = ("joints[2].hub.mass", "joints[2].link.payload.mass",
+                   "joints[1].link.section.width")
+"""The free parameters of the one gifu-3dof calibration (issue 11, section 2;
+docs/robot-description.md, "gifu-3dof calibration": joint 3's motor mass, the tip weight,
+link 1's section width), the ones the paper leaves open and the calibration set."""
 
 
 def calibrated_free_paths(desc) -> tuple[str, ...]:
