@@ -98,3 +98,26 @@ def test_bad_arguments(gifu):
         link_centreline(gifu, q[:5], 0, [0.1])
     with pytest.raises(FlexarmError, match="n_points"):
         centrelines(gifu, q, 1)
+
+
+@pytest.mark.parametrize("robot", ["gifu-3dof", "planar-2link", "planar-2link-horizontal"])
+def test_batch_walk_is_the_models_frames(robot):
+    """Many configurations at once give, row by row, the frames of ArmModel.link_frames
+    (torsion, tip slopes and shortening included) and the single-configuration lines."""
+    from flexarm.dynamics.centreline import Centrelines
+
+    m = load_model(robot)
+    Q = np.array([_deflected(m, seed) for seed in range(6)])
+    pts, R, r = Centrelines(m, 7)(Q)
+    assert pts.shape == (6, m.n_links, 7, 3) and R.shape == (6, m.n_joints + 1, 3, 3)
+    for f, q in enumerate(Q):
+        frames = m.link_frames(q)
+        assert len(frames) == R.shape[1]
+        for i, (Ri, ri) in enumerate(frames):
+            assert np.abs(R[f, i] - Ri).max() < 1e-12 and np.abs(r[f, i] - ri).max() < 1e-12
+        for link in range(m.n_links):
+            xs = np.linspace(0, m.built.links[link].length, 7)
+            assert np.abs(pts[f, link] - link_centreline(m, q, link, xs)).max() < 1e-12
+            # and the point poses of the per-configuration walk (flexarm.dynamics.frames)
+            for j, x in enumerate(xs):
+                assert np.linalg.norm(pts[f, link, j] - m.point_pose(q, link, x)[0]) < 1e-12

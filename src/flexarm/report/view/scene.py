@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flexarm.dynamics.centreline import centrelines
+from flexarm.dynamics.centreline import Centrelines
 from flexarm.errors import FlexarmError
 
 TIP_CHECK_M = 1e-5
@@ -143,26 +143,23 @@ def geometry(model) -> ArmGeometry:
     return ArmGeometry(sections, bodies, reach if reach > 0 else 1.0)
 
 
-def _joint_axes(model, frames) -> np.ndarray:
-    """Joint axes in the base frame: R_i post_Rᵢᵀ aᵢ (the body frame is rotated about aᵢ
-    before the fixed post-transform)."""
+def _snapshots(model, geo: ArmGeometry, lines: Centrelines, Q: np.ndarray) -> dict:
+    """The drawn arm for every configuration of Q (F, nq): centre lines, joints, bodies,
+    the links' y axes, the joint axes R_i post_Rᵢᵀ aᵢ in the base frame (the body frame is
+    rotated about aᵢ before the fixed post-transform) and the tip."""
+    pts, R, r = lines(Q)
     d = model.data
-    return np.array([R @ (d.post_R[i].T @ d.axis[i]) for i, (R, _) in
-                     enumerate(frames[: model.n_joints])])
-
-
-def _snapshot(model, geo: ArmGeometry, q: np.ndarray, n_points: int):
-    pts, frames = centrelines(model, q, n_points)
-    joints = np.array([r for _, r in frames[: model.n_joints]])
-    bodies = np.array([frames[b["joint"]][1] + frames[b["joint"]][0][:, 0] * b["x"]
-                       for b in geo.bodies]).reshape(len(geo.bodies), 3)
+    N = model.n_joints
     link_bodies = [ln.joint for ln in model.built.links]
-    payload = [k for k, b in enumerate(geo.bodies) if b["kind"] == "payload"]
-    for k in payload:  # a payload sits on the deformed link's end, not on its rigid axis
-        li = link_bodies.index(geo.bodies[k]["joint"])
-        bodies[k] = pts[li, -1]
-    e2 = np.array([frames[j][0][:, 1] for j in link_bodies]).reshape(len(link_bodies), 3)
-    return pts, joints, bodies, e2, _joint_axes(model, frames), frames[-1][1]
+    axes = np.einsum("fnij,nj->fni", R[:, :N], np.einsum("nji,nj->ni", d.post_R, d.axis))
+    bodies = np.empty((Q.shape[0], len(geo.bodies), 3))
+    for k, b in enumerate(geo.bodies):
+        if b["kind"] == "payload":  # on the deformed link's end, not on its rigid axis
+            bodies[:, k] = pts[:, link_bodies.index(b["joint"]), -1]
+        else:
+            bodies[:, k] = r[:, b["joint"]] + R[:, b["joint"], :, 0] * b["x"]
+    return {"links": pts, "joints": r[:, :N], "bodies": bodies,
+            "link_e2": R[:, link_bodies][..., 1], "joint_axis": axes, "tip": r[:, -1]}
 
 
 def _reference(reference, t: np.ndarray, t_first: np.ndarray) -> np.ndarray | None:
@@ -214,24 +211,14 @@ def arm_track(model, log, *, label: str = "arm", reference=None, max_frames: int
     if idx[-1] != t.size - 1 and t.size > 1:
         idx = np.append(idx, t.size - 1)
     geo = geometry(model)
-    F = idx.size
-    nL, N, B = model.n_links, model.n_joints, len(geo.bodies)
-    out = {k: np.empty(s) for k, s in (
-        ("links", (F, nL, n_points, 3)), ("links_d", (F, nL, n_points, 3)),
-        ("link_e2", (F, nL, 3)), ("joints", (F, N, 3)), ("joints_d", (F, N, 3)),
-        ("joint_axis", (F, N, 3)), ("bodies", (F, B, 3)), ("bodies_d", (F, B, 3)),
-        ("tip", (F, 3)), ("tip_d", (F, 3)))}
-    for f, k in enumerate(idx):
-        qk = q[k]
-        pts, jo, bo, e2, ax, tip = _snapshot(model, geo, qk, n_points)
-        rq = qk.copy()
-        rq[N:] = 0.0
-        rpts, rjo, rbo, _, _, rtip = _snapshot(model, geo, rq, n_points)
-        out["links"][f], out["links_d"][f] = pts, pts - rpts
-        out["link_e2"][f], out["joint_axis"][f] = e2, ax
-        out["joints"][f], out["joints_d"][f] = jo, jo - rjo
-        out["bodies"][f], out["bodies_d"][f] = bo, bo - rbo
-        out["tip"][f], out["tip_d"][f] = tip, tip - rtip
+    lines = Centrelines(model, n_points)
+    Q = q[idx]
+    rigid = Q.copy()
+    rigid[:, model.n_joints:] = 0.0
+    out = _snapshots(model, geo, lines, Q)
+    r = _snapshots(model, geo, lines, rigid)
+    for name in ("links", "joints", "bodies", "tip"):
+        out[name + "_d"] = out[name] - r[name]
     if log_tip is not None:
         lt = log_tip[idx]
         ok = np.all(np.isfinite(lt), axis=1)
