@@ -335,3 +335,88 @@ def test_compare_and_fragments_in_headless_chromium(gifu, step_log, circle_loop,
         assert st["error"] == pytest.approx(
             np.linalg.norm(loop.tip[k] - ref.sample(loop.t[k])[0]), abs=1e-6)
         assert errors == [] and errors2 == []
+
+
+def test_default_camera_direction_and_grid(gifu, step_log):
+    """z up against gravity; an arm moving in the yz plane is seen across it from the
+    front-left (+x, +y), 20 deg above; a flat arm from 50 deg; the grid squares are round."""
+    from flexarm.report.view.scene import default_view
+
+    data = build_scene(gifu, step_log)
+    d, up = np.array(data["view"]["direction"]), np.array(data["view"]["up"])
+    assert np.allclose(up, [0, 0, 1])
+    assert d[0] > 0.5 and d[1] > 0.2 and np.degrees(np.arcsin(d[2])) == pytest.approx(20)
+    assert np.degrees(np.arccos(d[0] / np.hypot(d[0], d[1]))) == pytest.approx(35)
+    assert data["grid"]["cell"] == 0.1
+    flat = np.array([[np.cos(a), np.sin(a), 0.01 * np.sin(3 * a)] for a in np.linspace(0, 6, 50)])
+    el = default_view(flat, [0, 0, -9.81])["direction"][2]
+    assert el == pytest.approx(np.sin(np.radians(50)))
+    # up is against gravity (planar-2link moves in its vertical xy plane, gravity -y)
+    v = default_view(flat, [0, -9.81, 0])
+    assert np.allclose(v["up"], [0, 1, 0]) and abs(v["direction"][2]) > 0.5  # across the plane
+
+
+@browser
+def test_camera_frames_the_whole_motion(gifu, step_log, tmp_path):
+    """The base, the elbow and the tip project inside the canvas (with a margin, below the
+    text) at every scrubbed time, after resizes, and again after an orbit and 'reset view';
+    the framed motion fills the free part of the canvas."""
+    path = write_view(gifu, step_log, tmp_path / "view.html")
+    v = "window.flexarmViews[0]"
+    project = f"""() => {{ const v = {v}, T = window.THREE, c = v.renderer.domElement;
+        const r = c.getBoundingClientRect(), hud = v.root.querySelector('.fv-hud');
+        const pts = [[0, 0, 0], v.arms[0].jointMeshes[2].position.toArray(), v.tip(0)];
+        return {{ w: r.width, h: r.height, hud: hud.getBoundingClientRect().bottom - r.top,
+                 xy: pts.map(p => {{ const q = new T.Vector3(...p).project(v.camera);
+                   return [(q.x + 1) / 2 * r.width, (1 - q.y) / 2 * r.height, q.z]; }}) }}; }}"""
+
+    def inside(page, margin=15, below_text=True):
+        s = page.evaluate(project)
+        top = s["hud"] if below_text else margin
+        for x, y, z in s["xy"]:
+            assert margin <= x <= s["w"] - margin and top < y <= s["h"] - margin, s
+            assert -1 < z < 1
+        return s
+
+    with browser_context(tmp_path / "profile", 1200, 800) as ctx:
+        page, errors = _open(ctx, path.as_uri())
+        times = [0.0, 0.5, 0.9, 1.3, float(step_log.t[-1])]
+        spans = []
+        for t in times:
+            page.evaluate(f"{v}.seek({t})")
+            s = inside(page)
+            spans.append(np.array([p[:2] for p in s["xy"]]))
+        # the motion fills the free window in one direction (to within the margins)
+        allp = np.vstack(spans)
+        w_used = np.ptp(allp[:, 0]) / (s["w"] - 60)
+        h_used = np.ptp(allp[:, 1]) / (s["h"] - s["hud"] - 45)
+        assert max(w_used, h_used) > 0.6, (w_used, h_used)
+        home = np.array(page.evaluate(f"{v}.camera.position.toArray()"))
+        for w, h in ((600, 800), (1200, 450), (1200, 800)):
+            page.set_viewport_size({"width": w, "height": h})
+            page.wait_for_timeout(150)
+            for t in times:
+                page.evaluate(f"{v}.seek({t})")
+                inside(page)
+        assert np.allclose(page.evaluate(f"{v}.camera.position.toArray()"), home, atol=1e-9)
+        # orbit away, resize (keeps the user's direction, scales the distance), reset
+        box = page.locator("canvas").bounding_box()
+        cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+        page.mouse.move(cx, cy)
+        page.mouse.down()
+        page.mouse.move(cx - 150, cy + 20, steps=5)
+        page.mouse.up()
+        moved = np.array(page.evaluate(f"{v}.camera.position.toArray()"))
+        assert np.linalg.norm(moved - home) > 0.05
+        page.set_viewport_size({"width": 700, "height": 800})
+        page.wait_for_timeout(150)
+        inside(page, margin=0, below_text=False)
+        page.set_viewport_size({"width": 1200, "height": 800})
+        page.wait_for_timeout(150)
+        page.click(".fv-reset")
+        assert np.allclose(page.evaluate(f"{v}.camera.position.toArray()"), home, atol=1e-9)
+        inside(page)
+        # a larger magnification is framed again (untouched view): the tip stays inside
+        page.evaluate(f"{v}.setScale(200); {v}.seek(0.3)")
+        inside(page)
+        assert errors == []

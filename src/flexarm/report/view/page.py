@@ -11,13 +11,14 @@ from __future__ import annotations
 import base64
 import html
 import json
+import math
 import re
 from functools import cache
 from importlib import resources
 
 import numpy as np
 
-from flexarm.report.view.scene import ArmGeometry, ArmTrack
+from flexarm.report.view.scene import ArmGeometry, ArmTrack, default_view, nice_length
 
 ARM_COLOURS = ("#3b6ea5", "#c0392b", "#2e8b57", "#8e44ad", "#d35400")
 """Colours of the arms, in order (one arm: the first)."""
@@ -28,19 +29,28 @@ font:13px/1.35 system-ui,-apple-system,Segoe UI,Roboto,sans-serif;color:#1d2329;
 background:#f4f6f8;display:flex;flex-direction:column;outline:none}
 .flexarm-view .fv-stage{flex:1;position:relative;overflow:hidden;min-height:0}
 .flexarm-view .fv-stage canvas{display:block;width:100%;height:100%}
-.flexarm-view .fv-hud{position:absolute;left:10px;top:8px;pointer-events:none;max-width:70%}
+.flexarm-view .fv-hud{position:absolute;left:10px;top:8px;pointer-events:none;
+max-width:calc(100% - 20px)}
 .flexarm-view .fv-title{font-weight:600;font-size:14px}
-.flexarm-view .fv-info{white-space:pre;font-variant-numeric:tabular-nums}
-.flexarm-view .fv-legend{pointer-events:auto;margin-top:4px}
+.flexarm-view .fv-info{white-space:pre-wrap;font-variant-numeric:tabular-nums}
+.flexarm-view .fv-legend,.flexarm-view .fv-key{pointer-events:auto;margin-top:3px}
 .flexarm-view .fv-item{margin-right:12px;cursor:pointer}
-.flexarm-view .fv-swatch{display:inline-block;width:12px;height:12px;margin:0 2px -2px 4px;
+.flexarm-view .fv-keyitem{margin-right:12px;white-space:nowrap;font-size:12px;color:#39424a}
+.flexarm-view .fv-toggle{cursor:pointer}
+.flexarm-view .fv-toggle input{margin:0 3px 0 0;vertical-align:-2px}
+.flexarm-view .fv-swatch{display:inline-block;width:11px;height:11px;margin:0 4px -1px 2px;
 border-radius:2px}
-.flexarm-view .fv-help{color:#66707a;font-size:11.5px;margin-top:4px}
+.flexarm-view .fv-line{display:inline-block;width:18px;height:0;margin:0 4px 3px 2px}
+.flexarm-view .fv-help{color:#66707a;font-size:11.5px;margin-top:3px}
+.flexarm-view .fv-scalebar{position:absolute;right:14px;bottom:10px;text-align:right;
+font-size:12px;color:#39424a;pointer-events:auto}
+.flexarm-view .fv-scalebar-line{height:5px;margin-left:auto;border:2px solid #39424a;
+border-top:0}
 .flexarm-view .fv-bar{display:flex;gap:10px;align-items:center;padding:6px 10px;
 background:#e9edf1;border-top:1px solid #d5dbe1}
-.flexarm-view .fv-time{flex:1}
-.flexarm-view .fv-scale{width:140px;vertical-align:middle}
-.flexarm-view .fv-scale-text{display:inline-block;min-width:110px;margin-left:4px}
+.flexarm-view .fv-time{flex:1;min-width:60px}
+.flexarm-view .fv-scale{width:120px;vertical-align:middle}
+.flexarm-view .fv-scale-text{display:inline-block;min-width:84px;margin-left:4px}
 .flexarm-view .fv-note{padding:2rem;color:#b3261e}
 """
 
@@ -77,11 +87,18 @@ def scene_json(tracks: list[ArmTrack], geo: ArmGeometry, model, scale: float,
     """The JSON object the player mounts (arrays base64: float64 times, float32 rest)."""
     pts = np.concatenate([a.reshape(-1, 3) for tr in tracks for a in (
         tr.links, tr.joints, tr.tip, tr.reference) if a is not None])
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    lo = np.minimum(lo, 0.0)
-    hi = np.maximum(hi, 0.0)
+    lo, hi = np.minimum(pts.min(axis=0), 0.0), np.maximum(pts.max(axis=0), 0.0)
     centre = 0.5 * (lo + hi)
     radius = max(0.5 * float(np.linalg.norm(hi - lo)), 0.05)
+    view = default_view(pts, model.data.gvec)
+    up = np.array(view["up"])
+    cell = nice_length(radius / 5.0)
+    floor = min(float(np.min(pts @ up)), 0.0)
+    for tr in tracks:  # the hanging masses stay above the floor
+        for k, b in enumerate(geo.bodies):
+            floor = min(floor, float(np.min(tr.bodies[:, k] @ up)) - b["radius"])
+    g0 = np.round(centre / cell) * cell
+    g0 -= (g0 @ up - floor) * up
     r = geo.reach
     arms = []
     for k, tr in enumerate(tracks):
@@ -100,8 +117,10 @@ def scene_json(tracks: list[ArmTrack], geo: ArmGeometry, model, scale: float,
         "sections": [[max(h, 0.01 * r), max(b, 0.01 * r)] for h, b in geo.link_sections],
         "bodies": [{"kind": b["kind"], "joint": b["joint"], "radius": b["radius"]}
                    for b in geo.bodies],
-        "joint_size": 0.025 * r, "tip_size": 0.008 * r,
-        "centre": centre.tolist(), "radius": radius, "floor": float(lo[2]),
+        "joint_size": 0.025 * r, "reach": r, "tip_size": 0.008 * r,
+        "centre": centre.tolist(), "radius": radius, "view": view,
+        # floor grid: squares of a round size [m] in the plane normal to up, at the lowest point
+        "grid": {"cell": cell, "n": 2 * math.ceil(2.0 * radius / cell), "origin": g0.tolist()},
         "arms": arms,
     }
 

@@ -237,6 +237,12 @@ def arm_track(model, log, *, label: str = "arm", reference=None, max_frames: int
                     meta={"samples": int(t.size)}, **out)
 
 
+def nice_length(x: float) -> float:
+    """The largest of 1, 2, 5 × 10^k not above x > 0 (grid squares, scale bars) [m]."""
+    e = math.floor(math.log10(x))
+    return max(m * 10.0**e for m in (1, 2, 5) if m * 10.0**e <= x * (1 + 1e-12))
+
+
 def default_scale(tracks: Sequence[ArmTrack], reach: float,
                   fraction: float = VISIBLE_FRACTION) -> float:
     """Default deflection magnification K: the largest of 1, 2, 5, 10, 20, ... for which
@@ -256,6 +262,49 @@ def default_scale(tracks: Sequence[ArmTrack], reach: float,
         if v <= k * (1 + 1e-12):
             best = v
     return float(best)
+
+
+VIEW_AZIMUTH = math.radians(35.0)
+"""Default camera azimuth off the direction the arm spreads least in (toward front-left)."""
+VIEW_ELEVATION = (math.radians(20.0), math.radians(50.0))
+"""Default camera elevation above the horizontal: upright arms, flat (horizontal) arms."""
+
+
+def default_view(points: np.ndarray, gravity) -> dict:
+    """Default camera direction (unit, from the scene toward the camera) and up vector.
+
+    Up is against gravity (z without gravity), as in the paper's axes (section 2: z
+    vertical, +x horizontal left and +y forward for a viewer in front of the robot). The
+    camera looks across the horizontal direction along which the shown points spread
+    least (an arm moving in a vertical plane is seen nearly face-on), turned
+    :data:`VIEW_AZIMUTH` toward the front-left (+x, +y); from the front-left itself when
+    the spread is round. Elevation :data:`VIEW_ELEVATION`: 20° for upright arms, 50° when
+    the points are flat (vertical spread under 30 % of the horizontal one).
+    """
+    g = np.asarray(gravity, dtype=float)
+    up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.array([0.0, 0.0, 1.0])
+    front_left = np.array([1.0, 1.0, 0.0])
+    front_left -= (front_left @ up) * up
+    if np.linalg.norm(front_left) < 1e-9:
+        front_left = np.array([1.0, 0.0, 0.0]) - up[0] * up
+    front_left /= np.linalg.norm(front_left)
+    side = np.cross(up, front_left)
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    p = p - p.mean(axis=0)
+    h = np.column_stack([p @ front_left, p @ side])  # horizontal coordinates
+    vals, vecs = np.linalg.eigh(h.T @ h / max(len(p), 1))
+    spread_h = math.sqrt(max(vals[1], 0.0))
+    if vals[1] > 0 and vals[0] < 0.5 * vals[1]:
+        e = vecs[:, 0] if vecs[0, 0] >= 0 else -vecs[:, 0]  # least spread, toward front-left
+        a = math.atan2(e[1], e[0])
+        a -= math.copysign(VIEW_AZIMUTH, a) if abs(a) > 1e-9 else -VIEW_AZIMUTH
+        horiz = math.cos(a) * front_left + math.sin(a) * side
+    else:
+        horiz = front_left
+    spread_v = float(np.sqrt(np.mean((p @ up) ** 2)))
+    el = VIEW_ELEVATION[1] if spread_v < 0.3 * spread_h else VIEW_ELEVATION[0]
+    d = math.cos(el) * horiz + math.sin(el) * up
+    return {"direction": (d / np.linalg.norm(d)).tolist(), "up": up.tolist()}
 
 
 def as_arms(log, compare=None, labels=None) -> list[tuple[str, object]]:

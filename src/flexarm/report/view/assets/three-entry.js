@@ -2,9 +2,10 @@
 // `make vendor-three` bundles it with esbuild into three.bundle.min.js (one classic script
 // that defines window.THREE with only these names, so no module loader or network is needed).
 export {
-  AmbientLight, BufferAttribute, BufferGeometry, Color, CylinderGeometry, DirectionalLight,
-  GridHelper, Group, HemisphereLight, Line, LineBasicMaterial, Mesh, MeshBasicMaterial,
-  MeshStandardMaterial, PerspectiveCamera, Quaternion, REVISION, Scene, SphereGeometry,
-  Vector3, WebGLRenderer,
+  AmbientLight, ArrowHelper, BufferAttribute, BufferGeometry, CanvasTexture, Color,
+  CylinderGeometry, DirectionalLight, GridHelper, Group, HemisphereLight, Line,
+  LineBasicMaterial, LineDashedMaterial, Mesh, MeshBasicMaterial, MeshStandardMaterial,
+  OrthographicCamera, PerspectiveCamera, Quaternion, REVISION, Scene, SphereGeometry, Sprite,
+  SpriteMaterial, Vector3, WebGLRenderer,
 } from "three";
 export { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
