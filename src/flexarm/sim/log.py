@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from flexarm.errors import FlexarmError
-from flexarm.io import atomic_path
+from flexarm.io import READ_ERRORS, atomic_path
 
 
 @dataclass
@@ -49,6 +49,25 @@ class SimulationLog:
     def delta(self) -> np.ndarray:
         """Modal coordinates (K, M)."""
         return self.q[:, self.n_joints :]
+
+    @classmethod
+    def concatenate(cls, logs: list[SimulationLog]) -> SimulationLog:
+        """One log of consecutive runs, each starting where the previous ended: every
+        run's rows but its last (the next run's first sample, with the next input), then
+        the last run's rows."""
+        logs = [g for g in logs if len(g)]
+        if not logs:
+            raise FlexarmError("no samples to concatenate")
+        if len(logs) == 1:
+            return logs[0]
+        parts = [*(g._rows(slice(0, -1)) for g in logs[:-1]), logs[-1]._rows(slice(None))]
+        first = logs[0]
+        return cls(**{k: np.concatenate([p[k] for p in parts]) for k in parts[0]},
+                   n_joints=first.n_joints, meta=dict(first.meta))
+
+    def _rows(self, s: slice) -> dict[str, np.ndarray]:
+        return {"t": self.t[s], "q": self.q[s], "qd": self.qd[s], "tip": self.tip[s],
+                "strain": self.strain[s], "u": self.u[s]}
 
     def columns(self) -> dict[str, np.ndarray]:
         """Flat named columns (time first), as written to CSV."""
@@ -102,7 +121,7 @@ class SimulationLog:
                     t=z["t"], q=z["q"], qd=z["qd"], tip=z["tip"], strain=z["strain"], u=z["u"],
                     n_joints=int(z["n_joints"]),
                 )
-        except (OSError, ValueError, KeyError) as exc:
+        except READ_ERRORS as exc:
             raise FlexarmError(f"log file {str(path)!r} is not a flexarm log (.npz with t, q, "
                                f"qd, tip, strain, u, n_joints): {exc}") from None
 
