@@ -15,6 +15,8 @@ motion-capture data, the strain spectra the amplifier outputs
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -32,6 +34,12 @@ from flexarm.trajectory import (
     arm_link_lengths,
     inverse_kinematics,
 )
+
+VIEW_RATE_HZ = 50.0
+"""Frames per second of the 3D views of circle runs (every second sample of the 100 Hz
+loop: the 3 Hz and 7 Hz sways keep 16 and 7 frames per period)."""
+VIEW_POINTS = 13
+"""Points per link along its centre line in those views."""
 
 
 def load(robot) -> ArmModel:
@@ -120,6 +128,18 @@ class CircleSetup:
     def run(self, controller, sensors) -> LoopLog:
         """Run ``controller`` on the arm from rest at the reference's first point."""
         return self.rig.run(controller, sensors)
+
+    def views(self, logs: Mapping[str, LoopLog]) -> dict[str, dict]:
+        """3D views of circle runs, label -> :func:`flexarm.report.view.build_scene` data:
+        the arm of each log, the ideal circle (after the hold) as the reference, frames at
+        :data:`VIEW_RATE_HZ` at most, :data:`VIEW_POINTS` points per link."""
+        from flexarm.report.view import build_scene
+
+        ref = DelayedTrajectory(self.circle, self.settle)
+        frames = max(2, math.ceil(self.duration * VIEW_RATE_HZ))
+        return {label: build_scene(self.model, log, reference=ref, labels=[label],
+                                   max_frames=frames, n_points=VIEW_POINTS, title=label)
+                for label, log in logs.items()}
 
     def metrics(self, log: LoopLog, sensors) -> CircleMetrics:
         """Trajectory metrics, tip and strain spectra of one run (after the hold)."""

@@ -124,16 +124,17 @@ def run(config: DSFBConfig | None = None, out: str | Path | None = None) -> Expe
                                                               / p)
     metrics["config"] = config_record(config)
     findings = findings_dsfb(metrics)
-    figures = {}
+    figures, views = {}, {}
     d = output_dir(out)
     if d is not None:
+        views = s.views({LABELS[n]: r.logs[n] for n in RUNS if n != "p"})
         figures = {"Fig. 7: root-strain spectra of both links, with and without direct "
                    "strain feedback": save_figure(plot_strain_spectra(r),
                                                   d / "fig7_strain_spectra.png"),
                    "Fig. 8: tip paths (x-z) and tip spectra with and without direct strain "
                    "feedback": save_figure(plot_dsfb_tip(r), d / "fig8_dsfb_tip.png")}
         write_json(d / "metrics.json", metrics)
-    return ExperimentResult("dsfb", metrics, figures, findings)
+    return ExperimentResult("dsfb", metrics, figures, findings, views)
 
 
 def plot_strain_spectra(r: DSFBRuns):

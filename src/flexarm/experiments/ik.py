@@ -63,13 +63,14 @@ def run(config: IKConfig | None = None, out: str | Path | None = None) -> Experi
                "periods": r.setup.revolutions, **r.metrics.to_dict(),
                "controllers": {LABEL: r.metrics.summary()}, "config": config_record(config)}
     findings = findings_ik(metrics)
-    figures = {}
+    figures, views = {}, {}
     d = output_dir(out)
     if d is not None:
+        views = r.setup.views({LABEL: r.log})
         figures["Fig. 4: tip path of IK + P joint control against the ideal circle (x-z), "
                 "and the x, y, z tip spectra"] = save_figure(plot_ik(r), d / "fig4_ik.png")
         write_json(d / "metrics.json", metrics)
-    return ExperimentResult("ik", metrics, figures, findings)
+    return ExperimentResult("ik", metrics, figures, findings, views)
 
 
 def plot_ik(r: IKRun):

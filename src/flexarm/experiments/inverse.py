@@ -296,17 +296,18 @@ def run(config: InverseConfig | None = None, out: str | Path | None = None) -> E
     t_start = time.perf_counter()
     r = simulate(config)
     metrics = _metrics(r, config)
-    figures = {}
+    figures, views = {}, {}
     d = output_dir(out)
     if d is not None:
         from flexarm.experiments import inverse_plots
 
         figures = inverse_plots.save_all(r, d, LABELS)
+        views = r.setup.views({LABELS[k]: r.logs[k] for k in RUNS})
     metrics["runtime_s"] = time.perf_counter() - t_start
     findings = findings_inverse(metrics)
     if d is not None:
         write_json(d / "metrics.json", metrics)
-    return ExperimentResult("inverse", metrics, figures, findings)
+    return ExperimentResult("inverse", metrics, figures, findings, views)
 
 
 def _c(z) -> list:

@@ -18,13 +18,16 @@ class ExperimentResult:
     ``metrics`` is a JSON-able dict under stable keys (written to ``metrics.json``);
     ``figures`` maps each figure's caption (what it shows, as the report prints it under
     the figure) to its PNG path (:meth:`figure` finds one by file name); ``findings``
-    lists the seed's claims with ours beside them.
+    lists the seed's claims with ours beside them; ``views`` maps a controller's label to
+    the 3D view of its circle run (:func:`flexarm.report.view.build_scene` data, made
+    with the figures), which the report plays back.
     """
 
     name: str
     metrics: dict[str, Any] = field(default_factory=dict)
     figures: dict[str, Path] = field(default_factory=dict)
     findings: list[Finding] = field(default_factory=list)
+    views: dict[str, dict] = field(default_factory=dict)
 
     @property
     def all_match(self) -> bool:

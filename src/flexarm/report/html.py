@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from flexarm.experiments.result import ExperimentResult
+from flexarm.report.view.gallery import views_section
 
 #: Columns of the side-by-side controller table: metric key, header, unit scale, format.
 CONTROLLER_COLUMNS: tuple[tuple[str, str, float, str], ...] = (
@@ -206,6 +207,7 @@ def render_report(
         f"{' ' + html.escape(headline) if headline else ''}</div>",
         f"<nav>{nav}</nav>",
         _controller_table(results),
+        views_section(results),
     ]
     for name in order:
         if name not in by_name and name not in errors:

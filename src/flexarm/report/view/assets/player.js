@@ -427,6 +427,8 @@
       arms: arms, ready: false,
       time: function () { return state.t; },
       scale: function () { return state.K; },
+      speed: function () { return state.speed; },
+      playing: function () { return state.playing; },
       seek: function (t) { state.t = Math.min(Math.max(+t, t0), t1); refresh(); return state.t; },
       setScale: function (k) {
         state.K = Math.max(1, +k);
