@@ -1,10 +1,12 @@
 """The HTML report: content, self-containment, and a real headless-Chromium check."""
 
+import base64
 import json
 import re
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
@@ -55,6 +57,15 @@ def test_reproduce_writes_report_and_metrics(quick_report):
     assert all(f["verdict"] == "reproduced" for f in metrics["findings"]["link"])
     page = (quick_report / "report.html").read_text()
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
+    # one 3D view per controller on the circle, each with its run's data
+    tabs = re.findall(r'class=fv-tab data-view="([\w-]+)"[^>]*>([^<]*)</button>', page)
+    assert [lab for _, lab in tabs] == list(metrics["ik"]["controllers"]) + list(
+        metrics["dsfb"]["controllers"]) + [lab for lab in metrics["inverse"]["controllers"]
+                                           if lab != "IK + P"]
+    for dom_id, _ in tabs:
+        blob = re.search(f'id="{dom_id}-data">(.*?)</script>', page).group(1)
+        t = np.frombuffer(base64.b64decode(json.loads(blob)["arms"][0]["t"]), "<f8")
+        assert np.allclose(np.diff(t)[:-1], 0.02) and t[-1] > 8.0  # the quick run at 50 Hz
 
 
 from tests._browser import CHROMIUM, FLAGS  # noqa: E402

@@ -43,15 +43,22 @@ def step_log(gifu):
 
 
 @pytest.fixture(scope="module")
-def circle_loop():
-    """A short piece of the paper's circle under IK + P: a LoopLog and its tip path."""
+def circle_run():
+    """A short piece of the paper's circle under IK + P: its set-up and LoopLog."""
     from flexarm.control import JointPController
     from flexarm.experiments import circle_setup
     from flexarm.experiments.config import CircleConfig
-    from flexarm.trajectory import DelayedTrajectory
 
     s = circle_setup.setup(CircleConfig(periods=0.2, settle=0.3))
-    log = s.run(JointPController(s.reference, kp=3.0), s.sensors())
+    return s, s.run(JointPController(s.reference, kp=3.0), s.sensors())
+
+
+@pytest.fixture(scope="module")
+def circle_loop(circle_run):
+    """The model, the LoopLog and the tip path of :func:`circle_run`."""
+    from flexarm.trajectory import DelayedTrajectory
+
+    s, log = circle_run
     return s.model, log, DelayedTrajectory(s.circle, s.settle)
 
 
@@ -419,4 +426,113 @@ def test_camera_frames_the_whole_motion(gifu, step_log, tmp_path):
         # a larger magnification is framed again (untouched view): the tip stays inside
         page.evaluate(f"{v}.setScale(200); {v}.seek(0.3)")
         inside(page)
+        assert errors == []
+
+
+# ---------------------------------------------------------------- the report's views
+def _report_with_views(circle_run, tmp_path):
+    """A report of two circle 'experiments' carrying views: three controllers (one the
+    faster P gain, so the views differ), IK + P met twice."""
+    from flexarm.control import JointPController
+    from flexarm.experiments.result import ExperimentResult
+    from flexarm.report.html import render_report
+
+    s, log = circle_run
+    fast = s.run(JointPController(s.reference, kp=12.0), s.sensors())
+    v = s.views({"IK + P": log, "P, kp = 12": fast})
+    a = ExperimentResult("ik", views={"IK + P": v["IK + P"]})
+    b = ExperimentResult("dsfb", views={"P, kp = 12": v["P, kp = 12"],
+                                        "IK + P": s.views({"IK + P": fast})["IK + P"],
+                                        "P again": v["IK + P"]})
+    page = render_report([a, b], {"ik": "one", "dsfb": "two"})
+    path = tmp_path / "report.html"
+    path.write_text(page)
+    return s, log, fast, v, page, path
+
+
+def test_circle_views_hold_the_run_at_50_hz(circle_run):
+    """CircleSetup.views: every second sample of the 100 Hz loop, the ideal circle after
+    the hold as the reference, the label in the legend."""
+    from flexarm.experiments.circle_setup import VIEW_POINTS, VIEW_RATE_HZ
+
+    s, log = circle_run
+    data = s.views({"IK + P": log})["IK + P"]
+    arm = _arrays(data["arms"][0])
+    assert data["n_points"] == VIEW_POINTS and data["arms"][0]["label"] == "IK + P"
+    assert np.allclose(np.diff(arm["t"])[:-1], 1.0 / VIEW_RATE_HZ)
+    assert arm["t"][0] == log.t[0] and arm["t"][-1] == pytest.approx(log.t[-1], abs=0.011)
+    ref = s.circle.sample(arm["t"] - s.settle)[0]
+    hold = arm["t"] < s.settle
+    ref[hold] = s.circle.sample(np.zeros(1))[0][0]
+    assert np.allclose(arm["reference"].reshape(-1, 3), ref, atol=1e-6)
+
+
+def test_report_has_one_view_per_controller(circle_run, tmp_path):
+    s, log, fast, v, page, _ = _report_with_views(circle_run, tmp_path)
+    blocks = dict(re.findall(r'<script type="application/json" id="([\w-]+)-data">(.*?)</script>',
+                             page))
+    ids = list(blocks)
+    assert ids == ["view-1-ik-p", "view-2-p-kp-12", "view-3-p-again"]  # IK + P once: the first
+    assert page.count("three.js licence") == 1 and page.count('role=tab class=fv-tab') == 3
+    data = [json.loads(b.replace("<\\/", "</")) for b in blocks.values()]
+    # the first experiment's IK + P, not the second's (the faster run)
+    assert data[0]["arms"][0]["links"] == v["IK + P"]["arms"][0]["links"]
+    assert data[1]["arms"][0]["links"] == v["P, kp = 12"]["arms"][0]["links"]
+    scale = min(v["IK + P"]["scale"], v["P, kp = 12"]["scale"])
+    assert [d["scale"] for d in data] == [scale] * 3
+    assert re.search(r'id="view-1-ik-p-pane">', page)
+    assert re.search(r'id="view-2-p-kp-12-pane" hidden>', page)
+    assert not re.search(r"""(src|href)=["']?(https?:|//)""", page)  # offline
+
+
+def test_report_without_views_has_no_view_section(tmp_path):
+    from flexarm.experiments.result import ExperimentResult
+    from flexarm.report.html import render_report
+
+    page = render_report([ExperimentResult("link")], {})
+    assert "id=views" not in page and "three.js" not in page
+
+
+@browser
+def test_report_views_switch_in_headless_chromium(circle_run, tmp_path):
+    """The tabs show one view at a time, carry time and magnification over, and the view
+    switched to draws the arm (non-background pixels in its canvas)."""
+    s, log, fast, v, page, path = _report_with_views(circle_run, tmp_path)
+    ink = """id => { const v = window.flexarmViews.find(w => w.root.id === id); v.render();
+        const c = v.renderer.domElement, g = document.createElement('canvas');
+        g.width = c.width; g.height = c.height;
+        const x = g.getContext('2d'); x.drawImage(c, 0, 0);
+        const d = x.getImageData(0, 0, g.width, g.height).data;
+        let n = 0;  // pixels away from the background #f4f6f8
+        for (let i = 0; i < d.length; i += 4)
+          if (Math.abs(d[i] - 244) + Math.abs(d[i + 1] - 246) + Math.abs(d[i + 2] - 248) > 60) n++;
+        return [n / (d.length / 4), c.clientWidth, c.clientHeight]; }"""
+    with browser_context(tmp_path / "profile", 1100, 900) as ctx:
+        pg, errors = _open(ctx, path.as_uri())
+        assert pg.evaluate("window.flexarmViews.length") == 3
+        shown = "id => !document.getElementById(id + '-pane').hidden"
+        assert pg.evaluate(shown, "view-1-ik-p") and not pg.evaluate(shown, "view-2-p-kp-12")
+        frac, w, h = pg.evaluate(ink, "view-1-ik-p")
+        assert w > 500 and h > 300 and 0.005 < frac < 0.5
+        pg.evaluate("window.flexarmViews[0].setScale(3); window.flexarmViews[0].seek(0.6)")
+        pg.click(".fv-tab >> nth=1")
+        assert pg.evaluate(shown, "view-2-p-kp-12") and not pg.evaluate(shown, "view-1-ik-p")
+        assert pg.evaluate("document.querySelector('.fv-tab[aria-selected=true]').textContent") \
+            == "P, kp = 12"
+        b = "window.flexarmViews[1]"
+        assert pg.evaluate(f"{b}.time()") == pytest.approx(0.6)
+        assert pg.evaluate(f"{b}.scale()") == pytest.approx(3.0)
+        pg.wait_for_timeout(150)  # its resize observer sizes the canvas
+        frac, w, h = pg.evaluate(ink, "view-2-p-kp-12")
+        assert w > 500 and h > 300 and 0.005 < frac < 0.5
+        # the view shown is the faster run: its tip where that log has it at 0.6 s
+        pg.evaluate(f"{b}.setScale(1)")
+        k = int(np.argmin(np.abs(fast.t - 0.6)))
+        tip = np.array(pg.evaluate(f"{b}.seek({float(fast.t[k])!r}); {b}.tip(0)"))
+        assert np.linalg.norm(tip - fast.tip[k]) < 1e-6
+        # playing carries over too
+        pg.evaluate(f"{b}.play()")
+        pg.click(".fv-tab >> nth=2")
+        assert pg.evaluate("window.flexarmViews[2].playing()")
+        assert not pg.evaluate(f"{b}.playing()")
         assert errors == []

@@ -36,8 +36,11 @@ from flexarm.trajectory import (
 )
 
 VIEW_RATE_HZ = 50.0
-"""Frames per second of the 3D views of circle runs (every second sample of the 100 Hz
-loop: the 3 Hz and 7 Hz sways keep 16 and 7 frames per period)."""
+"""Frames per second of the 3D views of circle runs at most (every second sample of the
+100 Hz loop: the 3 Hz and 7 Hz sways keep 16 and 7 frames per period)."""
+VIEW_FRAMES = 600
+"""Frames per view at most (about 0.7 MB of page each): the full run (1 s hold and three
+5 s revolutions) is shown at 33 Hz, the quick one at 50 Hz."""
 VIEW_POINTS = 13
 """Points per link along its centre line in those views."""
 
@@ -132,11 +135,12 @@ class CircleSetup:
     def views(self, logs: Mapping[str, LoopLog]) -> dict[str, dict]:
         """3D views of circle runs, label -> :func:`flexarm.report.view.build_scene` data:
         the arm of each log, the ideal circle (after the hold) as the reference, frames at
-        :data:`VIEW_RATE_HZ` at most, :data:`VIEW_POINTS` points per link."""
+        :data:`VIEW_RATE_HZ` and :data:`VIEW_FRAMES` at most, :data:`VIEW_POINTS` points
+        per link."""
         from flexarm.report.view import build_scene
 
         ref = DelayedTrajectory(self.circle, self.settle)
-        frames = max(2, math.ceil(self.duration * VIEW_RATE_HZ))
+        frames = max(2, min(math.ceil(self.duration * VIEW_RATE_HZ), VIEW_FRAMES))
         return {label: build_scene(self.model, log, reference=ref, labels=[label],
                                    max_frames=frames, n_points=VIEW_POINTS, title=label)
                 for label, log in logs.items()}
