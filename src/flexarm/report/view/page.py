@@ -70,10 +70,11 @@ def _script(js: str) -> str:
 
 def view_head() -> str:
     """Styles and scripts a page needs once before any :func:`fragment_html`: the
-    vendored three.js bundle (with its MIT notice) and the player."""
+    vendored three.js bundle (with its MIT notice), the arms (arm.js) and the player."""
     notice = _asset("LICENSE.three").strip().replace("*/", "* /")
     three = f"/*! three.js licence:\n{notice}\n*/\n" + _asset("three.bundle.min.js")
-    return f"<style>{_CSS}</style>\n{_script(three)}\n{_script(_asset('player.js'))}"
+    return (f"<style>{_CSS}</style>\n{_script(three)}\n{_script(_asset('arm.js'))}\n"
+            f"{_script(_asset('player.js'))}")
 
 
 def _b64(a: np.ndarray | None, dtype) -> str | None:
