@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from flexarm.experiments.result import ExperimentResult
+from flexarm.report.view.gallery import views_section
 
 #: Columns of the side-by-side controller table: metric key, header, unit scale, format.
 CONTROLLER_COLUMNS: tuple[tuple[str, str, float, str], ...] = (
@@ -262,6 +263,7 @@ def render_report(
         _controller_table(results),
         monte_carlo_section(monte_carlo),
         deviations_table(deviations),
+        views_section(results),
     ]
     for name in order:
         if name not in by_name and name not in errors:
