@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean venv vendor-three
+.PHONY: demo test lint bench bench-peers clean venv vendor-three
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -28,6 +28,14 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m benchmarks
+
+# flexarm beside MuJoCo and Exudyn (installs the optional `peers` extra into the venv first)
+$(VENV)/.peers: $(STAMP) pyproject.toml
+	$(BIN)/pip install -q -e ".[test,bench,peers]"
+	touch $(VENV)/.peers
+
+bench-peers: $(VENV)/.peers
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_peers
 
 # Rebuild the committed three.js bundle of the 3D view from npm (needs Node.js; see the script).
 vendor-three:

@@ -46,6 +46,23 @@ def _exu():
     return exu, ii, RotationMatrix2EulerParameters
 
 
+def _setting(s, new: str, old: str, value) -> None:
+    """Set a simulation setting by its current dotted name (Exudyn >= 1.10) or, on older
+    versions, by its former one."""
+    *head, last = new.split(".")
+    obj = s
+    try:
+        for part in head:
+            obj = getattr(obj, part)
+        getattr(obj, last)
+    except AttributeError:
+        *head, last = old.split(".")
+        obj = s
+        for part in head:
+            obj = getattr(obj, part)
+    setattr(obj, last, value)
+
+
 def _frame_z(axis, R) -> np.ndarray:
     """A rotation (3, 3) whose third column is ``axis`` (R's own if it already is)."""
     a = np.asarray(axis, float)
@@ -226,12 +243,13 @@ class ExudynArm:
         s.timeIntegration.generalizedAlpha.spectralRadius = rho_inf
         s.timeIntegration.verboseMode = 0
         s.staticSolver.verboseMode = 0
-        s.solutionSettings.writeSolutionToFile = False
-        s.solutionSettings.sensorsWritePeriod = 1e9
-        s.displayComputationTime = False
-        s.displayStatistics = False
+        _setting(s, "solution.file.write", "solutionSettings.writeSolutionToFile", False)
+        _setting(s, "solution.sensors.writePeriod", "solutionSettings.sensorsWritePeriod", 1e9)
+        _setting(s, "show.computationTime", "displayComputationTime", False)
+        _setting(s, "show.statistics", "displayStatistics", False)
         if sparse:
-            s.linearSolverType = exu.LinearSolverType.EigenSparse
+            _setting(s, "linearSolver.solverType", "linearSolverType",
+                     exu.LinearSolverType.EigenSparse)
         for nw in (s.timeIntegration.newton, s.staticSolver.newton):
             nw.numericalDifferentiation.doSystemWideDifferentiation = system_wide
         return s
