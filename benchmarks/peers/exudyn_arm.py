@@ -15,9 +15,10 @@ Servo (paper, section 2, as :func:`flexarm.dynamics.kernels.joint_torque`): per 
 ``TorsionalSpringDamper`` on the joint's two markers, stiffness Ki, damping Kv (+ the
 joint's viscous friction), its offset set before every step to ψ_k + u_k (t - t_k) at the
 step's end time and its velocity offset to u_k, so that τ = Ki (ψ + u s - θ) + Kv (u - θ̇)
-with ψ = ∫u dt, as flexarm. The reflected rotor inertia J_rotor n² is an inertia about the
-joint axis on the joint's body (as flexarm's J_m on θ̈ when the parent does not turn
-about that axis). The torque limit is not modelled.
+with ψ = ∫u dt, as flexarm. The reflected rotor inertia J_rotor n² is a coordinate of its
+own held equal to the joint angle (a coordinate constraint on the bodies' relative
+rotation), so that it enters as flexarm's J_m on θ̈ alone. The torque limit is not
+modelled.
 
 Locked frequencies: static solve under gravity, then the eigenvalues of the system
 linearised there (``ComputeODE2Eigenvalues``, constraints by null-space projection); in
@@ -32,7 +33,7 @@ import time
 
 import numpy as np
 
-from benchmarks.peers.skeleton import Beam, Body, Skeleton, lump
+from benchmarks.peers.skeleton import Beam, Skeleton, lump
 
 ARM_STIFFNESS = 100.0
 """How much stiffer than a 20 mm square steel bar the offset arms of the locked model are."""
@@ -99,6 +100,7 @@ class ExudynArm:
         # parent: (body or node index, kind, origin (3,), R (3, 3))
         parent = ("body", ground, np.zeros(3), np.eye(3))
         self.kv_share: list[float] = []
+        self._rotors: list[tuple[int, int]] = []
         self.servos: list[int] = []
         self.beam_nodes: list[list[int]] = []
         self.n_dof_beams = 0
@@ -107,7 +109,7 @@ class ExudynArm:
                 nodes = self._beam(jt.link, ep, g, beta)
                 self.beam_nodes.append(nodes)
                 child = ("node", nodes[0], jt.link.origin, jt.link.R)
-                bodies = list(jt.bodies) + self._rotor(jt)
+                bodies = list(jt.bodies)
                 cbody = self._rigid(nodes[0], bodies, jt.link.origin, jt.link.R, g, always=True)
                 tip_bodies = [jt.payload] if jt.payload is not None else []
                 tbody = self._rigid(nodes[-1], tip_bodies, jt.link.tip, jt.link.R, g, always=True)
@@ -116,14 +118,15 @@ class ExudynArm:
                 n = mbs.AddNode(ii.NodeRigidBodyEP(
                     referenceCoordinates=list(jt.origin) + list(ep(jt.R))))
                 child = ("node", n, jt.origin, jt.R)
-                cbody = self._rigid(n, list(jt.bodies) + self._rotor(jt), jt.origin, jt.R, g,
-                                    always=True, floor=True)
+                cbody = self._rigid(n, list(jt.bodies), jt.origin, jt.R, g, always=True,
+                                    floor=True)
                 nxt = ("node", n, jt.origin, jt.R, cbody)
             self._joint(jt, parent, child, cbody)
             parent = nxt
         self.tip_node = self.beam_nodes[-1][-1] if self.beam_nodes else None
         self._tip_offset = (skel.tip - skel.joints[-1].link.tip) if skel.joints[-1].link else None
         mbs.Assemble()
+        self._zero_rotors()
         self.n_coordinates = mbs.systemData.ODE2Size()
 
     # ------------------------------------------------------------------ building
@@ -147,14 +150,6 @@ class ExudynArm:
                 mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(
                     ii.MarkerBodyMass(bodyNumber=o)), loadVector=list(g)))
         return nodes
-
-    def _rotor(self, jt) -> list[Body]:
-        """The motor's reflected rotor inertia J_rotor n² about the joint axis as a massless
-        body of the joint's body (servo model only; the locked joints hold it still)."""
-        if self.mode != "servo" or jt.Jm <= 0:
-            return []
-        return [Body(f"rotor{jt.index + 1}", 0.0, jt.origin.copy(),
-                     jt.Jm * np.outer(jt.axis, jt.axis))]
 
     def _rigid(self, node, bodies, origin, R, g, always=False, floor=False):
         """One rigid body on ``node`` (frame R at ``origin``) lumping ``bodies``; None if
@@ -232,6 +227,35 @@ class ExudynArm:
             markerNumbers=markers, stiffness=jt.Ki, damping=jt.Kv + jt.viscous, offset=0.0,
             velocityOffset=0.0)))
         self.kv_share.append(jt.Kv / (jt.Kv + jt.viscous) if jt.Kv + jt.viscous > 0 else 0.0)
+        if jt.Jm <= 0:
+            return
+        # the rotor: a coordinate of inertia J_rotor n² held equal to the joint's rotation
+        # (the marker's offset, set in _zero_rotors, makes that rotation θ - θ₀)
+        pbody = parent[1] if parent[0] == "body" else parent[4]
+        Rp = parent[3]
+        rel = mbs.AddMarker(ii.MarkerBodiesRelativeRotationCoordinate(
+            bodyNumbers=[pbody, cbody], axis0=list(Rp.T @ jt.axis),
+            localPosition0=list(Rp.T @ (jt.origin - parent[2])),
+            localPosition1=list(child[3].T @ (jt.origin - child[2]))))
+        probe = mbs.AddObject(ii.CoordinateSpringDamper(markerNumbers=[self._gcoord, rel],
+                                                        stiffness=0.0))
+        nr = mbs.AddNode(ii.NodeGenericODE2(referenceCoordinates=[0.0], initialCoordinates=[0.0],
+                                            initialCoordinates_t=[0.0], numberOfODE2Coordinates=1))
+        mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[nr], massMatrix=[[jt.Jm]]))
+        mr = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=nr, coordinate=0))
+        mbs.AddObject(ii.CoordinateConstraint(markerNumbers=[rel, mr]))
+        self._rotors.append((rel, probe))
+
+    def _zero_rotors(self) -> None:
+        """Offset each rotor's relative-rotation marker by its value in the build pose
+        (read through a spring of zero stiffness on it, then switched off)."""
+        mbs = self.mbs
+        disp = self.exu.OutputVariableType.Displacement
+        for rel, probe in self._rotors:
+            mbs.SetMarkerParameter(rel, "offset", float(mbs.GetObjectOutput(probe, disp)))
+            mbs.SetObjectParameter(probe, "activeConnector", False)
+        if self._rotors:
+            mbs.Assemble()
 
     # ------------------------------------------------------------------ analyses
     def settings(self, h: float = 1e-3, t_end: float = 1.0, rho_inf: float = 0.9,
@@ -299,7 +323,8 @@ class ExudynArm:
         """The joint P loop u_k = kp (q_ref[k] - θ(t_k)) held over ``period``, ``substeps``
         generalized-α steps per sample, from the static equilibrium at the build pose with
         the amplifiers' integrators holding it. At each step the servos' spring offset is
-        set to ψ_k + u_k (t - t_k) and their velocity offset to u_k (a pre-step function).
+        set to ψ_k + u_k (t - t_k) at the step's end and their velocity offset to u_k (a
+        pre-step function, which Exudyn calls with the coming step's end time).
         Returns {"tip" (S+1, 3), "theta" (S+1, N), "wall_s", "steps"}."""
         if self.mode != "servo":
             raise ValueError("run_servo needs mode='servo'")
@@ -317,8 +342,9 @@ class ExudynArm:
         share = self.kv_share
 
         def pre_step(mbs_, t):
+            # Exudyn calls this with the time t at the end of the coming step
             k = st["k"]
-            if k < S and t >= k * period - 0.25 * h:
+            if k < S and t - h >= k * period - 0.25 * h:
                 if k > 0:
                     st["psi"] = st["psi"] + st["u"] * period
                 th = self.joint_angles()
@@ -329,8 +355,8 @@ class ExudynArm:
                 st["k"] = k + 1
                 for c, uk, sh in zip(servos, st["u"], share):
                     mbs_.SetObjectParameter(c, "velocityOffset", float(sh * uk))
-            # offset at the middle of the step (generalized-α evaluates the end point)
-            s_ = t + h - st["t0"]
+            # the offset at the step's end (where generalized-α satisfies the equations)
+            s_ = t - st["t0"]
             for c, p, uk in zip(servos, st["psi"], st["u"]):
                 mbs_.SetObjectParameter(c, "offset", float(p + uk * s_))
             return True
