@@ -15,8 +15,8 @@ Printed, for flexarm, MuJoCo and Exudyn (gifu-3dof):
 1. The first four locked-joint frequencies [Hz] at the task's start pose against flexarm's
    finite-element reference (``flexarm.fem``, 32 elements per link); for the peers at
    each discretisation tried (segments / elements per link), the one used below being
-   the coarsest with the first two within 1 % of the reference (the converged values are
-   the finest level's).
+   the coarsest whose first two are as close to the reference as flexarm's are (equal
+   accuracy of the first two modes; the finest level shows where each converges).
 2. Time per simulated second at equal accuracy: the task of
    ``benchmarks/peers/task.py`` (the paper's circle under the 100 Hz joint P loop);
    accuracy = largest tip distance from the same engine's converged run (flexarm: DOPRI5
@@ -129,6 +129,17 @@ def _ladder(run, levels, reference_levels, tols) -> dict:
     return out
 
 
+def _level(table: dict, fe, tol: float) -> int:
+    """The coarsest level of ``table`` (level -> frequencies) whose first two are within
+    ``tol`` of ``fe``; the finest if none is (the output then shows by how much)."""
+    from benchmarks.peers.task import coarsest_converged
+
+    try:
+        return coarsest_converged(sorted(table), lambda n: table[n], fe, 2, tol)[0]
+    except ValueError:
+        return max(table)
+
+
 def _retime(run, level: int, repeats: int = 2) -> float:
     """Best wall time [s] of ``repeats`` runs at ``level``."""
     return min(run(level)["wall_s"] for _ in range(repeats))
@@ -137,7 +148,7 @@ def _retime(run, level: int, repeats: int = 2) -> float:
 def measure(robot: str = ROBOT, seconds: float = 2.0) -> dict:
     """Everything the module notes list, as a dict (tip histories left out)."""
     from benchmarks.peers.skeleton import skeleton
-    from benchmarks.peers.task import FREQ_TOL, TIP_TOLS, coarsest_converged, tip_error
+    from benchmarks.peers.task import TIP_TOLS, relative_errors, tip_error
     from flexarm.dynamics import load_model
     from flexarm.fem import reference_modes
     from flexarm.sim.accuracy import reference_task
@@ -146,13 +157,15 @@ def measure(robot: str = ROBOT, seconds: float = 2.0) -> dict:
     task = reference_task(model, seconds, settle=SETTLE)
     theta0 = task.q_ref[0]
     fe = reference_modes(robot, theta0, 32).frequencies_hz[:4]
+    f_fx = model.modal_analysis(theta0).frequencies_hz[:4]
+    # equal accuracy of the first two modes: a peer's discretisation is the coarsest whose
+    # first two frequencies are as close to the FE reference as flexarm's are
+    freq_tol = float(np.max(np.abs(relative_errors(f_fx[:2], fe[:2]))))
     out: dict = {"robot": robot, "pose_rad": theta0.tolist(), "task": task.name,
                  "seconds": task.duration, "settle_s": SETTLE,
                  "load_average_start": _load_average(),
-                 "frequencies_hz": {"fe_reference": fe.tolist(),
-                                    "flexarm": model.modal_analysis(theta0).frequencies_hz[:4]
-                                    .tolist()},
-                 "speed": {}, "missing": []}
+                 "frequencies_hz": {"fe_reference": fe.tolist(), "flexarm": f_fx.tolist()},
+                 "frequency_tolerance": freq_tol, "speed": {}, "missing": []}
     fx = _flexarm(model, task)
     out["speed"]["flexarm"] = {k: fx[k] for k in ("wall_s", "s_per_simulated_s",
                                                   "tip_error_m")}
@@ -167,11 +180,9 @@ def measure(robot: str = ROBOT, seconds: float = 2.0) -> dict:
     if _available("mujoco"):
         from benchmarks.peers.mujoco_arm import MujocoArm
 
-        def mj_freqs(n):
-            return MujocoArm(skel, n).locked_frequencies(4)
-
-        n_mj, levels = coarsest_converged(SEGMENTS, mj_freqs, fe, 2, FREQ_TOL)
-        out["frequencies_hz"]["mujoco"] = {"segments_per_link": levels, "used": n_mj}
+        table = {n: MujocoArm(skel, n).locked_frequencies(4).tolist() for n in SEGMENTS}
+        n_mj = _level(table, fe, freq_tol)
+        out["frequencies_hz"]["mujoco"] = {"segments_per_link": table, "used": n_mj}
 
         def mj_run(sub, integrator="implicitfast"):
             arm = MujocoArm(skel, n_mj, beta=beta, timestep=task.period / sub,
@@ -192,11 +203,9 @@ def measure(robot: str = ROBOT, seconds: float = 2.0) -> dict:
     if _available("exudyn"):
         from benchmarks.peers.exudyn_arm import ExudynArm
 
-        def ex_freqs(n):
-            return ExudynArm(skel, n).locked_frequencies(4)
-
-        n_ex, levels = coarsest_converged(ELEMENTS, ex_freqs, fe, 2, FREQ_TOL)
-        out["frequencies_hz"]["exudyn"] = {"elements_per_link": levels, "used": n_ex}
+        table = {n: ExudynArm(skel, n).locked_frequencies(4).tolist() for n in ELEMENTS}
+        n_ex = _level(table, fe, freq_tol)
+        out["frequencies_hz"]["exudyn"] = {"elements_per_link": table, "used": n_ex}
 
         def ex_run(sub):
             arm = ExudynArm(skel, n_ex, mode="servo", beta=beta)
@@ -236,6 +245,8 @@ def _print(res: dict) -> None:
         rel = " / ".join(f"{x:+.2%}" for x in (f[:4] - fe[:len(f)]) / fe[:len(f)])
         print(f"  {name:<28} {_fmt_f(f)}   ({rel})")
 
+    print(f"  (a peer's level is the coarsest with the first two within "
+          f"{res['frequency_tolerance']:.2%}, flexarm's own error)")
     row("FE reference (32 el/link)", fe)
     row("flexarm (default modes)", res["frequencies_hz"]["flexarm"])
     for peer, key in (("mujoco", "segments_per_link"), ("exudyn", "elements_per_link")):

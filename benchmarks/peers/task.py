@@ -12,8 +12,8 @@ rigid circle is the first two modes (the 2.7 Hz sway and the 5.9 Hz twist of lin
 excited by the circle's start and its joint-1 motion), so the tip error measures how well
 an integration carries those two modes. "Equal accuracy" = each engine at the coarsest
 time step on the ladder whose error is within the same tolerance; the discretisation is
-the coarsest whose first two locked frequencies are within :data:`FREQ_TOL` of flexarm's
-finite-element reference.
+the coarsest whose first two locked frequencies are as close to flexarm's finite-element
+reference as flexarm's own are.
 """
 
 from __future__ import annotations
@@ -23,7 +23,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 FREQ_TOL = 0.01
-"""Largest relative error of the first two locked frequencies vs the FE reference."""
+"""Default largest relative error of the first two locked frequencies vs the FE reference
+(the benchmark uses flexarm's own error instead: equal accuracy)."""
 TIP_TOLS = (1e-4, 1e-5)
 """Tip error tolerances [m] the speed is reported at (flexarm states 1e-5 m over 10 s)."""
 
