@@ -140,9 +140,14 @@ def _level(table: dict, fe, tol: float) -> int:
         return max(table)
 
 
-def _retime(run, level: int, repeats: int = 2) -> float:
-    """Best wall time [s] of ``repeats`` runs at ``level``."""
-    return min(run(level)["wall_s"] for _ in range(repeats))
+def _retime(run, level: int, within: dict, repeats: int = 2) -> None:
+    """Best wall time [s] of the ladder's run and ``repeats`` more at ``level`` into
+    ``within`` (and the share of it in Exudyn's Python pre-step function)."""
+    runs = [run(level) for _ in range(repeats)]
+    best = min(runs, key=lambda r: r["wall_s"])
+    within["wall_s"] = min(within["wall_s"], best["wall_s"])
+    if "callback_s" in best:
+        within["callback_share"] = best["callback_s"] / best["wall_s"]
 
 
 def measure(robot: str = ROBOT, seconds: float = 2.0) -> dict:
@@ -193,7 +198,7 @@ def measure(robot: str = ROBOT, seconds: float = 2.0) -> dict:
         refs["mujoco"] = lad.pop("reference_tip")
         for w in lad["within"].values():
             if w is not None:
-                w["wall_s"] = min(w["wall_s"], _retime(mj_run, w["level"]))
+                _retime(mj_run, w["level"], w)
                 w["s_per_simulated_s"] = w["wall_s"] / task.duration
         out["speed"]["mujoco"] = {"segments_per_link": n_mj, "integrator": "implicitfast",
                                   **lad}
@@ -215,7 +220,7 @@ def measure(robot: str = ROBOT, seconds: float = 2.0) -> dict:
         refs["exudyn"] = lad.pop("reference_tip")
         for w in lad["within"].values():
             if w is not None:
-                w["wall_s"] = min(w["wall_s"], _retime(ex_run, w["level"]))
+                _retime(ex_run, w["level"], w)
                 w["s_per_simulated_s"] = w["wall_s"] / task.duration
         out["speed"]["exudyn"] = {"elements_per_link": n_ex,
                                   "integrator": "generalized-alpha (rho_inf 0.9)", **lad}
@@ -269,12 +274,14 @@ def _print(res: dict) -> None:
               f"{sp['reference_uncertainty_m']:.1e} m)")
         for tol, w in sp["within"].items():
             if w is None:
-                print(f"    within {tol:g} m: none on the ladder")
+                print(f"    within {float(tol):g} m: none on the ladder")
             else:
                 ratio = w["s_per_simulated_s"] / fx["s_per_simulated_s"]
-                print(f"    within {tol:g} m: {w['level']} steps per sample, "
+                cb = (f", {w['callback_share']:.0%} of it in the Python pre-step function"
+                      if "callback_share" in w else "")
+                print(f"    within {float(tol):g} m: {w['level']} steps per sample, "
                       f"{w['s_per_simulated_s'] * 1e3:.1f} ms per simulated s "
-                      f"({ratio:.0f}x flexarm)")
+                      f"({ratio:.0f}x flexarm{cb})")
     print("\ntip distance between the engines' converged runs (the models' difference)")
     for k, v in res["model_tip_distance_m"].items():
         print(f"  {k}: {v:.1e} m")
@@ -292,12 +299,19 @@ def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
     cwd = os.getcwd()
+    sys.stdout.flush()
+    saved = os.dup(1)
+    if args.json:  # the engines' own console messages go to stderr, the JSON alone to stdout
+        os.dup2(2, 1)
     with tempfile.TemporaryDirectory() as tmp, threadpool_limits(1):
         os.chdir(tmp)  # where Exudyn may write its files
         try:
             res = measure(args.robot, args.seconds)
         finally:
             os.chdir(cwd)
+            sys.stdout.flush()
+            os.dup2(saved, 1)
+            os.close(saved)
     if args.json:
         print(json.dumps(res, indent=1, default=float))
     else:

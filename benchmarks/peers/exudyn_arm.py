@@ -325,7 +325,8 @@ class ExudynArm:
         the amplifiers' integrators holding it. At each step the servos' spring offset is
         set to ψ_k + u_k (t - t_k) at the step's end and their velocity offset to u_k (a
         pre-step function, which Exudyn calls with the coming step's end time).
-        Returns {"tip" (S+1, 3), "theta" (S+1, N), "wall_s", "steps"}."""
+        Returns {"tip" (S+1, 3), "theta" (S+1, N), "wall_s", "steps", "callback_s" (the
+        time spent in the pre-step function)}."""
         if self.mode != "servo":
             raise ValueError("run_servo needs mode='servo'")
         exu, mbs = self.exu, self.mbs
@@ -337,12 +338,13 @@ class ExudynArm:
         tips = np.zeros((S + 1, 3))
         thetas = np.zeros((S + 1, N))
         h = period / substeps
-        st = {"k": 0, "u": np.zeros(N), "psi": psi.copy(), "t0": 0.0}
+        st = {"k": 0, "u": np.zeros(N), "psi": psi.copy(), "t0": 0.0, "callback_s": 0.0}
         servos = self.servos
         share = self.kv_share
 
         def pre_step(mbs_, t):
             # Exudyn calls this with the time t at the end of the coming step
+            c0 = time.perf_counter()
             k = st["k"]
             if k < S and t - h >= k * period - 0.25 * h:
                 if k > 0:
@@ -359,6 +361,7 @@ class ExudynArm:
             s_ = t - st["t0"]
             for c, p, uk in zip(servos, st["psi"], st["u"]):
                 mbs_.SetObjectParameter(c, "offset", float(p + uk * s_))
+            st["callback_s"] += time.perf_counter() - c0
             return True
 
         mbs.SetPreStepUserFunction(pre_step)
@@ -371,7 +374,8 @@ class ExudynArm:
             raise RuntimeError("Exudyn's dynamic solve failed")
         thetas[S] = self.joint_angles()
         tips[S] = self.tip()
-        return {"tip": tips, "theta": thetas, "wall_s": wall, "steps": S * substeps}
+        return {"tip": tips, "theta": thetas, "wall_s": wall, "steps": S * substeps,
+                "callback_s": st["callback_s"]}
 
     def _hold(self, iterations: int = 8) -> np.ndarray:
         """The servo integrators ψ (N,) that hold the build pose at rest under gravity
