@@ -16,8 +16,9 @@ import scipy.signal
 from flexarm.errors import FlexarmError
 from flexarm.experiments import circle_setup, inverse, inverse_models
 from flexarm.experiments.inverse import InverseConfig
-from flexarm.experiments.inverse_data import excitation_references, shaped_multisine
+from flexarm.experiments.inverse_data import excitation_references
 from flexarm.ident import IdentifiedModel, refit_input_matrix
+from flexarm.ident.excitation import shaped_multisine
 from flexarm.inversion.design import build_inverse
 from flexarm.inversion.filtered import interval_mean
 from flexarm.lti import abcd, bounded_response, steady_state
@@ -57,7 +58,7 @@ def test_metric_keys_and_files(result):
     assert saved["fit_percent"] == pytest.approx(m["fit_percent"])
     for name in ("fig5_validation", "fig9_pole_zero", "fig10_bode", "fig12_filtered_bode",
                  "fig13_sim_error", "fig14_inverse_tip"):
-        assert res.figures[name] == out / f"{name}.png"
+        assert res.figure(name) == out / f"{name}.png"
         assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
 
 

@@ -6,6 +6,10 @@ import argparse
 
 from flexarm.commands._common import add_json, add_robot, print_json
 
+#: Longest --seconds: three timed repeats and a reference run of an hour of motion already
+#: take minutes.
+MAX_SECONDS = 3600.0
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
@@ -19,20 +23,28 @@ def add_parser(sub) -> None:
         "forward-dynamics evaluation [µs].",
     )
     add_robot(p)
-    p.add_argument("--seconds", type=float, default=10.0, help="simulated time (default 10 s)")
+    p.add_argument("--seconds", type=float, default=10.0,
+                   help=f"simulated time, 0.01 to at most {MAX_SECONDS:g} s (default 10 s)")
     add_json(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from flexarm.dynamics import load_model
+    from flexarm.commands._validity import load_arm
     from flexarm.dynamics.bench import eval_us, realtime_factor
-    from flexarm.errors import require_positive
+    from flexarm.errors import FlexarmError, require_positive
     from flexarm.sim.accuracy import tip_error_vs_reference
 
     seconds = require_positive("--seconds", args.seconds)
-    model = load_model(args.robot)
-    rt = realtime_factor(model, seconds=seconds)
+    if not 0.01 <= seconds <= MAX_SECONDS:
+        raise FlexarmError(f"--seconds must be in 0.01..{MAX_SECONDS:g} (one 10 ms sample at "
+                           f"least), got {seconds:g}")
+    model = load_arm(args.robot)
+    try:
+        rt = realtime_factor(model, seconds=seconds)
+    except RuntimeError as exc:  # the timed run diverged: the description, not the code
+        raise FlexarmError(f"{args.robot}: {exc} (simulate it with --integrator dopri5 to see "
+                           "where)") from None
     acc = tip_error_vs_reference(model, seconds=seconds)
     result = {"realtime_factor": rt["realtime_factor"],
               "tip_error_vs_reference_m": acc["tip_error_m"],

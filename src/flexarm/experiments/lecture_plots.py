@@ -130,37 +130,94 @@ def plot_two_link_flat(item) -> Figure:
 
 
 def plot_iterations(item) -> Figure:
-    """Torques of the iterated FFT inversion and its convergence."""
-    it = item.data["it"]
-    fig = Figure(figsize=(10, 3.6))
-    axes = fig.subplots(1, 2)
-    axes[0].plot(it.t, it.tau[0], label="τ_1")
-    axes[0].plot(it.t, it.tau[1], label="τ_2")
-    axes[0].set(xlabel="t [s]", ylabel="[N m]", title="Iterated FFT inversion: torques")
-    axes[0].legend(fontsize=7)
-    k = np.arange(1, len(it.eom_residual) + 1)
-    axes[1].semilogy(k, it.eom_residual, "o-", label="EOM residual [N m]")
-    axes[1].semilogy(k, it.torque_change, "s--", label="torque change (rel)")
-    axes[1].set(xlabel="iteration", title="convergence")
-    axes[1].legend(fontsize=7)
-    _grid(axes, legend=False)
+    """Torques of the iterated FFT inversion of both motions and its convergence."""
+    its = item.data["its"]
+    fig = Figure(figsize=(13, 3.6))
+    axes = fig.subplots(1, 3)
+    for ax, (name, it) in zip(axes[:2], its.items()):
+        ax.plot(it.t, it.tau[0], label="τ_1")
+        ax.plot(it.t, it.tau[1], label="τ_2")
+        ax.set(xlabel="t [s]", ylabel="[N m]", title=f"FLEXARM stand-in, {name}: torques")
+    for name, it in its.items():
+        k = np.arange(1, len(it.eom_residual) + 1)
+        axes[2].semilogy(k, it.eom_residual, "o-", label=f"{name}: EOM residual [N m]")
+    axes[2].set(xlabel="iteration", title="convergence (frozen-inertia iteration)")
+    _grid(axes)
     return fig
 
 
+def plot_iterations_preset(item) -> Figure:
+    """Newton and frozen iterations on the assumed-modes two-link arm, and the torques."""
+    its, itf, fast = item.data["its"], item.data["frozen"], item.data["fast"]
+    fig = Figure(figsize=(13, 3.6))
+    axes = fig.subplots(1, 3)
+    for ax, (name, it) in zip(axes[:2], its.items()):
+        ax.plot(it.t, it.tau[0], label="τ_1")
+        ax.plot(it.t, it.tau[1], label="τ_2")
+        ax.set(xlabel="t [s]", ylabel="[N m]", title=f"two-link arm, {name} 90°: torques")
+    for name, it in its.items():
+        k = np.arange(len(it.eom_residual))
+        axes[2].semilogy(k, it.eom_residual, "o-", label=f"Newton, {name}")
+    axes[2].semilogy(np.arange(1, len(itf.eom_residual) + 1), itf.eom_residual, "s--", ms=3,
+                     label="frozen inertia, bang-bang")
+    f90 = fast["frozen_90deg"]["eom_residual"]
+    axes[2].semilogy(np.arange(1, len(f90) + 1), f90, "x:", label="frozen, 90° in 2 s")
+    axes[2].set(xlabel="iteration", ylabel="EOM residual [N m]", title="convergence")
+    _grid(axes)
+    return fig
+
+
+def _more_figures():
+    from flexarm.experiments import lecture_plots_arm as arm
+    from flexarm.experiments import lecture_plots_link as link
+
+    return (
+        ("Zeros of the single link: the joint-clamped transfer P_c against its poles, the tip "
+         "and the centre of mass", None, "lecture_link_zeros.png", link.plot_link_zeros),
+        ("Zeros of P_x along the link for n = 1..10 modes and the zero-free point",
+         "zero_free_point", "lecture_zero_free_point.png", link.plot_zero_free_point),
+        ("The DMA link: calibration residuals and its rest-to-rest slews", None, "lecture_dma.png",
+         link.plot_dma),
+        ("PD + gravity regulation with the gain condition failing (alpha = 17)", "pd_gravity",
+         "lecture_pd_gravity.png", arm.plot_pd_gravity),
+        ("Joint tracking by inversion on the two- and three-mode arms", "joint_tracking",
+         "lecture_joint_tracking.png", arm.plot_joint_tracking),
+        ("Nonlinear regulation of (θ_1, y_t2): outputs, errors, torques", "nonlinear_regulation",
+         "lecture_nonlinear_regulation.png", arm.plot_nonlinear_regulation),
+    )
+
+
 FIGURES = (
-    ("worked_example", "worked_example", "lecture_worked_example.png", plot_worked_example),
-    ("tip_inversion", "stable_inversion_tip", "lecture_tip_inversion.png", plot_tip_inversion),
-    ("regulation", "regulation", "lecture_regulation.png", plot_regulation),
-    ("rest_to_rest", "rest_to_rest", "lecture_rest_to_rest.png", plot_rest_to_rest),
-    ("bang_bang_frequency", "bang_bang_frequency", "lecture_bang_bang_fft.png",
+    ("Worked example of stable inversion: the non-causal input and the bounded state, per α",
+     "worked_example", "lecture_worked_example.png", plot_worked_example),
+    ("Stable inversion against FFT inversion of the tip: torque, tip angle and modal "
+     "coordinates", "stable_inversion_tip", "lecture_tip_inversion.png", plot_tip_inversion),
+    ("Tip tracking by output regulation: joint angle, deflections and tip error",
+     "regulation", "lecture_regulation.png", plot_regulation),
+    ("Rest-to-rest motion: polynomial and bang-bang torques, joint angle and modal "
+     "coordinates", "rest_to_rest", "lecture_rest_to_rest.png", plot_rest_to_rest),
+    ("Bang-bang tip acceleration and the torque of its FFT inversion, with the support",
+     "bang_bang_frequency", "lecture_bang_bang_fft.png",
      plot_bang_bang_fft),
-    ("two_link_flat", "two_link_flat", "lecture_two_link_flat.png", plot_two_link_flat),
-    ("multilink_iteration", "multilink_iteration", "lecture_iterations.png", plot_iterations),
+    ("Two-link arm planned by flat outputs: joint angles, torques and forearm deflection",
+     "two_link_flat", "lecture_two_link_flat.png", plot_two_link_flat),
+    ("Iterated FFT inversion of the multi-link arm: torques per iteration and the "
+     "convergence", "multilink_iteration", "lecture_iterations.png", plot_iterations),
+    ("Newton and frozen-inertia iterations on the assumed-modes two-link arm: torques and "
+     "the equation-of-motion residual", "multilink_iteration_preset",
+     "lecture_iterations_two_link.png", plot_iterations_preset),
 )
-"""(figure name, item key, file name, plot function) of every lecture figure."""
+"""(figure name, item key, file name, plot function) of the lecture's inversion figures;
+:func:`figures` adds those of the other items (a key None: the function takes every item
+by key)."""
+
+
+def figures() -> tuple:
+    """Every lecture figure: (name, item key or None, file name, plot function)."""
+    return FIGURES + _more_figures()
 
 
 def save_all(items: dict, d: Path) -> dict[str, Path]:
     """Write every figure into ``d`` (items by key); returns name -> path."""
-    return {name: save_figure(fn(items[key]), Path(d) / fname)
-            for name, key, fname, fn in FIGURES}
+    return {name: save_figure(fn(items if key is None else items[key]), Path(d) / fname)
+            for name, key, fname, fn in figures()}

@@ -19,6 +19,7 @@ import numpy as np
 
 from flexarm.errors import FlexarmError
 from flexarm.ident.loaders import check_time
+from flexarm.io import READ_ERRORS
 
 
 @dataclass(frozen=True)
@@ -221,14 +222,15 @@ def make_iodata(u, y, dt: float | None = None, time=None, input_names=(),
 
 
 def load_csv(path: str | os.PathLike[str], inputs: list[str], outputs: list[str],
-             time: str | None = "t", dt: float | None = None) -> IOData:
+             time: str | None = None, dt: float | None = None) -> IOData:
     """Load a CSV file with a header row; pick the named time, input and output columns.
 
     Parameters
     ----------
     path : file with a header line of column names and numeric rows.
     inputs, outputs : column names for u (m) and y (p).
-    time : name of the time column [s]; if the file has none, ``dt`` or the sample index.
+    time : name of the time column [s] (a named column that is absent is an error); by
+        default ``t`` if the file has one, else ``dt`` or the sample index.
     dt : sampling interval [s]; with a time column it must agree with its step.
     """
     from flexarm.ident.loaders import load_record
@@ -247,7 +249,7 @@ def load_npz(path: str | os.PathLike[str]) -> IOData:
     try:
         with np.load(p, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as exc:
+    except READ_ERRORS as exc:
         raise FlexarmError(f"cannot read {p} as NPZ: {exc}") from None
     for key in ("u", "y"):
         if key not in arrays:
