@@ -1,7 +1,8 @@
 """Feedback laws. Every controller has ``reset()`` and ``step(t, measurement) -> command``.
 
 - :class:`JointPController`, :class:`DSFBController` — velocity commands for servo-driven
-  joints (paper, sections 2 and 4).
+  joints (paper, sections 2 and 4); :class:`AdaptiveDSFBController` — DSFB with its gain
+  scheduled on the measured vibration (paper, introduction, refs. 6, 7).
 - :class:`PDGravityRegulator` with :func:`gravity_gradient_bound` and
   :func:`check_regulation_gains` — torque regulation under gravity (lecture).
 - :class:`JointTrackingController` — joint tracking by inversion (lecture).
@@ -9,6 +10,7 @@
 - :mod:`flexarm.control.shaping` — ZV/ZVD input shapers for joint references.
 """
 
+from flexarm.control.adaptive_dsfb import AdaptiveDSFBController
 from flexarm.control.base import Controller, ControllerBase, VelocityEstimator
 from flexarm.control.gravity_pd import (
     GravityBound,
@@ -43,7 +45,8 @@ from flexarm.control.tracking import (
 )
 
 __all__ = [
-    "PAPER_KP", "PAPER_KS", "Controller", "ControllerBase", "DSFBController", "GravityBound",
+    "AdaptiveDSFBController", "PAPER_KP", "PAPER_KS", "Controller", "ControllerBase",
+    "DSFBController", "GravityBound",
     "FeedforwardPDController", "NominalJointFeedforward", "StateFeedbackController",
     "JointPController", "JointTrackingController", "PDGravityRegulator", "RegulatorController",
     "ShapedTrajectory",

@@ -35,6 +35,7 @@ import numpy as np
 from flexarm.analysis.circle_run import STRAIN_CHANNELS, CircleMetrics
 from flexarm.control import PAPER_KS, DSFBController, JointPController
 from flexarm.experiments import circle_setup
+from flexarm.experiments import dsfb_section4 as section4
 from flexarm.experiments.config import CircleConfig, config_record
 from flexarm.experiments.result import ExperimentResult, Finding, output_dir
 from flexarm.io import save_figure, write_json
@@ -123,13 +124,20 @@ def run(config: DSFBConfig | None = None, out: str | Path | None = None) -> Expe
             metrics[f"strain_{fk}_{link}_ratio_dsfb_comp"] = (getattr(res["dsfb_comp"], key)[link]
                                                               / p)
     metrics["config"] = config_record(config)
-    findings = findings_dsfb(metrics)
+    extra, objs = section4.metrics(r, config.ks, config.quick)
+    metrics["controllers"].update(extra.pop("controllers"))
+    metrics.update(extra)
+    findings = findings_dsfb(metrics) + section4.findings(metrics)
     figures = {}
     d = output_dir(out)
     if d is not None:
+        from flexarm.experiments.gain_speed import plot_gain_vs_speed
+
         figures = {"fig7_strain_spectra": save_figure(plot_strain_spectra(r),
                                                       d / "fig7_strain_spectra.png"),
-                   "fig8_dsfb_tip": save_figure(plot_dsfb_tip(r), d / "fig8_dsfb_tip.png")}
+                   "fig8_dsfb_tip": save_figure(plot_dsfb_tip(r), d / "fig8_dsfb_tip.png"),
+                   "gain_vs_speed": save_figure(plot_gain_vs_speed(objs["gain_vs_speed"]),
+                                                d / "gain_vs_speed.png")}
         write_json(d / "metrics.json", metrics)
     return ExperimentResult("dsfb", metrics, figures, findings)
 
