@@ -66,8 +66,69 @@ def test_finding_compensated_dsfb_tracks_within_2mm_of_ik(result):
     assert runs["dsfb"]["rms_error_m"] - runs["p"]["rms_error_m"] > 5e-3
 
 
+SECTION4_KEYS = ("below_2hz", "root_to_tip_delay", "gain_vs_speed", "adaptive_dsfb")
+
+
 def test_all_findings_match(result):
-    assert result[0].all_match, [f for f in result[0].findings if not f.match]
+    """The five claims of Figs. 7 and 8 hold (the section-4 additions are reported as they
+    come out: see test_section4_verdicts_are_computed)."""
+    fig = [f for f in result[0].findings if f.key not in SECTION4_KEYS]
+    assert len(fig) == 5 and all(f.match for f in fig), [f for f in fig if not f.match]
+
+
+def test_section4_keys_and_figure(result):
+    from flexarm.experiments import gain_speed
+    from flexarm.experiments.dsfb_section4 import ADAPTIVE_LABEL
+
+    res, out = result
+    m = res.metrics
+    low = m["below_2hz_m"]
+    assert m["below_2hz_ratio_dsfb"] == pytest.approx(low["dsfb"] / low["p"])
+    assert m["below_2hz_ratio_dsfb_comp"] == pytest.approx(low["dsfb_comp"] / low["p"])
+    assert m["root_to_tip_delay_s"] == m["root_to_tip_delay"]["link1"]["delay_s"]
+    assert abs(m["root_to_tip_delay_s"]) < 0.5 / m["root_to_tip_delay"]["link1"]["frequency_hz"]
+    gv = m["gain_vs_speed"]
+    assert [b["speed_rad_s"] for b in gv] == list(gain_speed.SPEEDS_QUICK_RAD_S)
+    rows = m["gain_vs_speed_sweep"]["rows"]
+    assert len(rows) == len(gain_speed.SPEEDS_QUICK_RAD_S) * gain_speed.N_GAINS_QUICK
+    for b in gv:
+        assert set(b) == {"speed_rad_s", "best_ks_peak", "best_ks_rms", "peak_3hz_m",
+                          "rms_error_m"}
+        mine = [r for r in rows if r["speed_rad_s"] == b["speed_rad_s"]]
+        assert b["peak_3hz_m"] == min(r["peak_3hz_m"] for r in mine)
+        assert b["rms_error_m"] == min(r["rms_error_m"] for r in mine)
+        assert 0.0 <= b["best_ks_peak"] < m["dsfb_stability"]["ks_limit"]
+    assert ADAPTIVE_LABEL in m["controllers"] and len(m["controllers"]) == 3
+    ad = m["adaptive_dsfb"]
+    assert ad["box_spectral_radius"] < 1.0 and ad["gain_margin"] > 1.0
+    assert all(0.0 <= g < ad["ks_max"] for g in ad["max_gain"])
+    tor = m["torsion_strain"]
+    assert {tor["link1"]["channel"], tor["link2"]["channel"]} == {2, 5}
+    assert res.figures["gain_vs_speed"].read_bytes()[:4] == b"\x89PNG"
+
+
+def test_section4_verdicts_are_computed(result):
+    from flexarm.experiments import dsfb_section4 as s4
+    from flexarm.experiments.findings import verdict_from_parts
+
+    res = result[0]
+    m = res.metrics
+    by_key = {f.key: f for f in res.findings}
+    r, rc = m["below_2hz_ratio_dsfb"], m["below_2hz_ratio_dsfb_comp"]
+    assert by_key["below_2hz"].verdict == verdict_from_parts(
+        [r >= s4.SLOW_INCREASE, rc <= s4.SLOW_RESTORED])
+    d = m["root_to_tip_delay"]["link1"]
+    assert by_key["root_to_tip_delay"].holds == (
+        d["delay_s"] > s4.DELAY_SIGMAS * d["delay_std_s"]
+        and d["coherence"] >= s4.DELAY_MIN_COHERENCE)
+    assert by_key["gain_vs_speed"].holds == (
+        m["gain_vs_speed_sweep"]["regret"]["regret"] >= s4.REGRET_MARGIN)
+    c = m["controllers"]
+    ad, fx = c[s4.ADAPTIVE_LABEL], c[s4.FIXED_COMP_LABEL]
+    assert by_key["adaptive_dsfb"].verdict == verdict_from_parts(
+        [ad["peak_3hz"] <= fx["peak_3hz"],
+         ad["rms_error_m"] <= (1 + s4.ADAPTIVE_RMS_MARGIN) * fx["rms_error_m"],
+         m["adaptive_dsfb"]["box_spectral_radius"] < 1.0])
 
 
 def test_dsfb_polarity_damps_and_wrong_polarity_does_not():
