@@ -25,7 +25,7 @@ def test_metrics_keys_and_files(result):
                 "peak_joint_velocity_rad_s"} <= set(m["runs"][run])
     assert json.loads((out / "metrics.json").read_text())["ks"] == 0.4
     for name in ("fig7_strain_spectra", "fig8_dsfb_tip"):
-        assert res.figures[name].read_bytes()[:4] == b"\x89PNG"
+        assert res.figure(name).read_bytes()[:4] == b"\x89PNG"
 
 
 # gifu-3dof calibration (docs/robot-description.md): joint-2 Kv = 7 puts the in-plane
@@ -104,7 +104,7 @@ def test_section4_keys_and_figure(result):
     assert all(0.0 <= g < ad["ks_max"] for g in ad["max_gain"])
     tor = m["torsion_strain"]
     assert {tor["link1"]["channel"], tor["link2"]["channel"]} == {2, 5}
-    assert res.figures["gain_vs_speed"].read_bytes()[:4] == b"\x89PNG"
+    assert res.figure("gain_vs_speed").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_section4_verdicts_are_computed(result):

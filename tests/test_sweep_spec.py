@@ -120,7 +120,7 @@ def test_spread_about_the_nominal_and_for_each():
      ["--out is set by"]),
     ({"run": "modes", "parameters": {MASS: {"valus": [1]}}}, ["valus", "unknown field"]),
     ({"run": "modes", "parameters": {MASS: {"values": [[1]]}}},
-     ["values.0", "expected a number"]),
+     ["values[0]", "expected a number"]),
     ({"run": "modes", "parameters": {MASS: {"values": ["heavy"]}}}, ["takes numbers"]),
 ])
 def test_spec_errors_name_the_field(data, words):
@@ -226,6 +226,7 @@ def test_experiment_kp_reaches_the_circle_experiments_only(tmp_path, capsys, mon
 
     monkeypatch.setattr(registry, "run", fake_run)
     assert main(["experiment", "ik", "--kp", "2.5", "--out", str(tmp_path), "--json"]) == 0
-    assert seen["kp"] == 2.5 and json.loads(capsys.readouterr().out) == {"kp": 2.5, "findings": []}
+    assert seen["kp"] == 2.5 and json.loads(capsys.readouterr().out) == {"kp": 2.5, "findings": [],
+                                                                   "warnings": []}
     assert main(["experiment", "link", "--kp", "2", "--out", str(tmp_path)]) == 2
     assert "--kp applies to the circle experiments" in capsys.readouterr().err

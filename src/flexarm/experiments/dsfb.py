@@ -133,10 +133,14 @@ def run(config: DSFBConfig | None = None, out: str | Path | None = None) -> Expe
     if d is not None:
         from flexarm.experiments.gain_speed import plot_gain_vs_speed
 
-        figures = {"fig7_strain_spectra": save_figure(plot_strain_spectra(r),
-                                                      d / "fig7_strain_spectra.png"),
-                   "fig8_dsfb_tip": save_figure(plot_dsfb_tip(r), d / "fig8_dsfb_tip.png"),
-                   "gain_vs_speed": save_figure(plot_gain_vs_speed(objs["gain_vs_speed"]),
+        figures = {"Fig. 7: root-strain spectra of both links, with and without direct "
+                   "strain feedback": save_figure(plot_strain_spectra(r),
+                                                  d / "fig7_strain_spectra.png"),
+                   "Fig. 8: tip paths (x-z) and tip spectra with and without direct strain "
+                   "feedback": save_figure(plot_dsfb_tip(r), d / "fig8_dsfb_tip.png"),
+                   "Gain vs speed: 3 Hz tip peak and RMS path error against the DSFB gain "
+                   "K_S at each circle speed (steady strain removed), and the best gains "
+                   "against speed": save_figure(plot_gain_vs_speed(objs["gain_vs_speed"]),
                                                 d / "gain_vs_speed.png")}
         write_json(d / "metrics.json", metrics)
     return ExperimentResult("dsfb", metrics, figures, findings)

@@ -327,9 +327,10 @@ def gain_speed_sweep(setup, speeds: Sequence[float] = SPEEDS_RAD_S, ks_values=No
 def plot_gain_vs_speed(result: GainSpeedResult):
     """Figure: 3 Hz tip peak and RMS path error against K_S, one line per speed, the best
     gain of each marked; and the best gains against speed."""
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
-    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+    fig = Figure(figsize=(13, 3.8), layout="constrained")
+    ax = fig.subplots(1, 3)
     for b in result.best:
         w = b["speed_rad_s"]
         pts = sorted((r for r in result.rows if r["speed_rad_s"] == w and "error" not in r),
@@ -353,5 +354,4 @@ def plot_gain_vs_speed(result: GainSpeedResult):
     ax[2].legend(fontsize=7)
     for a in ax:
         a.grid(alpha=0.3)
-    fig.tight_layout()
     return fig
