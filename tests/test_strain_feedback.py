@@ -118,7 +118,7 @@ def test_adaptive_gain_box_is_stable_up_to_the_limit_and_not_beyond(setup, loops
     from flexarm.experiments.gain_speed import dsfb_limit_on_circle
 
     lim = dsfb_limit_on_circle(setup, n_poses=4).ks_limit
-    assert gain_box_radius(loops, 0.0, 2 * 0.4, n=3) < 1.0
+    assert gain_box_radius(loops, 0.0, min(2 * 0.4, lim / 2), n=3) < 1.0
     assert gain_box_radius(loops, 0.0, 1.05 * lim, n=3) > 1.0
 
 

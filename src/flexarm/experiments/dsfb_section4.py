@@ -58,7 +58,10 @@ DELAY_MIN_COHERENCE = 0.5
 """... at a coherence of at least this."""
 ADAPTIVE_KS_FACTOR = 2.0
 """Upper bound of the adaptive gain: this many times the fixed K_S (half-way, at the
-reference amplitude, it equals the fixed gain)."""
+reference amplitude, it equals the fixed gain) ..."""
+ADAPTIVE_GAIN_MARGIN = 2.0
+"""... capped at the stability limit of the linearised sampled loop divided by this (a
+gain margin of 2 on the common gain)."""
 ADAPTIVE_REF_NOISE = 10.0
 """The adaptive gain is half-way when the vibration amplitude is this many times the
 gauge's noise standard deviation (noise alone: about a tenth of the way)."""
@@ -144,7 +147,7 @@ def adaptive(setup, ks: float, ks_limit: float, seed_offset: int = 3):
 
     sens = setup.sensors(seed_offset)
     gauge = strain_gauge(sens)
-    ks_max = ADAPTIVE_KS_FACTOR * ks
+    ks_max = min(ADAPTIVE_KS_FACTOR * ks, ks_limit / ADAPTIVE_GAIN_MARGIN)
     a_ref = ADAPTIVE_REF_NOISE * gauge.noise_std
     ctrl = AdaptiveDSFBController(setup.reference, ks_max=ks_max, amplitude_ref=a_ref,
                                   kp=setup.config.kp, joints=PAPER_JOINTS,
