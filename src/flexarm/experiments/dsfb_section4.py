@@ -227,8 +227,11 @@ def findings(m: dict) -> list[Finding]:
             f"{d['frequency_hz']:.2f} Hz (coherence {d['coherence']:.2f}); link 2: "
             f"{m['root_to_tip_delay']['link2']['delay_s'] * 1e3:.1f} ms",
             delayed, SOURCE, key="root_to_tip_delay", value=d["delay_s"], unit="ms",
-            reason="" if delayed else "in the modal model root strain and tip motion of one "
-            "mode are in phase; a lag needs modes mixing or a wave travelling the link"),
+            reason="" if delayed else (
+                f"coherence {d['coherence']:.2f} below {DELAY_MIN_COHERENCE:g}: too little "
+                "common 3 Hz motion of root and tip for a phase" if d["coherence"] <
+                DELAY_MIN_COHERENCE else "within one mode of the modal model root strain and "
+                "tip move in phase; the estimate does not separate from zero")),
         Finding.check(
             f"the best DSFB gain depends on the speed (no single K_S within "
             f"{REGRET_MARGIN * 100:.0f} % of the smallest 3 Hz tip peak at every speed)",
