@@ -104,6 +104,61 @@ def test_the_fixed_range_keeps_the_sampled_dsfb_loop_stable():
     assert np.max(np.linalg.eigvals(A + B @ gain_matrix(STRAIN_RANGE_UE / 2) @ C).real) < 0
 
 
+def test_section4_keys_and_figure(result):
+    from flexarm.experiments import gain_speed
+    from flexarm.experiments.dsfb_section4 import ADAPTIVE_LABEL
+
+    res, out = result
+    m = res.metrics
+    low = m["below_2hz_m"]
+    assert m["below_2hz_ratio_dsfb"] == pytest.approx(low["dsfb"] / low["p"])
+    assert m["below_2hz_ratio_dsfb_comp"] == pytest.approx(low["dsfb_comp"] / low["p"])
+    assert m["root_to_tip_delay_s"] == m["root_to_tip_delay"]["link1"]["delay_s"]
+    assert abs(m["root_to_tip_delay_s"]) < 0.5 / m["root_to_tip_delay"]["link1"]["frequency_hz"]
+    gv = m["gain_vs_speed"]
+    assert [b["speed_rad_s"] for b in gv] == list(gain_speed.SPEEDS_QUICK_RAD_S)
+    rows = m["gain_vs_speed_sweep"]["rows"]
+    assert len(rows) == len(gain_speed.SPEEDS_QUICK_RAD_S) * gain_speed.N_GAINS_QUICK
+    for b in gv:
+        assert set(b) == {"speed_rad_s", "best_ks_peak", "best_ks_rms", "peak_3hz_m",
+                          "rms_error_m"}
+        mine = [r for r in rows if r["speed_rad_s"] == b["speed_rad_s"]]
+        assert b["peak_3hz_m"] == min(r["peak_3hz_m"] for r in mine)
+        assert b["rms_error_m"] == min(r["rms_error_m"] for r in mine)
+        assert 0.0 <= b["best_ks_peak"] < m["dsfb_stability"]["ks_limit"]
+    assert ADAPTIVE_LABEL in m["controllers"] and len(m["controllers"]) == 3
+    ad = m["adaptive_dsfb"]
+    assert ad["box_spectral_radius"] < 1.0 and ad["gain_margin"] > 1.0
+    assert all(0.0 <= g < ad["ks_max"] for g in ad["max_gain"])
+    tor = m["torsion_strain"]
+    assert {tor["link1"]["channel"], tor["link2"]["channel"]} == {2, 5}
+    assert res.figure("gain_vs_speed").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_section4_verdicts_are_computed(result):
+    from flexarm.experiments import dsfb_section4 as s4
+    from flexarm.experiments.findings import verdict_from_parts
+
+    res = result[0]
+    m = res.metrics
+    by_key = {f.key: f for f in res.findings}
+    r, rc = m["below_2hz_ratio_dsfb"], m["below_2hz_ratio_dsfb_comp"]
+    assert by_key["below_2hz"].verdict == verdict_from_parts(
+        [r >= s4.SLOW_INCREASE, rc <= s4.SLOW_RESTORED])
+    d = m["root_to_tip_delay"]["link1"]
+    assert by_key["root_to_tip_delay"].holds == (
+        d["delay_s"] > s4.DELAY_SIGMAS * d["delay_std_s"]
+        and d["coherence"] >= s4.DELAY_MIN_COHERENCE)
+    assert by_key["gain_vs_speed"].holds == (
+        m["gain_vs_speed_sweep"]["regret"]["regret"] >= s4.REGRET_MARGIN)
+    c = m["controllers"]
+    ad, fx = c[s4.ADAPTIVE_LABEL], c[s4.FIXED_COMP_LABEL]
+    assert by_key["adaptive_dsfb"].verdict == verdict_from_parts(
+        [ad["peak_3hz"] <= fx["peak_3hz"],
+         ad["rms_error_m"] <= (1 + s4.ADAPTIVE_RMS_MARGIN) * fx["rms_error_m"],
+         m["adaptive_dsfb"]["box_spectral_radius"] < 1.0])
+
+
 def test_dsfb_polarity_damps_and_wrong_polarity_does_not():
     """Physics check on the linearised gifu-3dof arm: with the polarity wired by
     dsfb_polarity, K_S = 0.4 raises the damping of the in-plane mode DSFB acts on; the

@@ -34,6 +34,7 @@ import numpy as np
 from flexarm.analysis.circle_run import STRAIN_CHANNELS, CircleMetrics
 from flexarm.control import PAPER_KS, DSFBController, JointPController
 from flexarm.experiments import circle_setup
+from flexarm.experiments import dsfb_section4 as section4
 from flexarm.experiments.config import CircleConfig, config_record
 from flexarm.experiments.findings import PEAK_FLOOR_FACTOR, peak_detected
 from flexarm.experiments.result import ExperimentResult, Finding, output_dir
@@ -124,16 +125,26 @@ def run(config: DSFBConfig | None = None, out: str | Path | None = None) -> Expe
             metrics[f"strain_{fk}_{link}_ratio_dsfb_comp"] = (getattr(res["dsfb_comp"], key)[link]
                                                               / p)
     metrics["config"] = config_record(config)
-    findings = findings_dsfb(metrics)
+    extra, objs = section4.metrics(r, config.ks, config.quick)
+    metrics["controllers"].update(extra.pop("controllers"))
+    metrics.update(extra)
+    findings = findings_dsfb(metrics) + section4.findings(metrics)
     figures, views = {}, {}
     d = output_dir(out)
     if d is not None:
-        views = s.views({LABELS[n]: r.logs[n] for n in RUNS if n != "p"})
+        from flexarm.experiments.gain_speed import plot_gain_vs_speed
+
+        views = s.views({**{LABELS[n]: r.logs[n] for n in RUNS if n != "p"},
+                         section4.ADAPTIVE_LABEL: objs["adaptive_log"]})
         figures = {"Fig. 7: root-strain spectra of both links, with and without direct "
                    "strain feedback": save_figure(plot_strain_spectra(r),
                                                   d / "fig7_strain_spectra.png"),
                    "Fig. 8: tip paths (x-z) and tip spectra with and without direct strain "
-                   "feedback": save_figure(plot_dsfb_tip(r), d / "fig8_dsfb_tip.png")}
+                   "feedback": save_figure(plot_dsfb_tip(r), d / "fig8_dsfb_tip.png"),
+                   "Gain vs speed: 3 Hz tip peak and RMS path error against the DSFB gain "
+                   "K_S at each circle speed (steady strain removed), and the best gains "
+                   "against speed": save_figure(plot_gain_vs_speed(objs["gain_vs_speed"]),
+                                                d / "gain_vs_speed.png")}
         write_json(d / "metrics.json", metrics)
     return ExperimentResult("dsfb", metrics, figures, findings, views)
 
