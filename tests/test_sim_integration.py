@@ -48,6 +48,25 @@ def test_plan_from_the_linearised_arm(gifu):
     assert pl.method == "gauss" and pl.omega_undamped > 0
     assert pl.omega_undamped * 0.01 / pl.substeps <= 0.25 < pl.omega_undamped * 0.01 / (
         pl.substeps - 1)
+    assert pl.unresolved_hz == 0.0
+
+
+def test_plan_caps_the_substeps_of_an_absurdly_stiff_undamped_arm():
+    """EI = 1e16 N m^2 (a fuzzed description) would ask for millions of sub-steps per
+    sample: the plan stops at MAX_RESOLVED_SUBSTEPS and says which modes it leaves, and the
+    run stays bounded."""
+    from flexarm.sim.integrators import MAX_RESOLVED_SUBSTEPS
+
+    d = load_robot("planar-2link").model_dump()
+    d["joints"][1]["link"]["section"]["EI_in"] = 3.5e16
+    model = load_model(parse_robot(d))
+    p = plan_integration(model, 0.01)
+    assert p.substeps == MAX_RESOLVED_SUBSTEPS
+    assert p.omega_undamped / (2 * np.pi) > 1e6 > p.unresolved_hz > 100.0
+    assert p.unresolved_hz * 2 * np.pi * 0.01 / p.substeps == pytest.approx(0.25)
+    sim = ArmSimulator(model)
+    log = sim.run(np.tile(model.rest_input(sim.rest_state()[: model.nq]), (5, 1)), 0.01)
+    assert np.all(np.isfinite(log.q)) and np.max(np.abs(log.q - log.q[0])) < 1e-6  # at rest
 
 
 def test_plan_takes_rk4_for_a_slow_rigid_arm():

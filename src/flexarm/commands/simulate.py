@@ -150,6 +150,11 @@ def run(args: argparse.Namespace) -> int:
     _check_outputs(args, model, K, out)
     check_specs(args.step, args.sine, model.n_joints, duration, dt)
     sim = ArmSimulator(model, integrator=args.integrator, max_step=args.max_step)
+    plan = sim.plan(dt)
+    if plan is not None and plan.unresolved_hz > 0:
+        warn(f"undamped modes up to {plan.omega_undamped / (2 * np.pi):.4g} Hz: the "
+             f"integration resolves them up to {plan.unresolved_hz:.4g} Hz only (give the "
+             "links some damping, or check the description's stiffness)")
     U = input_profile(args, model.n_joints, K, dt)
     if not args.absolute:
         q0 = sim.rest_state()[: model.nq]

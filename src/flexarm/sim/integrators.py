@@ -58,6 +58,10 @@ class IntegrationPlan:
     rk4_substeps : int
         Sub-steps RK4 would need for stability, ceil(ω_max dt / 2.5).
     reason : str
+    unresolved_hz : float
+        Undamped modes above this frequency [Hz] are not resolved (the sub-step count hit
+        :data:`MAX_RESOLVED_SUBSTEPS`: Gauss keeps them bounded, their phase is wrong);
+        0 when every mode is resolved.
     """
 
     method: str
@@ -66,6 +70,7 @@ class IntegrationPlan:
     rk4_substeps: int
     reason: str
     omega_undamped: float = 0.0
+    unresolved_hz: float = 0.0
 
 
 def linear_rates(model) -> tuple[float, float]:
@@ -91,6 +96,12 @@ def linear_rates(model) -> tuple[float, float]:
 def highest_rate(model) -> float:
     """ω_max [rad/s] of :func:`linear_rates`."""
     return linear_rates(model)[0]
+
+
+MAX_RESOLVED_SUBSTEPS = 256
+"""Most Gauss sub-steps per held sample spent on resolving undamped modes (at 100 Hz
+sampling: modes up to 1 kHz); beyond, the work of a run would grow without bound with the
+stiffness of a description (EI of 1e16 gives millions of sub-steps per sample)."""
 
 
 def plan_integration(model, dt: float, integrator: str = "auto",
@@ -124,10 +135,17 @@ def plan_integration(model, dt: float, integrator: str = "auto",
     m = max(1, math.ceil(wu * dt / UNDAMPED_RESOLUTION - 1e-9))
     why = (f"stiff: omega_max dt = {w * dt:.3g} (RK4 would need {n_rk4} sub-steps for "
            "stability); Gauss collocation is A-stable")
-    if m > 1:
+    unresolved = 0.0
+    if m > MAX_RESOLVED_SUBSTEPS:
+        m = MAX_RESOLVED_SUBSTEPS
+        unresolved = m * UNDAMPED_RESOLUTION / dt / (2 * math.pi)
+        why += (f"; {m} sub-steps (the most, MAX_RESOLVED_SUBSTEPS) resolve the undamped "
+                f"modes up to {unresolved:.4g} Hz of {wu / (2 * math.pi):.4g} Hz: those above "
+                "stay bounded but their phase is not resolved")
+    elif m > 1:
         why += (f"; {m} sub-steps resolve the undamped modes up to {wu / (2 * math.pi):.4g} "
                 f"Hz (omega h <= {UNDAMPED_RESOLUTION:g})")
-    return IntegrationPlan("gauss", m, w, n_rk4, why, wu)
+    return IntegrationPlan("gauss", m, w, n_rk4, why, wu, unresolved)
 
 
 class GaussStepper:
