@@ -255,7 +255,10 @@ def _run_all(args, infos, console, after_submit=None):
     import multiprocessing as mp
 
     results, errors, user_errors = {}, {}, {}
-    ctx = mp.get_context()
+    # forkserver: a stage's worker is not a fork of this process, whose threads (a test
+    # runner's, the Monte Carlo's) may hold locks at the fork; a stage that starts threads
+    # of its own (DSFB's in-process sweep) deadlocked in such a fork
+    ctx = mp.get_context("forkserver")
     queue = ctx.Queue()
     live = console.is_terminal
     n = len(infos)

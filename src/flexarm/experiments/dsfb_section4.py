@@ -72,9 +72,20 @@ its RMS path error at most this fraction above it."""
 
 @contextmanager
 def in_process_client():
-    """A Dask client on one worker thread of this process (no worker start-up)."""
-    from distributed import Client, LocalCluster
+    """A Dask client on one worker thread of this process (no worker start-up); inside a
+    Dask task (a Monte Carlo draw run by the sweep engine) the task's own cluster, through
+    ``distributed.worker_client`` (a cluster started inside a worker confuses the worker's
+    client registry)."""
+    from distributed import Client, LocalCluster, get_worker, worker_client
 
+    try:
+        get_worker()
+    except ValueError:
+        pass
+    else:
+        with worker_client() as client:
+            yield client
+        return
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                       dashboard_address=None) as cluster, Client(cluster) as client:
         yield client

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import json
 import math
+import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from functools import lru_cache
@@ -261,13 +262,18 @@ def common_gain_regret(rows: Sequence[Mapping], key: str = "peak_3hz_m") -> dict
     return {"common_ks": k, "regret": reg[k]}
 
 
-def _robot_name(robot) -> str:
-    from flexarm.robot import PRESETS
+def _robot_name(robot, folder: Path) -> str:
+    """The sweep's ``robot``: a preset name or file as given; a description object (e.g. a
+    Monte Carlo draw) is written to ``folder`` as YAML and named by that file."""
+    from flexarm.robot import PRESETS, RobotDescription
+    from flexarm.robot.paths import save_robot
 
     if isinstance(robot, (str, Path)) and (str(robot) in PRESETS or Path(robot).exists()):
         return str(robot)
-    raise FlexarmError("the gain-vs-speed sweep needs the robot as a preset name or a "
-                       f"description file, got {type(robot).__name__}")
+    if isinstance(robot, RobotDescription):
+        return str(save_robot(robot, Path(folder) / "gain_speed_robot.yaml"))
+    raise FlexarmError("the gain-vs-speed sweep needs the robot as a preset name, a "
+                       f"description file or a RobotDescription, got {type(robot).__name__}")
 
 
 def gain_speed_sweep(setup, speeds: Sequence[float] = SPEEDS_RAD_S, ks_values=None,
@@ -306,12 +312,14 @@ def gain_speed_sweep(setup, speeds: Sequence[float] = SPEEDS_RAD_S, ks_values=No
     params = {"options.speed": {"values": [float(w) for w in speeds]},
               "options.ks": {"values": [float(k) for k in ks]}}
     params.update(dict(parameters or {}))
-    spec = {"robot": _robot_name(c.robot),
-            "options": {"config": json.dumps(cfg, sort_keys=True), "compensate": compensate,
-                        "window": float(window), "seed": int(c.seed)},
-            "parameters": params, "samples": dict(samples or {"kind": "grid"})}
-    res = run_sweep(spec, out, evaluate=CallableEvaluator(evaluate_point, EVALUATOR_NAME),
-                    client=client, workers=workers, report=False)
+    with tempfile.TemporaryDirectory(prefix="flexarm-gain-speed-") as tmp:
+        spec = {"robot": _robot_name(c.robot, Path(tmp)),
+                "options": {"config": json.dumps(cfg, sort_keys=True),
+                            "compensate": compensate, "window": float(window),
+                            "seed": int(c.seed)},
+                "parameters": params, "samples": dict(samples or {"kind": "grid"})}
+        res = run_sweep(spec, out, evaluate=CallableEvaluator(evaluate_point, EVALUATOR_NAME),
+                        client=client, workers=workers, report=False)
     rows = []
     for r in res.records:
         if r["status"] == "ok":
