@@ -205,15 +205,15 @@ def run(args: argparse.Namespace) -> int:
         return 0
     names = ", ".join(failed)
     if errors:  # internal failures: exit 1, one line
-        first = next(iter(errors))
+        first = next(n for n in failed if n in errors)
         last = errors[first].strip().splitlines()[-1]
         print(f"flexarm: internal error in stage {first}: {last} ({len(failed)} of "
               f"{len(infos)} stages failed: {names}; the others' results and the traceback "
               f"are in {report})", file=sys.stderr)
         return 1
     by_msg: dict[str, list[str]] = {}
-    for name, msg in user_errors.items():
-        by_msg.setdefault(msg, []).append(name)
+    for name in (n for n in failed if n in user_errors):  # stage order, not finish order
+        by_msg.setdefault(user_errors[name], []).append(name)
     raise FlexarmError(f"{len(failed)} of {len(infos)} stages failed: "
                        + "; ".join(f"{', '.join(n)}: {m}" for m, n in by_msg.items())
                        + f" (the other stages' results are kept in {out}/: report.html, "
