@@ -65,8 +65,8 @@ def _load_average() -> float:
 def _flexarm(model, task, repeats: int = 3) -> dict:
     """flexarm's default integration on the task: best wall time of ``repeats`` (after a
     compiling run) and its tip error against DOPRI5 at rtol 1e-10."""
+    from flexarm.sim.accuracy import dopri5_reference_run
     from flexarm.sim.batch import simulate_batch
-    from flexarm.sim.simulator import ArmSimulator
 
     x0 = np.r_[model.equilibrium(task.q_ref[0]), np.zeros(model.nq)]
 
@@ -79,16 +79,7 @@ def _flexarm(model, task, repeats: int = 3) -> dict:
     for _ in range(repeats):
         res = run()
         walls.append(res.wall_s)
-    sim = ArmSimulator(model, integrator="dopri5", rtol=1e-10, atol=1e-12)
-    sim.reset(x0)
-    N = model.n_joints
-    S = task.q_ref.shape[0]
-    ref = np.zeros((S + 1, 3))
-    for k in range(S):
-        out = sim.outputs()
-        ref[k] = out["tip"]
-        sim.advance(task.kp * (task.q_ref[k] - out["q"][:N]), task.period)
-    ref[S] = sim.outputs()["tip"]
+    ref = dopri5_reference_run(model, task, x0, 1e-10, 1e-12)  # the accuracy module's reference
     from benchmarks.peers.task import tip_error
 
     wall = min(walls)

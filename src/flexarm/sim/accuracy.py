@@ -103,7 +103,7 @@ def reference_task(model, seconds: float = 10.0, period: float = 0.01,
     return ReferenceTask(name, Q, uff, kp, kd, float(period))
 
 
-def _dopri5_run(model, task: ReferenceTask, x0: np.ndarray, rtol: float, atol: float):
+def dopri5_reference_run(model, task: ReferenceTask, x0: np.ndarray, rtol: float, atol: float):
     """The task's control law in a Python loop on the DOPRI5 simulator; tips (S+1, 3)."""
     from flexarm.sim.simulator import ArmSimulator
 
@@ -140,7 +140,7 @@ def tip_error_vs_reference(model, seconds: float = 10.0, period: float = 0.01,
         raise FlexarmError(f"the default integration stopped at sample {res.failed_at[0]} "
                            f"(status {res.status[0]}) on {task.name}")
     t0 = time.perf_counter()
-    ref = _dopri5_run(model, task, x0, rtol, atol)
+    ref = dopri5_reference_run(model, task, x0, rtol, atol)
     wall_ref = time.perf_counter() - t0
     err = float(np.max(np.linalg.norm(res.tip[0] - ref, axis=1)))
     return {"tip_error_m": err, "task": task.name, "seconds": task.duration,
