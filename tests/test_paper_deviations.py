@@ -42,3 +42,8 @@ def test_what_the_paper_states_is_not_a_deviation():
     assert DSFBConfig().ks == 0.4
     assert all(isinstance(c.strain_range, float) for c in (InverseConfig(), DSFBConfig()))
     assert DSFBConfig().strain_range == InverseConfig().strain_range == config.STRAIN_RANGE_UE
+
+
+def test_the_strain_range_chosen_after_a_failed_run_is_listed_with_its_value():
+    (d,) = [d for d in config.PAPER_DEVIATIONS if "strain_range" in d.setting]
+    assert f"{config.STRAIN_RANGE_UE:g}" in d.ours and "after a run failed" in d.reason

@@ -142,6 +142,17 @@ class Deviation:
 
 PAPER_DEVIATIONS: tuple[Deviation, ...] = (
     Deviation(
+        setting="strain amplifier range (CircleConfig.strain_range)",
+        paper="not stated (DPM-713B / DPM-913B amplifiers); DSFB at K_S = 0.4 ran stably "
+              "(section 4)",
+        ours=f"{STRAIN_RANGE_UE:g} indicated ue at 5 V for every run and controller",
+        reason="chosen after a run failed: the physical rule alone (the smallest standard "
+               "range holding twice the circle's 337 ue static root strain) gives 1000 ue, "
+               "at which the paper's DSFB loop (K_S = 0.4, Kp = 3, T = 0.01 s) is unstable "
+               "in the sampled loop (a pole at the Nyquist frequency, |z| = 1.33, 0.9 m RMS "
+               "error); 2000 ue is the smallest range with that loop stable, as the paper "
+               "ran it; the stability limit there is K_S = 0.60, a gain margin of 1.5"),
+    Deviation(
         setting="inverse: identification input (InverseConfig.input_kind)",
         paper="joint displacements measured by the encoders (section 5)",
         ours="'commanded': the joint references the P loop receives",
