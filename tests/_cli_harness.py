@@ -131,6 +131,9 @@ def make_workspace(root: Path) -> dict[str, str]:
     huge = yaml.safe_load(PLANAR)
     huge["joints"][0]["link"]["length"] = 1e30
     put("length1e30.yaml", yaml.safe_dump(huge))
+    far = yaml.safe_load(PLANAR)  # a 6e7 m forearm: M(q) singular to working precision
+    far["joints"][1]["link"]["length"] = 61644191.0
+    put("far-elbow.yaml", yaml.safe_dump(far))
     stiff = yaml.safe_load(PLANAR)
     for j in stiff["joints"]:
         j["link"]["section"]["EI_in"] = j["link"]["section"]["EI_out"] = 1e5

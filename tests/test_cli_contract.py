@@ -136,6 +136,9 @@ ERRORS = [
     ("identify-dt-vs-time", lambda f: _id(f, "--dt", "0.5"), "disagrees with the time column"),
     ("modes-length-1e30", lambda f: ["modes", "--robot", f["length1e30.yaml"]],
      "check the units"),
+    ("simulate-singular-mass-matrix", lambda f: [*SIM[:1], "--robot", f["far-elbow.yaml"],
+                                                 "--duration", "0.05", "--out", "o"],
+     "numerically singular"),
     # messages that name the cause
     ("simulate-input-nan", lambda f: [*SIM, "--input", f["nan.csv"], "--out", "o"],
      "column u2: nan is not a finite number"),

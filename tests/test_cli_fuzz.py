@@ -6,7 +6,8 @@ descriptions (valid ones with random numbers, and broken ones), and data files (
 NPZ with random headers, cells, shapes and types), and runs each through
 ``flexarm.cli.main(argv)`` in-process; tests/_cli_harness.py asserts the contract: exit
 code in {0, 2}, one ``flexarm: error:`` line for exit 2, no traceback, no file left behind
-by a failed run. Derandomized (the same examples every run); about 2100 examples in all.
+by a failed run. Derandomized (the same examples every run, with the hypothesis version pinned in
+pyproject.toml: another version draws other examples); about 2100 examples in all.
 
 The commands whose valid runs take seconds (experiment, reproduce, sweep, calibrate, bench)
 always get one option that must fail before any work starts (a negative seed, an output
@@ -21,7 +22,7 @@ import os
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 from tests._cli_harness import (
@@ -36,8 +37,10 @@ from tests._cli_harness import (
 
 
 def _settings(n: int):
+    # No shrink phase: a failing example is printed as drawn (with its blob to replay), so a
+    # failure costs the suite seconds, not the minutes shrinking a CLI run can take.
     return settings(max_examples=n, derandomize=True, deadline=None, database=None,
-                    print_blob=True,
+                    print_blob=True, phases=[Phase.explicit, Phase.reuse, Phase.generate],
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                            HealthCheck.function_scoped_fixture,
                                            HealthCheck.filter_too_much])

@@ -86,6 +86,7 @@ class ArmModel:
         s(self, "nq", built.n_joints + built.n_modes)
         s(self, "n_links", len(built.links))
         s(self, "perm", built.perm)
+        _require_well_conditioned(self)
 
     def __setattr__(self, name, value) -> None:
         raise AttributeError(f"ArmModel is immutable (cannot set {name!r}); evaluation state "
@@ -373,6 +374,40 @@ class ArmModel:
         from flexarm.dynamics.linearize import modal_analysis
 
         return modal_analysis(self, theta, joints=joints)
+
+
+#: Largest condition number of the home-pose mass matrix a description may give: beyond it
+#: a solve with M keeps fewer than 4 significant digits in double precision.
+MAX_MASS_CONDITION = 1e12
+
+
+def _require_well_conditioned(model: ArmModel) -> None:
+    """Raise :class:`FlexarmError` when M(q_home) is singular to working precision.
+
+    A description whose scales differ by many orders (a 6e7 m link beside a 0.01 kg m^2
+    hub) gives a mass matrix no solve can use: every command would fail inside a
+    factorisation. The message names the links' length and mass range, where such a
+    mistake usually sits (units).
+    """
+    q = np.zeros(model.nq)
+    home = model.description.home
+    if home is not None:
+        q[:model.n_joints] = np.asarray(home, dtype=float)[:model.n_joints]
+    with np.errstate(all="ignore"):
+        M = model.mass_matrix(q)
+        cond = float(np.linalg.cond(M)) if np.all(np.isfinite(M)) else float("inf")
+    if cond <= MAX_MASS_CONDITION:
+        return
+    joints = model.description.joints
+    lengths = [(j.link.length, i) for i, j in enumerate(joints) if j.link is not None]
+    where = ""
+    if lengths:
+        (lo, ilo), (hi, ihi) = min(lengths), max(lengths)
+        where = (f"; link lengths range from {lo:.3g} m (joints[{ilo}]) to {hi:.3g} m "
+                 f"(joints[{ihi}]): check the units")
+    raise FlexarmError(
+        f"the description is numerically singular: its mass matrix at the home pose has "
+        f"condition number {cond:.2g} (at most {MAX_MASS_CONDITION:.0e} is usable){where}")
 
 
 def load_model(robot: str | os.PathLike[str] | RobotDescription = "gifu-3dof",
