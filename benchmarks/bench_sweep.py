@@ -13,7 +13,8 @@ Measured side by side in one run:
 - throughput of 40 short simulations (``simulate``, gifu-3dof, 5 s, a joint step, payload
   mass swept) on 1 and 2 workers, warm workers, beside the same runs in-process;
 
-each repeated in 3 alternating rounds (minimum reported, every round printed);
+each repeated in 5 alternating rounds (minimum reported, every round printed; the 2-vs-1
+speed-up also as the median of the rounds' ratios, each round timing both within seconds);
 - the same 40 simulations as a loop of ``flexarm simulate ... --json`` processes (what a
   shell script would do: every call pays the start-up and the kernels' cache load).
 """
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -108,7 +110,7 @@ def main(cli_loop: bool = True) -> dict:
     run_command(argv_modes[0])
     run_command(argv_sim[0])  # warm this process
     noop = {"parameters": {"x": {"range": [0.0, 1.0], "num": 200}}}
-    rounds = 3
+    rounds = 5
     t: dict[str, list[float]] = {k: [] for k in ("noop", "modes_direct", "modes_sweep",
                                                  "modes_runs", "sim_direct", "sim_pool2",
                                                  "sim_1", "sim_1_runs", "sim_2")}
@@ -156,6 +158,8 @@ def main(cli_loop: bool = True) -> dict:
         "sim_points_per_s_2workers": N / best["sim_2"],
         "speedup_2_vs_1": best["sim_1"] / best["sim_2"],
         "speedup_2_vs_1_per_round": [a / b for a, b in zip(t["sim_1"], t["sim_2"])],
+        "speedup_2_vs_1_median_round": statistics.median(
+            a / b for a, b in zip(t["sim_1"], t["sim_2"])),
         "pool_2_vs_1": best["sim_direct"] / best["sim_pool2"],
         "cli_loop_wall_s": cli_loop,
         "cli_loop_points_per_s": N / cli_loop,
@@ -175,7 +179,9 @@ def main(cli_loop: bool = True) -> dict:
           f"commands in a loop in this process {fmt(t['modes_direct'])} s)")
     print(f"{N} simulations (gifu-3dof, 5 s): in-process loop {fmt(t['sim_direct'])} s; "
           f"sweep 1 worker {fmt(t['sim_1'])} s, 2 workers {fmt(t['sim_2'])} s -> "
-          f"{res['speedup_2_vs_1']:.2f}x (per round {fmt(res['speedup_2_vs_1_per_round'])}); "
+          f"{res['speedup_2_vs_1']:.2f}x best against best, "
+          f"{res['speedup_2_vs_1_median_round']:.2f}x the median of the rounds (per round "
+          f"{fmt(res['speedup_2_vs_1_per_round'])}); "
           f"plain 2-process pool {fmt(t['sim_pool2'])} s -> {res['pool_2_vs_1']:.2f}x the "
           "in-process loop (the machine's own 2-vs-1 now); "
           f"loop of CLI calls {cli_loop:.1f} s ({res['speedup_2workers_vs_cli_loop']:.1f}x "

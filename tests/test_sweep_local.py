@@ -124,3 +124,27 @@ def test_warm_once_per_worker(client):
     second = client.run(warm_worker, calls)
     assert len(first) == 2 and all("warm_s" in i for i in first.values())
     assert all("warm_s" not in i for i in second.values())
+
+
+def _fails_on_odd(point) -> dict:
+    if int(point.values["i"]) % 7 == 3:
+        raise RuntimeError(f"bad point {int(point.values['i'])}")
+    return {"twice": 2 * point.values["i"]}
+
+
+def test_short_points_are_batched_and_each_keeps_its_own_record(client, tmp_path):
+    from flexarm.sweep.runner import MAX_BATCH, batch_size
+
+    assert [batch_size(n, 2) for n in (1, 15, 16, 40, 45, 10_000)] == [1, 1, 1, 2, 2,
+                                                                        MAX_BATCH]
+    n = 64  # 4 points per task on the 2 workers
+    res = run_sweep({"parameters": {"i": {"values": list(range(n))}}}, tmp_path,
+                    client=client, evaluate=_fails_on_odd)
+    df = res.to_pandas()
+    bad = [i for i in range(n) if i % 7 == 3]
+    assert len(df) == n and list(df["i"]) == list(range(n))
+    assert sorted(df[df.status == "error"]["i"]) == bad
+    assert (df[df.status == "error"]["error"].str.startswith("RuntimeError: bad point")).all()
+    ok = df[df.status == "ok"]
+    assert list(ok["twice"]) == [2 * i for i in ok["i"]]
+    assert len(list((tmp_path / "points").glob("*.json"))) == n

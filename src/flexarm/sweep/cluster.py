@@ -19,6 +19,12 @@ from flexarm.errors import FlexarmError
 from flexarm.sweep.evaluate import THREAD_ENV
 
 
+#: Dask settings of the local cluster's workers: no statistical profiler (it samples the
+#: task thread every 10 ms, a cost the runs share on a small machine; the dashboard's
+#: profile page stays empty).
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
 def core_count() -> int:
     """Cores this process may run on."""
     try:
@@ -89,10 +95,13 @@ def open_client(scheduler: str | None = None, workers: int | None = None,
     n = core_count() if workers is None else int(workers)
     if n < 1:
         raise FlexarmError(f"--workers must be >= 1, got {workers}")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
-                           env=dict(THREAD_ENV, MPLBACKEND="Agg"),
-                           preload=["flexarm.sweep.worker_setup"])
+    import dask
+
+    with dask.config.set(LOCAL_WORKER_CONFIG):  # the nannies hand it to their workers
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
+                               env=dict(THREAD_ENV, MPLBACKEND="Agg"),
+                               preload=["flexarm.sweep.worker_setup"])
     try:
         client = Client(cluster, set_as_default=False)
         try:

@@ -6,7 +6,7 @@ ship here: :class:`CommandEvaluator` runs a ``flexarm`` command in-process
 :class:`Point` (a batch simulation, a model check). :func:`run_point` is the task a Dask
 worker executes: it applies the point's description values, calls the evaluator and
 turns every failure (an invalid value, a diverged simulation, any exception) into an error
-record, so one bad point never stops a sweep.
+record, so one bad point never stops a sweep; :func:`run_points` runs a batch of them.
 """
 
 from __future__ import annotations
@@ -251,3 +251,9 @@ def run_point(evaluator, robot: Any, job: Job) -> dict:
         if not job.files:
             shutil.rmtree(work, ignore_errors=True)
     return rec
+
+
+def run_points(evaluator, robot: Any, jobs: list[Job]) -> list[dict]:
+    """Evaluate a batch of points one after the other (one Dask task for several short
+    points, see :func:`flexarm.sweep.runner.batch_size`); one record per point."""
+    return [run_point(evaluator, robot, job) for job in jobs]

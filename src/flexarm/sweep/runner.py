@@ -8,9 +8,11 @@
 
 The client checks the spec (:func:`~flexarm.sweep.plan.make_plan`), sends the robot
 description and the evaluator to every worker once, warms each worker (imports, parser,
-compiled kernels) and submits one task per point not yet done. As each point ends, its
-record is written atomically to ``DIR/points/KEY.json`` by the client, so the workers need
-no shared file system and a killed sweep loses only the points that were running. At the
+compiled kernels) and submits the points not yet done, one task per point, or per batch of
+a few points when there are many per worker thread (:func:`batch_size`: each task then
+carries more than Dask's few milliseconds of scheduling). As each task ends, its records are
+written atomically to ``DIR/points/KEY.json`` by the client, so the workers need no shared
+file system and a killed sweep loses only the points that were running. At the
 end ``DIR/results.parquet`` and ``DIR/report.html`` are written from all the records.
 """
 
@@ -27,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from flexarm.errors import FlexarmError
-from flexarm.sweep.evaluate import run_point, warm_worker
+from flexarm.sweep.evaluate import run_points, warm_worker
 from flexarm.sweep.plan import Plan, make_plan
 from flexarm.sweep.spec import SweepSpec, load_spec
 from flexarm.sweep.store import (
@@ -116,6 +118,18 @@ class _Progress:
                             running=self.running)
 
 
+#: Batching of points into tasks: every worker thread gets at least this many tasks ...
+TASKS_PER_THREAD = 8
+#: ... and a task at most this many points.
+MAX_BATCH = 8
+
+
+def batch_size(n_points: int, n_threads: int) -> int:
+    """Points per task: 1 unless there are more than :data:`TASKS_PER_THREAD` tasks per
+    worker thread to spare, then up to :data:`MAX_BATCH` (40 points on 2 threads: 2)."""
+    return max(1, min(MAX_BATCH, n_points // (TASKS_PER_THREAD * max(1, n_threads))))
+
+
 def _running(client, prefix: str) -> int | None:
     """Points being computed now: tasks on the workers, at most one per thread."""
     try:
@@ -133,6 +147,17 @@ def _lost_record(job, exc: BaseException | None, status: str) -> dict:
     return {"key": job.key, "index": job.index, "values": job.values, "status": "error",
             "error": f"task lost on the cluster ({why}); not stored, --resume runs it again",
             "worker": None, "wall_s": None, "run_id": job.run_id, "stored": False}
+
+
+def _task_exception(result) -> BaseException | None:
+    """The exception of a failed task as ``as_completed(with_results=True)`` hands it over
+    (a ``(type, exception, traceback)`` triple, or the CancelledError itself)."""
+    if isinstance(result, BaseException):
+        return result
+    if isinstance(result, (tuple, list)) and len(result) == 3 and \
+            isinstance(result[1], BaseException):
+        return result[1]
+    return None
 
 
 def _warm(client, plan: Plan, ev_f, robot_f) -> list[dict]:
@@ -166,14 +191,20 @@ def _execute(client, plan: Plan, jobs: list, out: Path, bar: _Progress, done: di
         if plan.robot is not None else None
     infos.extend(_warm(client, plan, ev_f, robot_f))
     prefix = f"point-{jobs[0].run_id}-"
-    by_key: dict[str, Any] = {}
+    threads = sum(info.get("nthreads", 1) for info in
+                  client.scheduler_info(n_workers=-1)["workers"].values())
+    size = batch_size(len(jobs), threads)
+    by_key: dict[str, list] = {}
     futures = []
-    for job in jobs:
-        f = client.submit(run_point, ev_f, robot_f, job, key=prefix + job.key, pure=False,
-                          retries=0)
-        by_key[f.key] = job
+    for i in range(0, len(jobs), size):
+        batch = jobs[i:i + size]
+        key = prefix + batch[0].key + (f"+{len(batch) - 1}" if len(batch) > 1 else "")
+        f = client.submit(run_points, ev_f, robot_f, batch, key=key, pure=False, retries=0)
+        by_key[f.key] = batch
         futures.append(f)
-    ac = as_completed(futures, loop=client.loop)
+    # with_results: each result is fetched in the client's event loop as its task ends
+    # (not by a blocking round trip per point in this thread)
+    ac = as_completed(futures, loop=client.loop, with_results=True, raise_errors=False)
     last_poll = 0.0
     try:
         while len(done) < len(jobs):
@@ -181,22 +212,26 @@ def _execute(client, plan: Plan, jobs: list, out: Path, bar: _Progress, done: di
             if not batch:
                 now = time.monotonic()
                 if now - last_poll > 0.5:
-                    bar.update(running=_running(client, prefix))
+                    tasks = _running(client, prefix)
+                    bar.update(running=None if tasks is None else
+                               min(tasks * size, len(jobs) - len(done)))
                     last_poll = now
                 time.sleep(0.02)
                 continue
-            for f in batch:
-                job = by_key[f.key]
+            for f, result in batch:
+                group = by_key[f.key]
                 if f.status == "finished":
-                    rec = f.result()
-                    write_record(out, rec)
+                    recs = list(result)
+                    for rec in recs:
+                        write_record(out, rec)
                 else:
-                    rec = _lost_record(job, f.exception() if f.status == "error" else None,
-                                       f.status)
+                    why = _task_exception(result)
+                    recs = [_lost_record(job, why, f.status) for job in group]
                 f.release()
-                done[job.key] = rec
-                ok = rec["status"] == "ok"
-                bar.update(ok=int(ok), failed=int(not ok),
+                for rec in recs:
+                    done[rec["key"]] = rec
+                ok = sum(rec["status"] == "ok" for rec in recs)
+                bar.update(ok=ok, failed=len(recs) - ok,
                            running=max(0, min(bar.running, len(jobs) - len(done))))
     except BaseException:
         client.cancel([f for f in futures if not f.done()], force=True)
