@@ -18,7 +18,6 @@ from contextlib import contextmanager
 from flexarm.errors import FlexarmError
 from flexarm.sweep.evaluate import THREAD_ENV
 
-
 #: Dask settings of the local cluster's workers: no statistical profiler (it samples the
 #: task thread every 10 ms, a cost the runs share on a small machine; the dashboard's
 #: profile page stays empty).
