@@ -69,3 +69,14 @@ def test_same_seed_same_numbers():
     # the metrics record the configuration they came from
     assert a.metrics["config"]["seed"] == 3 and a.metrics["config"]["periods"] == 0.3
     assert a.metrics["config"]["robot"] == "gifu-3dof" and a.metrics["kp"] == 3.0
+
+
+def test_a_missing_resonance_states_its_ratio_to_the_floor(result):
+    m = result[0].metrics
+    text = result[0].findings[2].ours
+    for ax in "xyz":
+        if m["resonance_hz"][ax] is None or m["resonance_hz"][ax] != m["resonance_hz"][ax]:
+            ratio = m["tip_peak_3hz_m"][ax] / m["tip_noise_floor_m"][ax]
+            assert f"{ax}: no peak above the noise floor (3 Hz band maximum {ratio:.1f}x" \
+                in text
+            assert "noise-free tip" in text

@@ -234,3 +234,22 @@ def test_experiment_kp_reaches_the_circle_experiments_only(tmp_path, capsys, mon
                                                                    "warnings": []}
     assert main(["experiment", "link", "--kp", "2", "--out", str(tmp_path)]) == 2
     assert "--kp applies to the circle experiments" in capsys.readouterr().err
+
+
+def test_the_peak_sensitivity_example_spans_half_to_twice_the_servo_gains():
+    from pathlib import Path
+
+    from flexarm.sweep.spec import load_spec
+
+    path = Path(__file__).resolve().parents[1] / "examples/gifu-3dof_peak_sensitivity.yaml"
+    spec, base = load_spec(path)
+    plan = make_plan(spec, base)
+    jobs = list(plan.jobs(None, "t"))
+    assert len(jobs) == 40
+    robot = load_robot("gifu-3dof")
+    for j in range(3):
+        path_j = f"joints[{j}].motor.velocity_gain"
+        nominal = get_value(robot, path_j)
+        vals = [job.description[path_j] for job in jobs]
+        assert 0.5 * nominal <= min(vals) and max(vals) <= 2.0 * nominal
+        assert max(vals) - min(vals) > 1.2 * nominal  # the draws cover the range

@@ -95,6 +95,18 @@ def findings_ik(m: dict) -> list[Finding]:
         Finding.check("deviation of the centre < 1 cm", f"{m['centre_deviation_m'] * 1e3:.2f} mm",
                 m["centre_deviation_m"] < 0.01, SOURCE + "a"),
         Finding.check("resonance at about 3 Hz in x, y and z (3.0 +- 0.5 Hz)",
-                ", ".join(f"{ax}: {r[ax]:.2f} Hz" if r[ax] == r[ax] else f"{ax}: no peak above "
-                          "the noise floor" for ax in "xyz"), res_ok, SOURCE + "b"),
+                ", ".join(f"{ax}: {r[ax]:.2f} Hz" if r[ax] == r[ax] else _no_peak(m, ax)
+                          for ax in "xyz"), res_ok, SOURCE + "b"),
     ]
+
+
+def _no_peak(m: dict, ax: str) -> str:
+    """Why an axis shows no resonance: its 3 Hz band maximum and the noise-free tip's
+    against the motion-capture noise floor (a peak needs 5x)."""
+    floor = m["tip_noise_floor_m"][ax]
+    if not floor > 0:
+        return f"{ax}: no peak above the noise floor"
+    return (f"{ax}: no peak above the noise floor (3 Hz band maximum "
+            f"{m['tip_peak_3hz_m'][ax] / floor:.1f}x the floor; the noise-free tip's "
+            f"{m['true_tip_peak_3hz_axes_m'][ax] * 1e6:.2g} um is "
+            f"{m['true_tip_peak_3hz_axes_m'][ax] / floor:.2f}x the {floor * 1e6:.3g} um floor)")

@@ -12,6 +12,7 @@ import scipy.linalg
 
 from flexarm.errors import FlexarmError
 from flexarm.io import READ_ERRORS
+from flexarm.lti.statespace import abcd
 
 if TYPE_CHECKING:  # python-control is imported where it is used (import time)
     import control
@@ -195,7 +196,7 @@ def d2c_tustin(sys: control.StateSpace) -> control.StateSpace:
     import control
 
     T = float(sys.dt)
-    A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
+    A, B, C, D, _ = abcd(sys)
     n = A.shape[0]
     I = np.eye(n)
     if np.min(np.abs(np.linalg.eigvals(A) + 1.0), initial=np.inf) < 1e-10:
@@ -238,10 +239,9 @@ def d2c(sys: control.StateSpace, method: str = "zoh", fallback: bool = True):
 def _d2c_zoh(sys: control.StateSpace) -> control.StateSpace:
     import control
 
-    dt = sys.dt
+    A, B, C, D, dt = abcd(sys)
     if not dt:
         raise FlexarmError("d2c needs a discrete-time system (dt > 0)")
-    A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
     n, m = B.shape
     ev = np.linalg.eigvals(A)
     tol = 1e-8 * max(1.0, float(np.max(np.abs(ev), initial=0.0)))
