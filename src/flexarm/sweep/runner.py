@@ -197,10 +197,10 @@ def _execute(client, plan: Plan, jobs: list, out: Path, bar: _Progress, done: di
     by_key: dict[str, list] = {}
     futures = []
     for i in range(0, len(jobs), size):
-        batch = jobs[i:i + size]
-        key = prefix + batch[0].key + (f"+{len(batch) - 1}" if len(batch) > 1 else "")
-        f = client.submit(run_points, ev_f, robot_f, batch, key=key, pure=False, retries=0)
-        by_key[f.key] = batch
+        group = jobs[i:i + size]
+        key = prefix + group[0].key + (f"+{len(group) - 1}" if len(group) > 1 else "")
+        f = client.submit(run_points, ev_f, robot_f, group, key=key, pure=False, retries=0)
+        by_key[f.key] = group
         futures.append(f)
     # with_results: each result is fetched in the client's event loop as its task ends
     # (not by a blocking round trip per point in this thread)
@@ -208,8 +208,8 @@ def _execute(client, plan: Plan, jobs: list, out: Path, bar: _Progress, done: di
     last_poll = 0.0
     try:
         while len(done) < len(jobs):
-            batch = ac.next_batch(block=False) if ac.has_ready() else []
-            if not batch:
+            ready = ac.next_batch(block=False) if ac.has_ready() else []
+            if not ready:
                 now = time.monotonic()
                 if now - last_poll > 0.5:
                     tasks = _running(client, prefix)
@@ -218,7 +218,7 @@ def _execute(client, plan: Plan, jobs: list, out: Path, bar: _Progress, done: di
                     last_poll = now
                 time.sleep(0.02)
                 continue
-            for f, result in batch:
+            for f, result in ready:
                 group = by_key[f.key]
                 if f.status == "finished":
                     recs = list(result)
