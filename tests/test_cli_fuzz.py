@@ -35,11 +35,16 @@ from tests._cli_harness import (
     unwritable_dir,
 )
 
+#: Exploration: FLEXARM_FUZZ_SEED=N runs other examples (hypothesis seeded with N instead of
+#: derandomised), e.g. ``FLEXARM_FUZZ_SEED=3 pytest tests/test_cli_fuzz.py -p no:randomly
+#: --hypothesis-seed=3``; the suite itself always runs the derandomised examples.
+EXPLORE = os.environ.get("FLEXARM_FUZZ_SEED") is not None
+
 
 def _settings(n: int):
     # No shrink phase: a failing example is printed as drawn (with its blob to replay), so a
     # failure costs the suite seconds, not the minutes shrinking a CLI run can take.
-    return settings(max_examples=n, derandomize=True, deadline=None, database=None,
+    return settings(max_examples=n, derandomize=not EXPLORE, deadline=None, database=None,
                     print_blob=True, phases=[Phase.explicit, Phase.reuse, Phase.generate],
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                            HealthCheck.function_scoped_fixture,
