@@ -11,6 +11,8 @@ coefficients), so det 𝒜 has the same roots without overflow of cosh/sinh.
 
 from __future__ import annotations
 
+from itertools import accumulate, repeat
+
 import numpy as np
 from scipy.optimize import brentq
 
@@ -24,22 +26,26 @@ def boundary_matrix(p: LinkParameters, beta: float) -> np.ndarray:
     Rows: φ(0) = 0; EIφ''(0) + J0ω²φ'(0) = 0 (clamped: φ'(0) = 0);
     EIφ''(ℓ) − J_pω²φ'(ℓ) = 0; EIφ'''(ℓ) + m_pω²φ(ℓ) = 0, with ω² = EIβ⁴/ρ.
     Scaling rows by positive factors keeps the sign and the roots of the determinant.
+    ``beta`` [1/m] may be an array of shape S: the result then has shape S + (4, 4).
     """
-    b = float(beta)
+    b = np.asarray(beta, dtype=float)
     ell = p.length
     s, c, e = np.sin(b * ell), np.cos(b * ell), np.exp(-b * ell)
-    rows = np.empty((4, 4))
-    rows[0] = (0.0, 1.0, 1.0, e)
+    one, zero = np.ones_like(b), np.zeros_like(b)
+    r0 = (zero, one, one, e)
     if p.clamped:
-        rows[1] = (1.0, 0.0, -1.0, e)
+        r1 = (one, zero, -one, e)
     else:
         j0 = p.J0 * b**3 / p.rho
-        rows[1] = np.array((j0, -1.0, 1.0 - j0, e * (1.0 + j0))) / (1.0 + j0)
+        r1 = (j0 / (1.0 + j0), -1.0 / (1.0 + j0), (1.0 - j0) / (1.0 + j0),
+              e * (1.0 + j0) / (1.0 + j0))
     jp = p.Jp * b**3 / p.rho
-    rows[2] = np.array((-s - jp * c, -c + jp * s, e * (1.0 + jp), 1.0 - jp)) / (1.0 + jp)
+    r2 = ((-s - jp * c) / (1.0 + jp), (-c + jp * s) / (1.0 + jp), e * (1.0 + jp) / (1.0 + jp),
+          (1.0 - jp) / (1.0 + jp))
     mp = p.mp * b / p.rho
-    rows[3] = np.array((-c + mp * s, s + mp * c, e * (mp - 1.0), 1.0 + mp)) / (1.0 + mp)
-    return rows
+    r3 = ((-c + mp * s) / (1.0 + mp), (s + mp * c) / (1.0 + mp), e * (mp - 1.0) / (1.0 + mp),
+          (1.0 + mp) / (1.0 + mp))
+    return np.moveaxis(np.array((r0, r1, r2, r3)), (0, 1), (-2, -1))
 
 
 def characteristic_function(p: LinkParameters, beta: float) -> float:
@@ -87,26 +93,27 @@ def characteristic_roots(p: LinkParameters, n: int) -> np.ndarray:
         raise FlexarmError(f"modes must be an integer >= 1, got {n!r}")
     n = int(n)
     ell = p.length
-    roots: list[float] = []
-    grid = list(np.geomspace(1e-2, 1.0, 120)[:-1] / ell)
+    b_limit = (n + 4) * np.pi / ell * 4 + 10.0 / ell
     step = np.pi / (64.0 * ell)
     f = lambda b: characteristic_function(p, b)
-    b_prev = grid[0]
-    f_prev = f(b_prev)
-    i = 1
-    b_limit = (n + 4) * np.pi / ell * 4 + 10.0 / ell
-    while len(roots) < n:
-        if i < len(grid):
-            b = grid[i]
-        else:
-            b = b_prev + step
-        i += 1
-        if b > b_limit:
-            raise FlexarmError(f"found only {len(roots)} of {n} roots below β = {b_limit:.3g}")
-        fb = f(b)
-        if fb == 0.0:
-            roots.append(b)
-        elif f_prev != 0.0 and np.sign(fb) != np.sign(f_prev):
-            roots.append(brentq(f, b_prev, b, xtol=1e-15, rtol=1e-15, maxiter=200))
-        b_prev, f_prev = b, fb
-    return np.array(roots[:n])
+    # the scan's samples, evaluated a block at a time (one batched determinant per block)
+    grid = np.geomspace(1e-2, 1.0, 120)[:-1] / ell
+    b_prev, f_prev = float(grid[0]), f(grid[0])
+    samples = grid[1:]
+    roots: list[float] = []
+    block = 64 * (n + 2)
+    while True:
+        values = np.linalg.det(boundary_matrix(p, samples))
+        for b, fb in zip(samples.tolist(), values.tolist()):
+            if b > b_limit:
+                raise FlexarmError(f"found only {len(roots)} of {n} roots below "
+                                   f"β = {b_limit:.3g}")
+            if fb == 0.0:
+                roots.append(b)
+            elif f_prev != 0.0 and np.sign(fb) != np.sign(f_prev):
+                roots.append(brentq(f, b_prev, b, xtol=1e-15, rtol=1e-15, maxiter=200))
+            b_prev, f_prev = b, fb
+            if len(roots) >= n:
+                return np.array(roots[:n])
+        # past the logarithmic part: steps of π/(64ℓ) from the last sample, added one by one
+        samples = np.fromiter(accumulate(repeat(step, block), initial=b_prev), float)[1:]

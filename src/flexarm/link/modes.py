@@ -12,7 +12,7 @@ link with its hub and payload, i.e. ⟨φ_i, φ_j⟩ = δ_ij.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -74,7 +74,7 @@ class LinkModes:
             raise FlexarmError(f"deriv must be 0..4, got {deriv!r}")
         x = np.atleast_1d(np.asarray(x, dtype=float))
         ell = self.params.length
-        if np.any(x < -1e-12 * ell) or np.any(x > ell * (1 + 1e-12)):
+        if x.size and (x.min() < -1e-12 * ell or x.max() > ell * (1 + 1e-12)):
             raise FlexarmError(f"x must lie in [0, {ell}] m")
         b = self.beta[:, None]
         bx = b * x[None, :]
@@ -127,8 +127,18 @@ def _quadrature(
     length: float, beta_max: float, n_quad: int | None
 ) -> tuple[np.ndarray, np.ndarray]:
     n_q = n_quad or int(max(48, 6 * beta_max * length))
-    t, w = np.polynomial.legendre.leggauss(n_q)
+    t, w = _gauss_legendre(n_q)
     return 0.5 * length * (t + 1.0), 0.5 * length * w
+
+
+@lru_cache(maxsize=64)
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights on [-1, 1] (numpy's ``leggauss``), kept per n:
+    every link of every model built asks for the same few sizes."""
+    t, w = np.polynomial.legendre.leggauss(n)
+    t.setflags(write=False)
+    w.setflags(write=False)
+    return t, w
 
 
 def link_modes(params: LinkParameters, n: int = 5) -> LinkModes:
