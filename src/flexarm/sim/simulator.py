@@ -277,12 +277,15 @@ class ArmSimulator:
         return self._make_log(np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
                               np.array([r[2] for r in rows]))
 
-    def _make_log(self, t, X, U) -> SimulationLog:
+    def _make_log(self, t, X, U, tips=None) -> SimulationLog:
+        """The log of states X (public order) at times t; ``tips``: the tip positions the
+        compiled run computed at those states (else evaluated here, one by one)."""
         m = self.model
         n = self._n
         q = X[:, :n]
-        tips = (np.array([m.tip_position(qi, self._eval, check=False) for qi in q]) if len(q)
-                else np.zeros((0, 3)))
+        if tips is None:
+            tips = (np.array([m.tip_position(qi, self._eval, check=False) for qi in q])
+                    if len(q) else np.zeros((0, 3)))
         strain = (q[:, m.n_joints :] @ m.strain_matrix.T).reshape(len(q), m.n_links, 3)
         return SimulationLog(t=t, q=q, qd=X[:, n:], tip=tips, strain=strain, u=U,
                              n_joints=m.n_joints, meta={"robot": m.description.name,
@@ -337,7 +340,8 @@ class ArmSimulator:
                 f"t = {self.t:.6g} s", time=t_bad, coordinate=name, log=log)
         self.t = t0 + K * dt
         return self._make_log(t0 + dt * np.arange(K + 1), Xp,
-                              np.vstack([U, U[-1:]]) if K else np.zeros((1, self.n_inputs)))
+                              np.vstack([U, U[-1:]]) if K else np.zeros((1, self.n_inputs)),
+                              tips)
 
     def _run_gauss(self, U: np.ndarray, dt: float) -> SimulationLog:
         K = U.shape[0]
@@ -363,4 +367,5 @@ class ArmSimulator:
                 raise
         self.t = t0 + K * dt
         return self._make_log(t0 + dt * np.arange(K + 1), Xp,
-                              np.vstack([U, U[-1:]]) if K else np.zeros((1, self.n_inputs)))
+                              np.vstack([U, U[-1:]]) if K else np.zeros((1, self.n_inputs)),
+                              tips)
