@@ -104,3 +104,23 @@ def test_yaml_round_trip_is_the_same_description(gifu):
     import yaml
     back = parse_robot(yaml.safe_load(to_yaml(gifu)))
     assert back == gifu
+
+
+def test_every_entry_path_sets_all_and_reads_one_agreed_value(gifu):
+    """``joints[*].motor.coulomb`` sets the field on each joint; it reads a value only where
+    every entry has the same one, else names the entries that differ."""
+    assert format_path(parse_path("joints[*].motor.coulomb")) == "joints[*].motor.coulomb"
+    d = with_values(gifu, {"joints[*].motor.coulomb": 0.3})
+    assert [j.motor.coulomb for j in d.joints] == [0.3, 0.3, 0.3]
+    assert get_value(d, "joints[*].motor.coulomb") == 0.3
+    assert [j.motor.velocity_gain for j in d.joints] == [j.motor.velocity_gain
+                                                          for j in gifu.joints]
+    with pytest.raises(FlexarmError, match=r"joints\[\*\]\.motor\.velocity_gain: the entries "
+                                           r"differ \(60, 60, 30\)"):
+        get_value(gifu, "joints[*].motor.velocity_gain")
+    with pytest.raises(FlexarmError, match=r"joints\[0\]\.link is not given"):
+        with_values(gifu, {"joints[*].link.length": 0.5})
+    with pytest.raises(FlexarmError, match=r"joints\[1\]\.motor\.coulomb"):
+        with_values(gifu, {"joints[*].motor.coulomb": -1.0})
+    with pytest.raises(FlexarmError, match="cannot take"):
+        get_value(gifu, "name[*]")

@@ -5,7 +5,9 @@ Public coordinate order (docs/INTERFACES.md, "Multi-link arm model"):
 Equations of motion (lecture seed, "Planar robots with multiple flexible links: dynamic
 model", here in space):
 
-    M(q) q̈ + c(q, q̇) + g(q) + [0; D δ̇ + K δ] + F_v θ̇ = B τ,   B = [I_N; 0].
+    M(q) q̈ + c(q, q̇) + g(q) + [0; D δ̇ + K δ] + τ_f(θ̇) = B τ,   B = [I_N; 0],
+
+with the joint friction τ_f = F_v θ̇ + F_c tanh(θ̇ / v_s) (viscous and regularised Coulomb).
 
 The reflected motor inertia J_rotor n² of each joint is part of M's joint diagonal.
 
@@ -184,8 +186,28 @@ class ArmModel:
         """Viscous joint friction F_v (N,) [N m s/rad]."""
         return self.data.visc[self.data.jidx].copy()
 
+    @cached_property
+    def joint_coulomb(self) -> np.ndarray:
+        """Coulomb joint friction torques F_c (N,) [N m] (``motor.coulomb``)."""
+        return self.data.coul[self.data.jidx].copy()
+
+    @cached_property
+    def joint_coulomb_velocity(self) -> np.ndarray:
+        """Smoothing velocities v_s (N,) [rad/s] of the regularised Coulomb law."""
+        return self.data.vstr[self.data.jidx].copy()
+
+    def joint_friction(self, theta_dot) -> np.ndarray:
+        """Joint friction torques τ_f (N,) [N m] at the joint rates θ̇ [rad/s], opposing
+        them: τ_f = F_v θ̇ + F_c tanh(θ̇ / v_s) (viscous plus regularised Coulomb)."""
+        w = require_finite_array("theta_dot", theta_dot)
+        if w.shape != (self.n_joints,):
+            raise FlexarmError(f"theta_dot must have {self.n_joints} joint rates, got {w.shape}")
+        return (self.joint_viscous * w
+                + self.joint_coulomb * np.tanh(w / self.joint_coulomb_velocity))
+
     def generalized_forces(self, q, qd, data: ArmData | None = None) -> np.ndarray:
-        """All non-inertial terms h = c + g + [0; Dδ̇ + Kδ] + F_v θ̇ (nq,)."""
+        """All non-inertial terms h = c + g + [0; Dδ̇ + Kδ] + τ_f(θ̇) (nq,), τ_f the joint
+        friction :meth:`joint_friction`."""
         q = self._q(q)
         qd = self._q(qd, "qd")
         data = self.create_data() if data is None else data
@@ -193,6 +215,8 @@ class ArmModel:
         N = self.n_joints
         h[N:] += self.stiffness @ q[N:] + self.damping @ qd[N:]
         h[:N] += self.joint_viscous * qd[:N]
+        if np.any(self.joint_coulomb > 0):
+            h[:N] += self.joint_coulomb * np.tanh(qd[:N] / self.joint_coulomb_velocity)
         return h
 
     def forward_dynamics(self, q, qd, tau, data: ArmData | None = None) -> np.ndarray:
@@ -216,7 +240,7 @@ class ArmModel:
         position loop; the integral holds static loads exactly. The velocity loop's
         bandwidth is about Kv / J with J the joint inertia including the reflected motor
         inertia J_rotor n². The integral term is left out unless ``q`` and ``psi`` are
-        given; viscous friction F_v θ̇ is part of :meth:`generalized_forces`."""
+        given; joint friction (:meth:`joint_friction`) is part of :meth:`generalized_forces`."""
         qdk = self.to_kinematic(self._q(qd, "qd"))
         N = self.n_joints
         if q is None or psi is None:

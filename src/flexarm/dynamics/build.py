@@ -293,6 +293,8 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
     Dk = np.zeros((nq, nq))
     Jm = np.zeros(nq)
     visc = np.zeros(nq)
+    coul = np.zeros(nq)
+    vstr = np.ones(nq)
     Kv = np.zeros(N)
     Ki = np.zeros(N)
     tau_max = np.zeros(N)
@@ -312,6 +314,8 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
             axis[i] = fr.axis
         Jm[jidx[i]] = jt.motor.rotor_inertia * jt.motor.gear_ratio**2
         visc[jidx[i]] = jt.motor.viscous
+        coul[jidx[i]] = jt.motor.coulomb
+        vstr[jidx[i]] = jt.motor.coulomb_velocity
         Kv[i] = jt.motor.velocity_gain
         Ki[i] = jt.motor.velocity_integral_gain
         tau_max[i] = jt.motor.torque_limit
@@ -431,7 +435,7 @@ def build(desc: RobotDescription, actuator: str | None = None, n_quad: int = 96)
         ncol, psiL, dpsiL, G, hubI, tipI, Kk, Dk, Jm, visc,
         np.asarray(desc.gravity_vector, dtype=float),
         np.array([1 if act == "servo" else 0], dtype=np.int64), Kv, tau_max, flags,
-        nt, tidx, Pt, tL, Ki, M0, Hf,
+        nt, tidx, Pt, tL, Ki, M0, Hf, coul, vstr,
     )
     K_pub = Kk[np.ix_(perm, perm)][N:, N:].copy()
     D_pub = Dk[np.ix_(perm, perm)][N:, N:].copy()

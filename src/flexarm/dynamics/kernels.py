@@ -103,6 +103,8 @@ class KernelData(NamedTuple):
     Ki: np.ndarray  # (N,) servo velocity-loop integral gains [N m/rad] (0: P loop)
     M0: np.ndarray  # (n,n) constant part of M: G, P between a link's modes of one plane
     Hf: np.ndarray  # (N,3,A,A) foreshortening moments H(ℓ), Hm, Hx (build.foreshortening_moments)
+    coul: np.ndarray  # (n,) Coulomb joint friction F_c [N m] (0 off the joints)
+    vstr: np.ndarray  # (n,) its smoothing velocity v_s [rad/s] (τ_f = F_c tanh(q̇ / v_s))
 
 
 @njit(cache=True, inline="always")
@@ -868,7 +870,8 @@ def servo_integrate(d, x, u, psi, dt):
 
 @njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False, inline="always")
 def accel(d, q, qd, u, s, qdd, M, c, g, tau, ws):
-    """q̈ of M q̈ + c + g + K q + D q̇ + F_v θ̇ = B τ(u) (kinematic order). False if M not SPD.
+    """q̈ of M q̈ + c + g + K q + D q̇ + F_v θ̇ + F_c tanh(θ̇ / v_s) = B τ(u) (kinematic
+    order; the last term the regularised Coulomb joint friction). False if M not SPD.
 
     ``u`` and ``s`` as in :func:`joint_torque`."""
     n = q.shape[0]
@@ -902,8 +905,12 @@ def accel(d, q, qd, u, s, qdd, M, c, g, tau, ws):
                 j = tidx[b, a2]
                 acc += Kk[i, j] * q[j] + Dk[i, j] * qd[j]
             qdd[i] -= acc
+    coul = d.coul
     for i in range(jidx.shape[0]):
-        qdd[jidx[i]] += tau[i]
+        ji = jidx[i]
+        qdd[ji] += tau[i]
+        if coul[ji] > 0.0:  # regularised Coulomb friction F_c tanh(θ̇ / v_s)
+            qdd[ji] -= coul[ji] * math.tanh(qd[ji] / d.vstr[ji])
     return _cholesky_solve(M, qdd, n)
 
 
@@ -1112,9 +1119,9 @@ def eval_loop(d, q, qd, u, rw, ws, n):
 # Gauss-Legendre collocation (2 stages, order 4) for the stiff, lightly damped arm.
 #
 # The equations of motion are split into a linear part with constant matrices, the elastic
-# and servo stiffness K~ = K + B Ki Bᵀ and damping D~ = D + F_v + B Kv Bᵀ, and the rest
-# eta = (M(q) + J_m - Ms) q̈ + c + g (+ the saturation of the servo torque), Ms a recent
-# mass matrix (with the motor inertias J_m):
+# and servo stiffness K~ = K + B Ki Bᵀ and damping D~ = D + F_v + C_f + B Kv Bᵀ, and the rest
+# eta = (M(q) + J_m - Ms) q̈ + c + g (+ the saturation of the servo torque, + the Coulomb
+# friction less its part C_f θ̇ in D~), Ms a recent mass matrix (with the motor inertias J_m):
 #
 #     Ms q̈ + D~ q̇ + K~ q = p_u(t) - eta,   p_u = B (Kv u + Ki (ψ + u s))  (servo) or B u.
 #
@@ -1130,6 +1137,18 @@ def eval_loop(d, q, qd, u, rw, ws, n):
 # |R(iy)| = 1 (no numerical damping of any mode, however stiff) and symmetric; converged,
 # its energy error does not drift (Hairer, Lubich & Wanner, Geometric Numerical
 # Integration, ch. II.1 and XI).
+#
+# Regularised Coulomb friction F_c tanh(θ̇ / v_s) has the slope c(θ̇) = F_c / v_s sech²(θ̇ / v_s),
+# large near rest (F_c / v_s) and vanishing in sliding. The Newton matrix carries the slope
+# C_f = c(θ̇_lo) at the smallest |θ̇| the joint is predicted to reach before the next
+# factorisation, θ̇_lo = max(0, |θ̇| - 2 H |θ̈|) (H the steps until then), so that
+# 0 <= c <= C_f over the step and the simplified Newton iteration contracts however stiff the
+# friction, |μ (c - C_f)| / |Ms + μ C_f| < 1 (Re μ > 0); a stuck joint is then the linear
+# viscous F_c / v_s of the matrix, a sliding one a nearly constant force. Where a stage
+# meets a slope far from C_f (a stick or slip the prediction missed) the contraction can
+# approach 1 with small corrections: such a step converges only on its own measured
+# contraction (:func:`_friction_stiffer`), else it fails and the sample is retried with
+# shorter steps.
 # ============================================================================================
 
 _KAPPA_EVERY = 8  # a second Newton iteration (to measure the contraction) at least every ... steps
@@ -1145,7 +1164,7 @@ class GaussWork(NamedTuple):
     ``ist`` (int): 0 valid history points (0: not started), 1 sub-steps per held sample m,
     2 steps since the contraction was measured, 3 minimum m, 4 maximum m, 5 steps since
     the last factorisation, 6 refactor every ... steps, 7 last failure (1: Newton did not
-    converge, 2: not finite).
+    converge, 2: not finite), 8 K~ and D~ diagonal.
     ``fst`` (float): 0 Newton contraction κ, 1 largest κ of the current sample, 2 step of
     the factorisation (negative: refactor), 3 atol, 4 rtol, 5 κ above which m doubles,
     6 sample period (time scale of the joint coordinates in the norm), 7 κ above which an
@@ -1193,6 +1212,7 @@ class GaussWork(NamedTuple):
     dn: np.ndarray  # (8,) correction norms of the Newton iterations of the last step
     up: np.ndarray  # (N,) input of the previous held sample
     lin: np.ndarray  # (N,) int64: 1 if the joint's actuator is in the linear model
+    cf: np.ndarray  # (n,) Coulomb friction slope C_f in D~ [N m s/rad] (0 off the joints)
 
 
 def gauss_tableau() -> tuple[np.ndarray, np.ndarray]:
@@ -1231,6 +1251,8 @@ def make_gausswork(data: KernelData, period: float, atol: float = 1e-7, rtol: fl
     Kt = data.K.copy()
     Dt = data.D.copy()
     Dt[np.diag_indices(n)] += data.visc
+    cf = data.coul / data.vstr  # the rest slope F_c / v_s until the first factorisation
+    Dt[np.diag_indices(n)] += cf
     if data.servo[0] == 1:
         for a in range(N):
             ja = data.jidx[a]
@@ -1256,7 +1278,7 @@ def make_gausswork(data: KernelData, period: float, atol: float = 1e-7, rtol: fl
         z((n, n)), z(n), z(n), z(N), z((n, n)), z((n, n)), z((n, n)), z(n), z(n), z(n), z(n),
         z((2, n)), z((3, n)), z((3, n)), z((3, n)), z(3), z((2, n)), z((2, n)), z((2, n)),
         z((2, n)), z(n), z(n), Kt, Dt, np.diag(Kt).copy(), np.diag(Dt).copy(), np.ones(n), z(3),
-        z(2 * n), ist, fst, z(10), tab, ctab, z(8), z(N), np.ones(N, np.int64))
+        z(2 * n), ist, fst, z(10), tab, ctab, z(8), z(N), np.ones(N, np.int64), cf)
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy", _nrt=False)
@@ -1428,6 +1450,65 @@ def _inertia_force(M, Jm, a, out):
         out[i] += acc
 
 
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _friction_rest(d, gw, V, F):
+    """F += F_c tanh(θ̇ / v_s) - C_f θ̇ at the Coulomb joints: the friction D~ misses."""
+    jidx = d.jidx
+    coul = d.coul
+    for a in range(jidx.shape[0]):
+        ja = jidx[a]
+        if coul[ja] > 0.0:
+            F[ja] += coul[ja] * math.tanh(V[ja] / d.vstr[ja]) - gw.cf[ja] * V[ja]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _friction_slope(d, gw, v, h):
+    """Set C_f of each Coulomb joint (module comment above) for steps of h from the end
+    point with rates v and accelerations gw.ah[2], with D~ and the history's F to match."""
+    jidx = d.jidx
+    coul = d.coul
+    H = (gw.ist[6] + 1) * h
+    for a in range(jidx.shape[0]):
+        ja = jidx[a]
+        if not coul[ja] > 0.0:
+            continue
+        c0 = coul[ja] / d.vstr[ja]
+        vlo = abs(v[ja]) - 2.0 * H * abs(gw.ah[2, ja])
+        t = math.tanh(vlo / d.vstr[ja]) if vlo > 0.0 else 0.0
+        cn = c0 * (1.0 - t * t)
+        dc = gw.cf[ja] - cn
+        if dc == 0.0:
+            continue
+        gw.cf[ja] = cn
+        on = d.servo[0] == 1 and gw.lin[a] == 1
+        gw.Dt[ja, ja] = d.D[ja, ja] + d.visc[ja] + cn + (d.Kv[a] if on else 0.0)
+        gw.dd[ja] = gw.Dt[ja, ja]
+        # the history's F = ... - C_f θ̇ at its points: stages (Vs) and end point (v)
+        gw.fh[0, ja] += dc * gw.Vs[0, ja]
+        gw.fh[1, ja] += dc * gw.Vs[1, ja]
+        gw.fh[2, ja] += dc * v[ja]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _friction_stiffer(d, gw, h):
+    """True if at a stage velocity (gw.Vs) a Coulomb joint's friction slope c differs from
+    the matrix's C_f by more than 0.1 Ms_jj / h (its own share of the Newton contraction
+    above ~0.03, a slowly contracting iteration with small corrections when C_f >> c): the
+    contraction of earlier steps then says nothing about this one."""
+    jidx = d.jidx
+    coul = d.coul
+    for a in range(jidx.shape[0]):
+        ja = jidx[a]
+        if not coul[ja] > 0.0:
+            continue
+        for st in range(2):
+            t = math.tanh(gw.Vs[st, ja] / d.vstr[ja])
+            c = coul[ja] / d.vstr[ja] * (1.0 - t * t)
+            if h * abs(c - gw.cf[ja]) > 0.1 * gw.Ms[ja, ja]:
+                return True
+    return False
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _gauss_residual(d, gw, ws, st, s, u):
     """Evaluate the dynamics at stage ``st`` (Qs, Vs, α) and store the collocation
@@ -1444,6 +1525,7 @@ def _gauss_residual(d, gw, ws, st, s, u):
     for i in range(n):
         F[i] = gw.c[i] + gw.g[i]
         ah[i] = a[i]
+    _friction_rest(d, gw, V, F)
     _joint_forcing(d, gw.lin, Q, V, u, s, gw.tau, gw.pu[st], F)
     _inertia_force(gw.M, d.Jm, a, W)
     w = gw.w
@@ -1469,6 +1551,7 @@ def _gauss_endpoint(d, gw, ws, x, u, s, ac):
     for i in range(n):
         F[i] = gw.c[i] + gw.g[i]
         ah[i] = ac[i]
+    _friction_rest(d, gw, v, F)
     switched = False
     if _joint_forcing(d, gw.lin, q, v, u, s, gw.tau, gw.w2, F):
         # a servo reached or left its torque limit: switch the linear model and form F
@@ -1476,6 +1559,7 @@ def _gauss_endpoint(d, gw, ws, x, u, s, ac):
         _servo_model(d, gw)
         for i in range(n):
             F[i] = gw.c[i] + gw.g[i]
+        _friction_rest(d, gw, v, F)
         _joint_forcing(d, gw.lin, q, v, u, s, gw.tau, gw.w2, F)
         switched = True
     _inertia_force(gw.M, d.Jm, ac, gw.wh[2])
@@ -1501,17 +1585,19 @@ def _servo_model(d, gw):
         on = 0 if abs(tau[a]) >= d.tau_max[a] else 1
         gw.lin[a] = on
         gw.Kt[ja, ja] = d.K[ja, ja] + (d.Ki[a] if (on == 1 and d.Ki[a] > 0.0) else 0.0)
-        gw.Dt[ja, ja] = d.D[ja, ja] + d.visc[ja] + (d.Kv[a] if on == 1 else 0.0)
+        gw.Dt[ja, ja] = d.D[ja, ja] + d.visc[ja] + gw.cf[ja] + (d.Kv[a] if on == 1 else 0.0)
         gw.kd[ja] = gw.Kt[ja, ja]
         gw.dd[ja] = gw.Dt[ja, ja]
     gw.fst[2] = -1.0
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _gauss_refactor(d, gw, h, from_m):
+def _gauss_refactor(d, gw, h, from_m, v):
     """Factor S for the step h; with ``from_m`` first take Ms = M + J_m from the last
-    evaluation (gw.M, lower triangle)."""
+    evaluation (gw.M, lower triangle); the Coulomb slopes C_f from the rates ``v`` of the
+    end point (:func:`_friction_slope`)."""
     n = gw.Ms.shape[0]
+    _friction_slope(d, gw, v, h)
     Ms = gw.Ms
     if from_m:
         M = gw.M
@@ -1575,7 +1661,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     ist = gw.ist
     fst = gw.fst
     if fst[2] != h:
-        if not _gauss_refactor(d, gw, h, False):
+        if not _gauss_refactor(d, gw, h, False, v):
             return 2
     fresh = ist[5] == 0  # the matrix was factored for this step
     c0 = tab[4, 0]
@@ -1663,6 +1749,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     b0 = tab[5, 0]
     b1 = tab[5, 1]
     om = gw.om
+    stiff = False  # a Coulomb joint stiffer than the matrix (:func:`_friction_stiffer`)
     for it in range(_KMAX):
         for st in range(2):
             for i in range(n):
@@ -1673,6 +1760,8 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
                                                                  + tab[2 + st, 1] * a1)
         _gauss_residual(d, gw, ws, 0, s0 + c0 * h, u)
         _gauss_residual(d, gw, ws, 1, s0 + c1 * h, u)
+        if not stiff:
+            stiff = _friction_stiffer(d, gw, h)
         for i in range(n):
             rr[i] = -(u0r * rho[0, i] + u1r * rho[1, i])
             ri[i] = -(u0i * rho[0, i] + u1i * rho[1, i])
@@ -1696,13 +1785,18 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
             return 2
         if it == 0:
             dn0 = dn
-            if dn <= 0.1:  # within a tenth of the tolerance: converged for any κ < 0.9
+            if dn <= 0.1 and not stiff:  # a tenth of the tolerance: converged for any κ < 0.9
                 conv = True
                 break
         else:
             kap = (dn / dn0) ** (1.0 / it)
             measured = True
-            if dn <= 1.0:  # below the tolerance (also where the iteration meets its floor)
+            if stiff:  # only this step's own contraction counts
+                kk = min(kap, 0.9)
+                if kk / (1.0 - kk) * dn <= 1.0:
+                    conv = True
+                    break
+            elif dn <= 1.0:  # below the tolerance (also where the iteration meets its floor)
                 conv = True
                 break
             sharp = True  # a contraction measured above the tolerance
@@ -1710,7 +1804,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
             # the error over); a contraction above 0.9 over three or more iterations fails
             if it >= 3 and kap >= 0.9:
                 return 1
-        if not (it == 0 and dn > 1.0 and (ist[2] >= _KAPPA_EVERY or ist[0] < 3)):
+        if not stiff and not (it == 0 and dn > 1.0 and (ist[2] >= _KAPPA_EVERY or ist[0] < 3)):
             kk = min(kap, 0.9)
             if kk / (1.0 - kk) * dn <= 1.0:
                 conv = True
@@ -1775,7 +1869,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     gw.stats[1] += 1
     ist[5] += 1
     if ist[5] >= ist[6] or (measured and not fresh and kap > fst[7]):
-        if not _gauss_refactor(d, gw, h, True):
+        if not _gauss_refactor(d, gw, h, True, x[n:]):
             return 2
     return 0
 

@@ -5,7 +5,10 @@ deviations x = (Δq, Δq̇) obey (c is quadratic in q̇, so it drops out)
 
     M_e Δq̈ + (D̄ + B Kv Bᵀ) Δq̇ + (K̄ + ∂g/∂q) Δq = B Δτ  (or B Kv Δu with the servo),
 
-K̄ = blockdiag(0, K), D̄ = blockdiag(F_v, D); a PI velocity loop adds Ki (Δψ − Δθ) with
+K̄ = blockdiag(0, K), D̄ = blockdiag(F_v + F_c / v_s, D) (the regularised Coulomb friction
+F_c tanh(θ̇ / v_s) is, about rest, the viscous term of its slope F_c / v_s: small motions of
+a joint with Coulomb friction are those of a joint held by it, as in the simulation); a PI
+velocity loop adds Ki (Δψ − Δθ) with
 the amplifier integrators Δψ̇ = Δu as states. Lecture seed, "Dynamic model: planar robots
 with multiple flexible links" and "Regulation with joint PD + feedforward" (equilibrium
 δ_d). Outputs: joint angles [rad], tip position [m] (∂tip/∂q), root strains [-].
@@ -32,6 +35,9 @@ def _matrices(model, q):
     Dt = np.zeros((model.nq, model.nq))
     Dt[N:, N:] = model.damping
     Dt[:N, :N] += np.diag(model.joint_viscous)
+    Fc = getattr(model, "joint_coulomb", None)
+    if Fc is not None and np.any(Fc > 0):  # regularised Coulomb at rest: F_c / v_s
+        Dt[:N, :N] += np.diag(Fc / model.joint_coulomb_velocity)
     return M, Kt, Dt
 
 

@@ -186,13 +186,21 @@ class Frame(_Strict):
 
 class Motor(_Strict):
     """Joint actuator: rotor inertia [kg m^2] and gear ratio (reflected inertia
-    J_rotor n^2 is added at the joint), viscous friction [N m s/rad], and the speed-control
-    servo amplifier: velocity-loop proportional gain Kv [N m s/rad], integral gain Ki
-    [N m/rad] (0: a P velocity loop) and torque limit [N m]."""
+    J_rotor n^2 is added at the joint), joint-side friction, and the speed-control servo
+    amplifier: velocity-loop proportional gain Kv [N m s/rad], integral gain Ki [N m/rad]
+    (0: a P velocity loop) and torque limit [N m].
+
+    Friction opposes the joint rate θ̇: τ_f = F_v θ̇ + F_c tanh(θ̇ / v_s) with the viscous
+    coefficient ``viscous`` F_v [N m s/rad], the Coulomb torque ``coulomb`` F_c [N m]
+    (0: none) and the smoothing velocity ``coulomb_velocity`` v_s [rad/s] of the
+    regularised Coulomb law (|τ_f| within 1 % of F_c beyond |θ̇| = 2.65 v_s; at rest the law
+    is a viscous F_c / v_s)."""
 
     rotor_inertia: NonNegFloat = 0.0
     gear_ratio: PosFloat = 1.0
     viscous: NonNegFloat = 0.0
+    coulomb: NonNegFloat = 0.0
+    coulomb_velocity: PosFloat = 1e-3
     velocity_gain: PosFloat = 10.0
     velocity_integral_gain: NonNegFloat = 0.0
     torque_limit: PosFloat = 1e6

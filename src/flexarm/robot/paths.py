@@ -4,8 +4,9 @@ A path names one number of a description the way the YAML file nests it:
 ``joints[1].link.section.height``, ``joints[2].link.payload.mass``,
 ``joints[0].hub.inertia[2]``, ``joints[1].motor.velocity_gain``, ``home[0]``.
 Keys are separated by dots, list and vector entries are selected by ``[index]`` (0-based,
-as in the YAML list). ``flexarm calibrate --free`` and ``flexarm sweep`` parameters use this
-addressing.
+as in the YAML list). ``[*]`` selects every entry of a list: ``joints[*].motor.coulomb`` is
+the same number on each joint (read only where all entries agree; set on all of them).
+``flexarm calibrate --free`` and ``flexarm sweep`` parameters use this addressing.
 
 Two conveniences keep a changed description consistent:
 
@@ -34,7 +35,8 @@ from flexarm.robot.description import RobotDescription, parse_robot
 from flexarm.robot.materials import MATERIALS
 
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
-_TOKEN = re.compile(r"\.([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+_TOKEN = re.compile(r"\.([A-Za-z_][A-Za-z0-9_]*)|\[(\d+|\*)\]")
+ALL = "*"  # the key of ``[*]``: every entry of a list
 
 Key = str | int
 
@@ -60,7 +62,10 @@ def parse_path(path: str) -> tuple[Key, ...]:
         m = _TOKEN.match(text, pos)
         if m is None:
             raise bad
-        keys.append(m.group(1) if m.group(1) is not None else int(m.group(2)))
+        if m.group(1) is not None:
+            keys.append(m.group(1))
+        else:
+            keys.append(ALL if m.group(2) == ALL else int(m.group(2)))
         pos = m.end()
     return tuple(keys)
 
@@ -69,7 +74,7 @@ def format_path(keys: tuple[Key, ...]) -> str:
     """Inverse of :func:`parse_path`."""
     out = ""
     for k in keys:
-        out += f"[{k}]" if isinstance(k, int) else (f".{k}" if out else k)
+        out += f"[{k}]" if isinstance(k, int) or k == ALL else (f".{k}" if out else k)
     return out
 
 
@@ -103,6 +108,20 @@ def _walk(tree: Any, keys: tuple[Key, ...], path: str) -> Any:
     return node
 
 
+def _concrete(tree: Any, keys: tuple[Key, ...], path: str) -> list[tuple[Key, ...]]:
+    """The paths without ``[*]`` that ``keys`` stands for (each ``[*]`` expanded over its
+    list)."""
+    if ALL not in keys:
+        return [keys]
+    i = keys.index(ALL)
+    node = _walk(tree, keys[:i], path)
+    if not isinstance(node, list):
+        here = format_path(keys[:i]) or "the description"
+        raise FlexarmError(f"{path}: {here} is not a list; it cannot take [*]")
+    return [c for j in range(len(node))
+            for c in _concrete(tree, (*keys[:i], j, *keys[i + 1:]), path)]
+
+
 def _tree(desc: RobotDescription) -> dict[str, Any]:
     return desc.model_dump(mode="json")
 
@@ -124,15 +143,21 @@ def get_value(desc: RobotDescription, path: str) -> float:
 
     Raises :class:`FlexarmError` for an unknown path or a field that is not a number.
     """
-    keys = parse_path(path)
     tree = _tree(desc)
-    _expand_material(tree, keys)
-    value = _walk(tree, keys, path)
-    if not _is_number(value):
-        kind = "a list or vector (select an entry with [index])" if isinstance(value, list) \
-            else "a group of fields" if isinstance(value, dict) else f"not a number ({value!r})"
-        raise FlexarmError(f"{path}: is {kind}")
-    return float(value)
+    found = []
+    for keys in _concrete(tree, parse_path(path), path):
+        _expand_material(tree, keys)
+        value = _walk(tree, keys, path)
+        if not _is_number(value):
+            kind = "a list or vector (select an entry with [index])" if isinstance(value, list) \
+                else "a group of fields" if isinstance(value, dict) \
+                else f"not a number ({value!r})"
+            raise FlexarmError(f"{format_path(keys)}: is {kind}")
+        found.append(float(value))
+    if any(v != found[0] for v in found):
+        raise FlexarmError(f"{path}: the entries differ ({', '.join(f'{v:g}' for v in found)}); "
+                           "a [*] path has one value only where they agree")
+    return found[0]
 
 
 def with_values(desc: RobotDescription, values: Mapping[str, float],
@@ -144,25 +169,31 @@ def with_values(desc: RobotDescription, values: Mapping[str, float],
     """
     tree = _tree(desc)
     for path, value in values.items():
-        keys = parse_path(path)
-        _expand_material(tree, keys)
-        old = _walk(tree, keys, path)
-        if not _is_number(old):
-            get_value(desc, path)  # raises the message naming what is there instead
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise FlexarmError(f"{path}: the new value must be a number, got {value!r}") \
-                from None
-        if not math.isfinite(v):
-            raise FlexarmError(f"{path}: the new value must be finite, got {value!r}")
-        parent = _walk(tree, keys[:-1], path) if len(keys) > 1 else tree
-        parent[keys[-1]] = int(v) if isinstance(old, int) and v.is_integer() else v
-        if len(keys) == 4 and keys[0] == "joints" and keys[2:] == ("link", "length"):
-            dh = tree["joints"][keys[1]].get("dh")
-            if isinstance(dh, dict) and dh.get("a") is not None:
-                dh["a"] = v
+        for keys in _concrete(tree, parse_path(path), path):
+            _set(tree, keys, format_path(keys), value, desc)
     return parse_robot(tree, source)
+
+
+def _set(tree: dict[str, Any], keys: tuple[Key, ...], path: str, value: Any,
+         desc: RobotDescription) -> None:
+    """Replace the number at the concrete path ``keys`` of ``tree`` (see :func:`with_values`)."""
+    _expand_material(tree, keys)
+    old = _walk(tree, keys, path)
+    if not _is_number(old):
+        get_value(desc, path)  # raises the message naming what is there instead
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise FlexarmError(f"{path}: the new value must be a number, got {value!r}") \
+            from None
+    if not math.isfinite(v):
+        raise FlexarmError(f"{path}: the new value must be finite, got {value!r}")
+    parent = _walk(tree, keys[:-1], path) if len(keys) > 1 else tree
+    parent[keys[-1]] = int(v) if isinstance(old, int) and v.is_integer() else v
+    if len(keys) == 4 and keys[0] == "joints" and keys[2:] == ("link", "length"):
+        dh = tree["joints"][keys[1]].get("dh")
+        if isinstance(dh, dict) and dh.get("a") is not None:
+            dh["a"] = v
 
 
 def numeric_paths(desc: RobotDescription) -> list[str]:

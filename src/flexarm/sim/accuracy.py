@@ -98,7 +98,7 @@ def reference_task(model, seconds: float = 10.0, period: float = 0.01,
             qdk = model.join(qd[k])
             tau = (model.mass_matrix(qk) @ model.join(qdd[k]) + model.bias_forces(qk, qdk)
                    + model.gravity_forces(qk))
-            uff[k] = tau[:N] + model.joint_viscous * qd[k]
+            uff[k] = tau[:N] + model.joint_friction(qd[k])
         name = name.replace("under joint P control", "under their rigid computed torque")
     return ReferenceTask(name, Q, uff, kp, kd, float(period))
 
@@ -161,6 +161,7 @@ def undamped_torque_model(robot):
             j["link"]["damping"] = 0.0
         if j.get("motor"):
             j["motor"]["viscous"] = 0.0
+            j["motor"]["coulomb"] = 0.0
     return load_model(parse_robot(d), actuator="torque")
 
 

@@ -1,6 +1,6 @@
 """The nonlinear multi-link arm as a simulated plant (implements :class:`flexarm.sim.plant.Plant`).
 
-Integrates M(q) q̈ + c + g + [0; Dδ̇ + Kδ] + F_v θ̇ = B τ(u) (lecture seed, "Planar robots
+Integrates M(q) q̈ + c + g + [0; Dδ̇ + Kδ] + τ_f(θ̇) = B τ(u) (lecture seed, "Planar robots
 with multiple flexible links: dynamic model", here spatial) with the actuator of the
 model (torque or the paper's speed-control servo), the input held over each call of
 :meth:`ArmSimulator.advance` (zero-order hold, paper section 2: dSPACE D/A outputs).
