@@ -15,6 +15,7 @@ from flexarm.cli import main
 from flexarm.dynamics import load_model
 from flexarm.errors import FlexarmError
 from flexarm.robot import load_robot, parse_robot
+from flexarm.sim.errors import SimulationDiverged
 from flexarm.sim.simulator import ArmSimulator
 
 J_HUB = 0.2  # [kg m^2] the rigid one-joint arm's inertia
@@ -162,6 +163,24 @@ def test_stiff_friction_on_the_servo_arm_converges():
     g, ref = runs
     assert np.max(np.linalg.norm(g.tip - ref.tip, axis=1)) < 1e-5
     assert np.max(np.abs(ref.qd[:, 2])) > 0.1  # the joints do move (the servos beat F_c)
+
+
+def test_too_stiff_friction_fails_loudly():
+    """F_c / v_s = 1.5e7 N m s/rad (15 N m, v_s = 1 urad/s) on the servo arm: the run either
+    ends with a finite state or raises the numerical failure naming the remedy
+    (motor.coulomb_velocity); it does not hang (4096 sub-steps per sample at most)."""
+    m = _with_friction("gifu-3dof", 15.0, 1e-6)
+    t = np.arange(30) * 0.01
+    U = 0.3 * np.sin(np.pi * t)[:, None] * np.ones(3)
+    sim = ArmSimulator(m)
+    sim.reset()
+    try:
+        log = sim.run(U, 0.01)
+    except SimulationDiverged as exc:
+        assert exc.kind == "numerical"
+        assert "motor.coulomb_velocity" in str(exc) and "1.5e+07" in str(exc)
+    else:
+        assert np.all(np.isfinite(log.q))
 
 
 @pytest.mark.parametrize("field,value", [("coulomb", -0.1), ("coulomb_velocity", 0.0)])

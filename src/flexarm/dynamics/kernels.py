@@ -1147,8 +1147,9 @@ def eval_loop(d, q, qd, u, rw, ws, n):
 # viscous F_c / v_s of the matrix, a sliding one a nearly constant force. Where a stage
 # meets a slope far from C_f (a stick or slip the prediction missed) the contraction can
 # approach 1 with small corrections: such a step converges only on its own measured
-# contraction (:func:`_friction_stiffer`), else it fails and the sample is retried with
-# shorter steps.
+# contraction (:func:`_friction_stiffer`); where the slope there exceeds C_f the matrix takes
+# the stages' slope (Newton on the friction, up to 3 times a step). A step that does not
+# converge fails, and the sample is retried with shorter steps.
 # ============================================================================================
 
 _KAPPA_EVERY = 8  # a second Newton iteration (to measure the contraction) at least every ... steps
@@ -1462,9 +1463,11 @@ def _friction_rest(d, gw, V, F):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _friction_slope(d, gw, v, h):
-    """Set C_f of each Coulomb joint (module comment above) for steps of h from the end
-    point with rates v and accelerations gw.ah[2], with D~ and the history's F to match."""
+def _friction_slope(d, gw, v, h, stage):
+    """Set C_f of each Coulomb joint (module comment above) for steps of h from the point
+    with rates v and accelerations gw.ah[2] (``stage`` False), or to the largest slope at
+    the current stage rates gw.Vs (``stage`` True, within a step), with D~ and the
+    history's F (the stages and v) to match."""
     jidx = d.jidx
     coul = d.coul
     H = (gw.ist[6] + 1) * h
@@ -1473,9 +1476,14 @@ def _friction_slope(d, gw, v, h):
         if not coul[ja] > 0.0:
             continue
         c0 = coul[ja] / d.vstr[ja]
-        vlo = abs(v[ja]) - 2.0 * H * abs(gw.ah[2, ja])
-        t = math.tanh(vlo / d.vstr[ja]) if vlo > 0.0 else 0.0
-        cn = c0 * (1.0 - t * t)
+        if stage:
+            t0 = math.tanh(gw.Vs[0, ja] / d.vstr[ja])
+            t1 = math.tanh(gw.Vs[1, ja] / d.vstr[ja])
+            cn = c0 * (1.0 - min(t0 * t0, t1 * t1))
+        else:
+            vlo = abs(v[ja]) - 2.0 * H * abs(gw.ah[2, ja])
+            t = math.tanh(vlo / d.vstr[ja]) if vlo > 0.0 else 0.0
+            cn = c0 * (1.0 - t * t)
         dc = gw.cf[ja] - cn
         if dc == 0.0:
             continue
@@ -1491,12 +1499,14 @@ def _friction_slope(d, gw, v, h):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _friction_stiffer(d, gw, h):
-    """True if at a stage velocity (gw.Vs) a Coulomb joint's friction slope c differs from
-    the matrix's C_f by more than 0.1 Ms_jj / h (its own share of the Newton contraction
-    above ~0.03, a slowly contracting iteration with small corrections when C_f >> c): the
-    contraction of earlier steps then says nothing about this one."""
+    """1 if at a stage velocity (gw.Vs) a Coulomb joint's friction slope c is below the
+    matrix's C_f by more than 0.1 Ms_jj / h (its own share of the Newton contraction above
+    ~0.03: a slowly contracting iteration with small corrections), 2 if one is above it so
+    (the iteration may diverge), else 0. Either way the contraction of earlier steps says
+    nothing about this one."""
     jidx = d.jidx
     coul = d.coul
+    out = 0
     for a in range(jidx.shape[0]):
         ja = jidx[a]
         if not coul[ja] > 0.0:
@@ -1504,9 +1514,12 @@ def _friction_stiffer(d, gw, h):
         for st in range(2):
             t = math.tanh(gw.Vs[st, ja] / d.vstr[ja])
             c = coul[ja] / d.vstr[ja] * (1.0 - t * t)
-            if h * abs(c - gw.cf[ja]) > 0.1 * gw.Ms[ja, ja]:
-                return True
-    return False
+            e = h * (c - gw.cf[ja])
+            if e > 0.1 * gw.Ms[ja, ja]:
+                return 2
+            if -e > 0.1 * gw.Ms[ja, ja]:
+                out = 1
+    return out
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -1592,12 +1605,12 @@ def _servo_model(d, gw):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _gauss_refactor(d, gw, h, from_m, v):
+def _gauss_refactor(d, gw, h, from_m, v, stage):
     """Factor S for the step h; with ``from_m`` first take Ms = M + J_m from the last
     evaluation (gw.M, lower triangle); the Coulomb slopes C_f from the rates ``v`` of the
-    end point (:func:`_friction_slope`)."""
+    end point, or with ``stage`` from the current stages (:func:`_friction_slope`)."""
     n = gw.Ms.shape[0]
-    _friction_slope(d, gw, v, h)
+    _friction_slope(d, gw, v, h, stage)
     Ms = gw.Ms
     if from_m:
         M = gw.M
@@ -1661,7 +1674,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     ist = gw.ist
     fst = gw.fst
     if fst[2] != h:
-        if not _gauss_refactor(d, gw, h, False, v):
+        if not _gauss_refactor(d, gw, h, False, v, False):
             return 2
     fresh = ist[5] == 0  # the matrix was factored for this step
     c0 = tab[4, 0]
@@ -1750,6 +1763,8 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     b1 = tab[5, 1]
     om = gw.om
     stiff = False  # a Coulomb joint stiffer than the matrix (:func:`_friction_stiffer`)
+    it0 = 0  # the iteration the contraction is measured from (after the last new matrix)
+    nupd = 0
     for it in range(_KMAX):
         for st in range(2):
             for i in range(n):
@@ -1760,8 +1775,14 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
                                                                  + tab[2 + st, 1] * a1)
         _gauss_residual(d, gw, ws, 0, s0 + c0 * h, u)
         _gauss_residual(d, gw, ws, 1, s0 + c1 * h, u)
-        if not stiff:
-            stiff = _friction_stiffer(d, gw, h)
+        fs = _friction_stiffer(d, gw, h)
+        if fs > 0:
+            stiff = True
+            if fs == 2 and nupd < 3:  # Newton on the friction: the matrix with the stages' slope
+                if not _gauss_refactor(d, gw, h, False, v, True):
+                    return 2
+                nupd += 1
+                it0 = it
         for i in range(n):
             rr[i] = -(u0r * rho[0, i] + u1r * rho[1, i])
             ri[i] = -(u0i * rho[0, i] + u1i * rho[1, i])
@@ -1783,13 +1804,13 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
             gw.dn[it] = dn
         if not (dn < 1e300):
             return 2
-        if it == 0:
+        if it == it0:
             dn0 = dn
             if dn <= 0.1 and not stiff:  # a tenth of the tolerance: converged for any κ < 0.9
                 conv = True
                 break
         else:
-            kap = (dn / dn0) ** (1.0 / it)
+            kap = (dn / dn0) ** (1.0 / (it - it0))
             measured = True
             if stiff:  # only this step's own contraction counts
                 kk = min(kap, 0.9)
@@ -1802,7 +1823,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
             sharp = True  # a contraction measured above the tolerance
             # the first corrections may grow (a complex pair of the iteration matrix turns
             # the error over); a contraction above 0.9 over three or more iterations fails
-            if it >= 3 and kap >= 0.9:
+            if it - it0 >= 3 and kap >= 0.9:
                 return 1
         if not stiff and not (it == 0 and dn > 1.0 and (ist[2] >= _KAPPA_EVERY or ist[0] < 3)):
             kk = min(kap, 0.9)
@@ -1869,7 +1890,7 @@ def _gauss_step(d, x, u, s0, h, gw, ws):
     gw.stats[1] += 1
     ist[5] += 1
     if ist[5] >= ist[6] or (measured and not fresh and kap > fst[7]):
-        if not _gauss_refactor(d, gw, h, True, x[n:]):
+        if not _gauss_refactor(d, gw, h, True, x[n:], False):
             return 2
     return 0
 

@@ -242,12 +242,19 @@ class ArmSimulator:
                 f"or controller, not a numerical one; state kept at t = {self.t:.6g} s",
                 time=t0 + dt, coordinate=name, log=log, kind="physical")
         reason = "Newton did not converge" if g.gw.ist[7] == 1 else "non-finite values"
+        slope = self.model.joint_coulomb / self.model.joint_coulomb_velocity
+        friction = ""
+        if np.any(slope > 0):
+            k = int(np.argmax(slope))
+            friction = (f", or the joints' Coulomb friction is too stiff for the steps "
+                        f"(F_c / v_s = {slope[k]:.3g} N m s/rad at joint {k + 1}: a larger "
+                        "motor.coulomb_velocity softens it)")
         raise SimulationDiverged(
             f"simulation failed numerically at t = {t0:.6g} s: the collocation steps failed "
             f"down to {int(g.gw.ist[4])} sub-steps per sample ({reason}); the state may have "
             "left the range of the model (deflections so large that the mass matrix is no "
-            "longer positive definite) rather than diverged physically; state kept at "
-            f"t = {self.t:.6g} s", time=t0 + dt, coordinate="", log=log, kind="numerical")
+            f"longer positive definite) rather than diverged physically{friction}; state kept "
+            f"at t = {self.t:.6g} s", time=t0 + dt, coordinate="", log=log, kind="numerical")
 
     def _diverged(self, k: int, t_bad: float) -> None:
         name = self.coordinate_name(k)
