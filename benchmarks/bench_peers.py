@@ -141,6 +141,17 @@ def _retime(run, level: int, within: dict, repeats: int = 2) -> None:
         within["callback_share"] = best["callback_s"] / best["wall_s"]
 
 
+def _timed_ladder(run, levels, reference_levels, tols, duration: float) -> dict:
+    """:func:`_ladder`, then every level that meets a tolerance retimed (:func:`_retime`)
+    with its cost per simulated second [s/s] over a task of ``duration`` [s]."""
+    lad = _ladder(run, levels, reference_levels, tols)
+    for w in lad["within"].values():
+        if w is not None:
+            _retime(run, w["level"], w)
+            w["s_per_simulated_s"] = w["wall_s"] / duration
+    return lad
+
+
 def measure(robot: str = ROBOT, seconds: float = 2.0) -> dict:
     """Everything the module notes list, as a dict (tip histories left out)."""
     from benchmarks.peers.skeleton import skeleton
@@ -185,12 +196,8 @@ def measure(robot: str = ROBOT, seconds: float = 2.0) -> dict:
                             integrator=integrator)
             return arm.run_servo(task.q_ref, task.kp, task.period, sub)
 
-        lad = _ladder(mj_run, MUJOCO_SUBSTEPS, MUJOCO_REFERENCE, TIP_TOLS)
+        lad = _timed_ladder(mj_run, MUJOCO_SUBSTEPS, MUJOCO_REFERENCE, TIP_TOLS, task.duration)
         refs["mujoco"] = lad.pop("reference_tip")
-        for w in lad["within"].values():
-            if w is not None:
-                _retime(mj_run, w["level"], w)
-                w["s_per_simulated_s"] = w["wall_s"] / task.duration
         out["speed"]["mujoco"] = {"segments_per_link": n_mj, "integrator": "implicitfast",
                                   **lad}
     else:
@@ -207,12 +214,8 @@ def measure(robot: str = ROBOT, seconds: float = 2.0) -> dict:
             arm = ExudynArm(skel, n_ex, mode="servo", beta=beta)
             return arm.run_servo(task.q_ref, task.kp, task.period, sub)
 
-        lad = _ladder(ex_run, EXUDYN_SUBSTEPS, EXUDYN_REFERENCE, TIP_TOLS)
+        lad = _timed_ladder(ex_run, EXUDYN_SUBSTEPS, EXUDYN_REFERENCE, TIP_TOLS, task.duration)
         refs["exudyn"] = lad.pop("reference_tip")
-        for w in lad["within"].values():
-            if w is not None:
-                _retime(ex_run, w["level"], w)
-                w["s_per_simulated_s"] = w["wall_s"] / task.duration
         out["speed"]["exudyn"] = {"elements_per_link": n_ex,
                                   "integrator": "generalized-alpha (rho_inf 0.9)", **lad}
     else:

@@ -10,7 +10,6 @@ reference (converged in the benchmark: within 0.35 %), and its servo holds the a
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -127,17 +126,14 @@ def test_mujoco_coarse_model_first_frequencies_near_the_fe_reference(gifu):
     assert abs(f8[0] / fe[0] - 1) < abs(f4[0] / fe[0] - 1)  # refining moves toward it
 
 
-def test_exudyn_coarse_model_first_frequencies_near_the_fe_reference(gifu, tmp_path):
+def test_exudyn_coarse_model_first_frequencies_near_the_fe_reference(gifu, tmp_path,
+                                                                    monkeypatch):
     pytest.importorskip("exudyn")
     from benchmarks.peers.exudyn_arm import ExudynArm
 
     sk, fe = gifu
-    cwd = os.getcwd()
-    os.chdir(tmp_path)
-    try:
-        f4 = ExudynArm(sk, 4).locked_frequencies(2)
-    finally:
-        os.chdir(cwd)
+    monkeypatch.chdir(tmp_path)  # Exudyn writes its solution files into the working folder
+    f4 = ExudynArm(sk, 4).locked_frequencies(2)
     assert np.all(np.abs(f4 / fe - 1) < 0.02)
     assert not list(tmp_path.iterdir())  # no solution files left behind
 
@@ -155,18 +151,14 @@ def test_mujoco_servo_holds_the_arm_at_rest(gifu):
     assert np.linalg.norm(r["tip"][0] - _static_tip(sk.theta)) < 0.02 * sag
 
 
-def test_exudyn_servo_holds_the_arm_at_rest(gifu, tmp_path):
+def test_exudyn_servo_holds_the_arm_at_rest(gifu, tmp_path, monkeypatch):
     pytest.importorskip("exudyn")
     from benchmarks.peers.exudyn_arm import ExudynArm
 
     sk, _ = gifu
-    cwd = os.getcwd()
-    os.chdir(tmp_path)
-    try:
-        r = ExudynArm(sk, 4, mode="servo", beta=1e-3).run_servo(
-            np.tile(sk.theta, (20, 1)), 3.0, 0.01, 2)
-    finally:
-        os.chdir(cwd)
+    monkeypatch.chdir(tmp_path)
+    r = ExudynArm(sk, 4, mode="servo", beta=1e-3).run_servo(
+        np.tile(sk.theta, (20, 1)), 3.0, 0.01, 2)
     assert np.max(np.abs(r["theta"])) < 1e-8
     assert np.max(np.linalg.norm(r["tip"] - r["tip"][0], axis=1)) < 1e-8
     sag = np.linalg.norm(_static_tip(sk.theta) - sk.tip)

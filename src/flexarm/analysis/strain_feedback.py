@@ -25,7 +25,7 @@ sections 9.2-9.3 (cross-spectral phase and its random error ``sqrt(1 - g2) /
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from scipy import signal
@@ -119,10 +119,8 @@ class DelayEstimate:
     segments: int
 
     def to_dict(self) -> dict:
-        return {"frequency_hz": self.frequency_hz, "phase_rad": self.phase_rad,
-                "delay_s": self.delay_s, "coherence": self.coherence,
-                "phase_std_rad": self.phase_std_rad, "delay_std_s": self.delay_std_s,
-                "segments": self.segments}
+        """The fields by name (for ``metrics.json``)."""
+        return asdict(self)
 
 
 def root_to_tip_delay(strain, tip, fs: float, f0: float = 3.0, band: float = 1.0,

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import control
 import numpy as np
@@ -147,8 +147,8 @@ class StabilityLimit:
     frequency_hz: float
 
     def to_dict(self) -> dict:
-        return {"ks_limit": self.ks_limit, "pose_index": self.pose_index,
-                "per_pose": list(self.per_pose), "frequency_hz": self.frequency_hz}
+        """The fields by name (for ``metrics.json``)."""
+        return asdict(self)
 
 
 def _first_unstable(radius_of, lo: float, hi_max: float, n_scan: int = 80,
