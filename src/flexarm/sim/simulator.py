@@ -339,7 +339,8 @@ class ArmSimulator:
         if st:
             t_bad = t0 + kk * dt + (self._rw.xs[0] + 1) * dt / nsub
             self.t = t0 + kk * dt
-            log = self._make_log(t0 + dt * np.arange(kk + 1), Xp[: kk + 1], U[: kk + 1])
+            log = self._make_log(t0 + dt * np.arange(kk + 1), Xp[: kk + 1], U[: kk + 1],
+                                 tips[: kk + 1])
             name = self.coordinate_name(int(st) - 1)
             raise SimulationDiverged(
                 f"simulation diverged at t = {t_bad:.6g} s in {name} (NaN, |x| > "
@@ -370,7 +371,7 @@ class ArmSimulator:
                 self._gauss_failed(int(st), self.t, dt, g)
             except SimulationDiverged as exc:
                 exc.log = self._make_log(t0 + dt * np.arange(kk + 1), Xp[: kk + 1],
-                                         U[: kk + 1])
+                                         U[: kk + 1], tips[: kk + 1])
                 raise
         self.t = t0 + K * dt
         return self._make_log(t0 + dt * np.arange(K + 1), Xp,
