@@ -196,6 +196,12 @@ class ArmModel:
         """Smoothing velocities v_s (N,) [rad/s] of the regularised Coulomb law."""
         return self.data.vstr[self.data.jidx].copy()
 
+    @cached_property
+    def joint_rest_damping(self) -> np.ndarray:
+        """The joint friction's slope at rest (N,) [N m s/rad], F_v + F_c / v_s: the joint
+        damping of the model linearised about rest (:func:`flexarm.dynamics.linearize`)."""
+        return self.joint_viscous + self.joint_coulomb / self.joint_coulomb_velocity
+
     def joint_friction(self, theta_dot) -> np.ndarray:
         """Joint friction torques τ_f (N,) [N m] at the joint rates θ̇ [rad/s], opposing
         them: τ_f = F_v θ̇ + F_c tanh(θ̇ / v_s) (viscous plus regularised Coulomb)."""
@@ -214,9 +220,7 @@ class ArmModel:
         h = self.bias_forces(q, qd, data) + self.gravity_forces(q, data)
         N = self.n_joints
         h[N:] += self.stiffness @ q[N:] + self.damping @ qd[N:]
-        h[:N] += self.joint_viscous * qd[:N]
-        if np.any(self.joint_coulomb > 0):
-            h[:N] += self.joint_coulomb * np.tanh(qd[:N] / self.joint_coulomb_velocity)
+        h[:N] += self.joint_friction(qd[:N])
         return h
 
     def forward_dynamics(self, q, qd, tau, data: ArmData | None = None) -> np.ndarray:

@@ -34,10 +34,7 @@ def _matrices(model, q):
     Kt[N:, N:] += model.stiffness
     Dt = np.zeros((model.nq, model.nq))
     Dt[N:, N:] = model.damping
-    Dt[:N, :N] += np.diag(model.joint_viscous)
-    Fc = getattr(model, "joint_coulomb", None)
-    if Fc is not None and np.any(Fc > 0):  # regularised Coulomb at rest: F_c / v_s
-        Dt[:N, :N] += np.diag(Fc / model.joint_coulomb_velocity)
+    Dt[:N, :N] += np.diag(model.joint_rest_damping)
     return M, Kt, Dt
 
 
