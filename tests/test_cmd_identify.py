@@ -137,6 +137,53 @@ def test_simulation_focus_option(tmp_path, capsys):
     assert out["order"] == 2 and out["fit_percent"][0] > 99
 
 
+def test_pbsid_keeps_its_own_b_d_by_default(capsys, record):
+    """--method pbsid without --focus: the JSON says prediction (no output-error refit)."""
+    _, path = record
+    base = ["identify", str(path), "--inputs", "u1,u2", "--outputs", "y1,y2", "--order", "4",
+            "--json"]
+    code, out, err = _run(capsys, base + ["--method", "pbsid"])
+    assert code == 0, err
+    assert json.loads(out)["focus"] == "prediction"
+    code, out, err = _run(capsys, base)
+    assert code == 0 and json.loads(out)["focus"] == "simulation"
+
+
+def test_experiments_delay_linear_detrend_pem_and_mat(capsys, tmp_path):
+    """Two files, --nk, --detrend linear, --refine pem and --export-mat from the command
+    line: a plant driven by u(k - 2) with a drifting output."""
+    import control
+    import scipy.io
+
+    sys = random_discrete_system(n=4, m=2, p=2, seed=7)
+    files = []
+    for seed in (1, 2):
+        t, u, _ = simulate_record(sys, N=3000, snr_db=None, seed=seed)
+        y = control.forced_response(sys, U=np.vstack([np.zeros((2, 2)), u[:-2]]).T).outputs.T
+        rng = np.random.default_rng(seed)
+        y = y + 0.01 * y.std(axis=0) * rng.standard_normal(y.shape) + 0.5 + 0.3 * t[:, None]
+        files.append(tmp_path / f"r{seed}.csv")
+        np.savetxt(files[-1], np.column_stack([t, u, y]), delimiter=",",
+                   header="t,u1,u2,y1,y2", comments="", fmt="%.17g")
+    mat = tmp_path / "m.mat"
+    base = ["identify", *map(str, files), "--inputs", "u1,u2", "--outputs", "y1,y2",
+            "--order", "4", "--json"]
+    code, out, err = _run(capsys, base + ["--nk", "2", "--detrend", "linear", "--refine",
+                                          "pem", "--export-mat", str(mat)])
+    assert code == 0, err
+    obj = json.loads(out)
+    assert obj["n_experiments"] == 2 and obj["input_delay"] == [2, 2]
+    assert obj["method"] == "moesp+pem" and obj["fit_on"] == "validation"
+    assert min(obj["fit_percent"]) > 95.0
+    assert pole_errors(np.linalg.eigvals(sys.A),
+                       np.array([complex(*z) for z in obj["poles"]])).max() < 0.01
+    z = scipy.io.loadmat(mat)
+    assert np.allclose(z["A"], obj["A"]) and list(z["InputDelay"].ravel()) == [2, 2]
+    code, out, err = _run(capsys, base)  # no delay, means only: the drift and delay hurt
+    assert code == 0, err
+    assert min(json.loads(out)["fit_percent"]) < 80.0
+
+
 # ----------------------------------------------------------------- held-out fit, logs, time
 def _log(tmp_path, fmt, N=3000, dt=0.01, seed=2):
     """A SimulationLog whose tip and strain respond linearly to its two inputs."""

@@ -47,3 +47,44 @@ def test_pbsid_error_falls_with_n(errors):
 def test_open_loop_methods_stay_biased(errors, method):
     assert errors[40000, method] > 0.6 * errors[5000, method], errors
     assert errors[40000, "pbsid"] < 0.4 * errors[40000, method], errors
+
+
+def _frf_error(model):
+    """Largest error of the plant's frequency response over 0-Nyquist, relative to its
+    peak (the closed-loop bias of B, D shows here, not in the poles)."""
+    from flexarm.ident.spectral import model_frf
+
+    f = np.linspace(0.005, 0.495, 100)
+    z = np.exp(2j * np.pi * f)
+    true = (z ** -1 + 0.5 * z ** -2) / (1 + A1 * z ** -1 + A2 * z ** -2)
+    return np.max(np.abs(model_frf(model, f)[:, 0, 0] - true)) / np.max(np.abs(true))
+
+
+@pytest.fixture(scope="module")
+def frf_errors():
+    """Default focus (pbsid: its own B, D; moesp: the simulation-error refit), D = 0: the
+    P controller acts on the same sample's output, so D is not identifiable."""
+    return {(N, method): np.mean([
+        _frf_error(identify(_record(N, s), order=3, method=method, horizon=15,
+                            include_d=False)) for s in (0, 1)])
+        for N in (5000, 40000) for method in ("pbsid", "moesp")}
+
+
+def test_pbsid_default_frequency_response_error_falls_with_n(frf_errors):
+    e = frf_errors
+    assert e[40000, "pbsid"] < 0.6 * e[5000, "pbsid"], e
+    assert e[40000, "moesp"] > 0.6 * e[5000, "moesp"], e
+    assert e[40000, "pbsid"] < 0.1 * e[40000, "moesp"], e
+
+
+def test_simulation_refit_brings_the_closed_loop_bias_back():
+    """The output-error refit of B, D on closed-loop data with coloured noise is biased:
+    why pbsid's default focus is prediction."""
+    from flexarm.ident.estimate import default_focus
+
+    assert default_focus("pbsid") == "prediction" and default_focus("moesp") == "simulation"
+    rec = _record(40000, 0)
+    own = identify(rec, order=3, method="pbsid", horizon=15, include_d=False)
+    refit = identify(rec, order=3, method="pbsid", horizon=15, include_d=False,
+                     focus="simulation")
+    assert _frf_error(refit) > 5 * _frf_error(own), (_frf_error(refit), _frf_error(own))

@@ -39,13 +39,15 @@ def add_parser(sub) -> None:
                    "fit and AIC)")
     p.add_argument("--max-order", type=int, default=15, help="largest order of the scan")
     p.add_argument("--method", choices=METHOD_CHOICES, default="moesp",
-                   help="moesp (default), n4sid, cva (the seed's) or pbsid (closed-loop data)")
+                   help="moesp (default), n4sid, cva (the seed's) or pbsid (closed-loop data; "
+                   "with --no-d when the controller acts on the same sample's output)")
     p.add_argument("--horizon", type=int, default=None,
                    help="block rows i (default: the AIC order of a VARX model, clipped)")
     p.add_argument("--no-d", action="store_true", help="fix the feed-through D = 0")
-    p.add_argument("--focus", choices=("simulation", "prediction"), default="simulation",
-                   help="simulation (default): B, D re-fitted for the least simulation error; "
-                   "prediction: the subspace estimate")
+    p.add_argument("--focus", choices=("simulation", "prediction"), default=None,
+                   help="simulation (default; prediction for pbsid, whose B, D an "
+                   "output-error refit would bias under feedback): B, D re-fitted for the "
+                   "least simulation error; prediction: the subspace estimate")
     p.add_argument("--keep-unstable", action="store_true",
                    help="keep the raw estimate even if it has poles on/outside the unit circle")
     p.add_argument("--nk", default=None,
@@ -113,9 +115,10 @@ def load_record(path: str, inputs: list[str], outputs: list[str], time: str | No
     return _load(path, inputs, outputs, time=time, dt=dt)
 
 
-def compute(args: argparse.Namespace) -> tuple[dict, object, object, list]:
-    """(JSON result, model, comparison, validation records) for the parsed arguments."""
+def compute(args: argparse.Namespace) -> tuple[dict, object, object, list, list]:
+    """(JSON result, model, comparison, validation records, notes) for the parsed arguments."""
     from flexarm.ident import identify
+    from flexarm.ident.estimate import default_focus
     from flexarm.ident.validation import compare
 
     inputs, outputs = _names(args.inputs, "inputs"), _names(args.outputs, "outputs")
@@ -174,7 +177,7 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, list]:
         "order": model.order,
         "method": model.method,
         "horizon": model.horizon,
-        "focus": args.focus,
+        "focus": args.focus or default_focus(args.method),
         "A": model.A, "B": model.B, "C": model.C, "D": model.D, "K": model.K,
         "poles": [[float(z.real), float(z.imag)] for z in poles],
         "spectral_radius": float(np.max(np.abs(poles))),

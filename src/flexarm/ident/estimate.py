@@ -14,8 +14,9 @@ Steps (each documented where it lives):
 6. A, C (and the subspace B, D, K) of the chosen method (:mod:`flexarm.ident.subspace`,
    :mod:`flexarm.ident.pbsid`), back in physical units;
 7. stabilisation of A (:mod:`flexarm.ident.stability`) and, for ``focus="simulation"``
-   (default) or after a stabilisation, B and D re-fitted for the least simulation error
-   (:mod:`flexarm.ident.refit`).
+   (default of the open-loop methods) or after a stabilisation, B and D re-fitted for the
+   least simulation error (:mod:`flexarm.ident.refit`). ``pbsid`` keeps its own B, D by
+   default (:func:`default_focus`).
 
 The defaults (MOESP, simulation focus, scaling, the AIC horizon, stabilisation) were
 chosen from the measured table of BENCHMARKS.md (section Identification on real records):
@@ -44,6 +45,20 @@ MAX_SCAN_ORDER = 15
 #: input Hankel condition numbers: warning from, refusal from
 WEAK_EXCITATION_COND = 1e6
 NO_EXCITATION_COND = 1e9
+
+
+def default_focus(method: str) -> str:
+    """The default ``focus`` of a method: ``"simulation"``, or ``"prediction"`` for ``pbsid``.
+
+    The simulation-error refit of B, D (:mod:`flexarm.ident.refit`) is an output-error
+    regression on the measured input. Under feedback the input is correlated with the
+    output noise, and an output-error estimate with coloured noise is then biased however
+    long the record (U. Forssell, L. Ljung, *Closed-loop identification revisited*,
+    Automatica 35, 1999: the direct method is consistent only with a correct noise model).
+    PBSID's own B, D come from the predictor regressions and stay consistent; refitting
+    them would bring the closed-loop bias back (BENCHMARKS.md, section Closed loop).
+    """
+    return "prediction" if str(method).lower() == "pbsid" else "simulation"
 
 
 class IdentWarning(UserWarning):
@@ -132,7 +147,7 @@ def identify(
     include_d: bool = True,
     chunk_rows: int = 8192,
     lq_algorithm: str = "auto",
-    focus: str = "simulation",
+    focus: str | None = None,
     stabilise: bool = True,
     input_delay=None,
     scale: bool = True,
@@ -152,7 +167,9 @@ def identify(
     method : {"moesp", "n4sid", "cva", "pbsid"}
         Subspace method. ``moesp`` (default) and ``n4sid``/``cva`` weight the oblique
         projection (:mod:`flexarm.ident.subspace`; the seed uses CVA); ``pbsid`` is
-        PBSID-opt (:mod:`flexarm.ident.pbsid`), consistent on closed-loop data.
+        PBSID-opt (:mod:`flexarm.ident.pbsid`), consistent on closed-loop data (with
+        ``include_d=False`` when the controller acts on the same sample's output: D is
+        then not identifiable from the loop's data).
     horizon : int or None
         Block rows i (past = future horizon); default :func:`default_horizon`.
     include_d : bool
@@ -160,10 +177,11 @@ def identify(
     chunk_rows, lq_algorithm
         Hankel columns per chunk (memory ~ chunk_rows x 2 i (m + p) doubles) and how the LQ
         factor is computed (:func:`flexarm.ident.lq.hankel_lq`).
-    focus : {"simulation", "prediction"}
-        ``"simulation"`` (default) re-estimates B (and D) for the least simulation error
+    focus : {"simulation", "prediction"} or None
+        ``"simulation"`` re-estimates B (and D) for the least simulation error
         (:func:`flexarm.ident.refit.refit_input_matrix`), keeping A and C; ``"prediction"``
-        keeps the subspace B, D (and K), as MATLAB's ``Focus = "prediction"``.
+        keeps the subspace B, D (and K), as MATLAB's ``Focus = "prediction"``. ``None``
+        (default): :func:`default_focus` (simulation, prediction for ``pbsid``).
     stabilise : bool
         Move poles on or outside the unit circle inside (:mod:`flexarm.ident.stability`)
         and re-fit B, D; ``model.stabilised`` and ``model.raw_spectral_radius`` report it.
@@ -183,11 +201,13 @@ def identify(
     """
     from flexarm.ident import orders
 
-    if focus not in ("prediction", "simulation"):
-        raise FlexarmError(f"focus must be 'prediction' or 'simulation', got {focus!r}")
     method = str(method).lower()
     if method not in METHODS:
         raise FlexarmError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if focus is None:
+        focus = default_focus(method)
+    if focus not in ("prediction", "simulation"):
+        raise FlexarmError(f"focus must be 'prediction' or 'simulation', got {focus!r}")
     recs = records_of(data)
     r0 = recs[0]
     m, p = r0.n_inputs, r0.n_outputs
