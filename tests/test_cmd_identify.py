@@ -344,3 +344,20 @@ def test_weak_excitation_is_one_stderr_line(capsys, tmp_path):
     lines = [ln for ln in err.splitlines() if "weak excitation" in ln]
     assert len(lines) == 1 and lines[0].startswith("flexarm: warning: weak excitation")
     assert "Warning:" not in err and "warnings.warn" not in err
+
+
+def test_identify_command_imports_no_plotting_or_control(record):
+    """A JSON-only run of the command loads neither python-control nor matplotlib nor
+    scipy.signal (their import is most of a short run's time: the 2 s modal-test budget)."""
+    import subprocess
+    import sys
+
+    _, path = record
+    code = ("import sys; from flexarm.cli import main; "
+            f"rc = main(['identify', {str(path)!r}, '--inputs', 'u1,u2', '--outputs', "
+            "'y1,y2', '--order', '4', '--json']); "
+            "print(rc, sorted(m for m in ('control', 'matplotlib', 'scipy.signal') "
+            "if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    assert proc.stdout.strip().splitlines()[-1] == "0 []", proc.stdout[-300:]

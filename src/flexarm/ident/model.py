@@ -12,9 +12,10 @@ import scipy.linalg
 
 from flexarm.errors import FlexarmError
 from flexarm.io import READ_ERRORS
-from flexarm.lti.statespace import abcd
 
-if TYPE_CHECKING:  # python-control is imported where it is used (import time)
+# python-control (and flexarm.lti, which imports it, matplotlib and scipy.signal) are
+# imported where they are used: import time is most of a short `flexarm identify`
+if TYPE_CHECKING:
     import control
 
 
@@ -195,6 +196,8 @@ def d2c_tustin(sys: control.StateSpace) -> control.StateSpace:
     """
     import control
 
+    from flexarm.lti.statespace import abcd
+
     T = float(sys.dt)
     A, B, C, D, _ = abcd(sys)
     n = A.shape[0]
@@ -238,6 +241,8 @@ def d2c(sys: control.StateSpace, method: str = "zoh", fallback: bool = True):
 
 def _d2c_zoh(sys: control.StateSpace) -> control.StateSpace:
     import control
+
+    from flexarm.lti.statespace import abcd
 
     A, B, C, D, dt = abcd(sys)
     if not dt:
