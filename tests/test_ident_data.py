@@ -123,3 +123,32 @@ def test_npz_roundtrip(tmp_path):
     np.savez(tmp_path / "bad.npz", u=u)
     with pytest.raises(FlexarmError, match="missing array 'y'"):
         load_npz(tmp_path / "bad.npz")
+
+
+def test_command_line_load_path_holds_one_copy_of_the_record(tmp_path):
+    """load_record of an NPZ record and detrend(copy=False), as ``flexarm identify`` does:
+    the traced peak stays below 1.5x the record (u, y, time) -- one copy plus the bounded
+    chunks of the time checks, not a second copy of u and y."""
+    import tracemalloc
+
+    from flexarm.ident.loaders import load_record
+
+    N, k = 200_000, 6  # six inputs and outputs: u and y dominate the time-length temporaries
+    ins, outs = [f"u{j + 1}" for j in range(k)], [f"y{j + 1}" for j in range(k)]
+    rng = np.random.default_rng(0)
+    rec = make_iodata(rng.standard_normal((N, k)), rng.standard_normal((N, k)), dt=0.01,
+                      input_names=ins, output_names=outs)
+    path = save_npz(tmp_path / "big.npz", rec)
+    size = rec.u.nbytes + rec.y.nbytes + rec.time.nbytes
+    del rec
+    tracemalloc.start()
+    try:
+        d = load_record(path, ins, outs)
+        d = d.detrend(kind="linear", copy=False)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 1.5 * size, (peak / size)
+    assert abs(float(d.u.mean())) < 1e-12 and d.u.shape == (N, k)
+    shuffled = load_record(path, ["u2", "u1"], ["y1"])  # not the stored array: a new one
+    assert np.array_equal(shuffled.u[:, 0], load_npz(path).u[:, 1])

@@ -143,7 +143,7 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, list, list]
         if args.period:
             d = d.periodic_average(args.period)
         if kind != "none":
-            d = d.detrend(kind=kind)
+            d = d.detrend(kind=kind, copy=False)  # the loaded record: no second copy
         n_total += d.n_samples
         if frac > 0:
             e, v = d.split(frac)

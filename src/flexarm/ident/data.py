@@ -106,33 +106,33 @@ class IOData:
         return float(f"{(self.time[-1] - self.time[0]) / (self.n_samples - 1):.12g}")
 
     # ------------------------------------------------------------------ operations
-    def detrend(self, u0=None, y0=None, kind: str = "constant") -> IOData:
+    def detrend(self, u0=None, y0=None, kind: str = "constant", copy: bool = True) -> IOData:
         """Subtract an operating point: the means (default) or the given ``u0`` (m,), ``y0`` (p,).
 
         The subtracted values are accumulated in ``u_offset`` / ``y_offset`` so that a model
         identified on the detrended data predicts ``y - y_offset`` from ``u - u_offset``.
         ``kind="linear"`` subtracts each channel's least-squares straight line in time
         (MATLAB ``detrend(data, 1)``); the offsets then get the line's mean, and the slope
-        (a drift, not a property of the system) is dropped.
+        (a drift, not a property of the system) is dropped. ``copy=False`` subtracts in
+        the record's own arrays (no second copy of u and y: for a record nobody else uses,
+        as the command line's freshly loaded one).
         """
         if kind not in ("constant", "linear"):
             raise FlexarmError(f"detrend kind must be 'constant' or 'linear', got {kind!r}")
+        u, y = (self.u, self.y) if not copy else (self.u.copy(), self.y.copy())
         if kind == "linear":
-            tc = (self.time - self.time.mean())[:, None]
-            den = float((tc * tc).sum()) or 1.0
-            su = (tc * (self.u - self.u.mean(axis=0))).sum(axis=0) / den
-            sy = (tc * (self.y - self.y.mean(axis=0))).sum(axis=0) / den
-            lin = replace(self, u=self.u - tc * su, y=self.y - tc * sy)
-            return lin.detrend()
-        u0 = self.u.mean(axis=0) if u0 is None else _vector("u0", u0, self.n_inputs)
-        y0 = self.y.mean(axis=0) if y0 is None else _vector("y0", y0, self.n_outputs)
-        return replace(
-            self,
-            u=self.u - u0,
-            y=self.y - y0,
-            u_offset=self.u_offset + u0,
-            y_offset=self.y_offset + y0,
-        )
+            tc = self.time - self.time.mean()
+            den = float(tc @ tc) or 1.0
+            for a in (u, y):
+                mean = a.mean(axis=0)
+                for j in range(a.shape[1]):  # one column at a time: no (N, k) temporary
+                    a[:, j] -= tc * (float(tc @ (a[:, j] - mean[j])) / den)
+        u0 = u.mean(axis=0) if u0 is None else _vector("u0", u0, self.n_inputs)
+        y0 = y.mean(axis=0) if y0 is None else _vector("y0", y0, self.n_outputs)
+        u -= u0
+        y -= y0
+        return replace(self, u=u, y=y, u_offset=self.u_offset + u0,
+                       y_offset=self.y_offset + y0)
 
     def split(self, fraction: float) -> tuple[IOData, IOData]:
         """Split into (estimation, validation) records; the last ``fraction`` is held out."""

@@ -107,7 +107,7 @@ def _npz_columns(p: Path) -> dict[str, np.ndarray]:
             if a.dtype.kind not in "fiub" or a.ndim not in (1, 2):
                 raise FlexarmError(f"{p}: array {key!r} must be numeric, (N,) or (N, k); got "
                                    f"{a.dtype} {a.shape}")
-            a = a.reshape(a.shape[0], -1).astype(float)
+            a = a.reshape(a.shape[0], -1).astype(float, copy=False)
             nm = [str(s) for s in np.atleast_1d(arrays.get(names, []))] or [
                 f"{key}{j + 1}" for j in range(a.shape[1])]
             if len(nm) != a.shape[1]:
@@ -135,6 +135,20 @@ def _npz_columns(p: Path) -> dict[str, np.ndarray]:
     return cols
 
 
+def _stack(columns: list[np.ndarray]) -> np.ndarray:
+    """The (N, k) array of the columns: a view of the array they are the columns of, in
+    order, if there is one (an NPZ record's u or y: no copy), else a new array."""
+    c0 = columns[0]
+    n, k = c0.size, len(columns)
+    base = c0.base
+    if (isinstance(base, np.ndarray) and base.dtype == float and base.flags.c_contiguous
+            and base.size == n * k and c0.strides == (k * base.itemsize,)
+            and all(c.base is base and c.ctypes.data == base.ctypes.data + j * base.itemsize
+                    for j, c in enumerate(columns))):
+        return base.reshape(n, k)
+    return np.column_stack(columns)
+
+
 def load_record(path: str | os.PathLike[str], inputs: list[str], outputs: list[str],
                 time: str | None = None, dt: float | None = None):
     """The :class:`~flexarm.ident.IOData` of the named columns of a CSV or NPZ file.
@@ -149,8 +163,8 @@ def load_record(path: str | os.PathLike[str], inputs: list[str], outputs: list[s
     if missing:
         raise FlexarmError(f"{path}: missing column(s) {', '.join(missing)} "
                            f"(available: {', '.join(k for k in cols if k != 'dt')})")
-    u = np.column_stack([cols[c] for c in inputs])
-    y = np.column_stack([cols[c] for c in outputs])
+    u = _stack([cols[c] for c in inputs])
+    y = _stack([cols[c] for c in outputs])
     if time is not None and time not in cols and time.lower() != "none":
         raise FlexarmError(f"{path}: no time column {time!r} (available: "
                            f"{', '.join(k for k in cols if k != 'dt')})")
