@@ -47,6 +47,26 @@ def test_automatic_order_finds_the_gap(records, method):
     assert np.all(np.diff(s) <= 1e-12)
 
 
+def test_weak_order_evidence_warns():
+    """An output unrelated to the input: no order fits held-out data, and the scan says so
+    (IdentWarning); a clear order (2-state plant, 40 dB) raises no such warning."""
+    import warnings
+
+    from flexarm.ident import IdentWarning
+
+    rng = np.random.default_rng(11)
+    noise = make_iodata(rng.standard_normal((3000, 1)), rng.standard_normal((3000, 1)),
+                        dt=0.01)
+    with pytest.warns(IdentWarning, match="weak evidence for order .*held-out fit is only"):
+        identify(noise, max_order=6)
+    sys = random_discrete_system(n=2, m=1, p=1, seed=2)
+    _, u, y = simulate_record(sys, N=3000, snr_db=40.0, seed=2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", IdentWarning)
+        model = identify(make_iodata(u, y, dt=sys.dt), max_order=6)
+    assert model.order == 2
+
+
 def test_gain_and_markov_parameters(records):
     sys, data = records[0]
     model = identify(data, order=10, method="moesp", include_d=True)
