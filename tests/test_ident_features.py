@@ -191,8 +191,22 @@ def test_stabilise_reflects_and_keeps_stable_poles():
 
 
 def test_stabilised_estimate_is_reported():
-    """A model whose raw A is unstable: the refit B, D give a usable simulation."""
+    """Step 7 of identify on a raw A with a pole at 1.05: the reflection puts it at 1/1.05
+    and the refit B, D then simulate a plant with those poles exactly; a model built by
+    hand says it was not stabilised and that its raw radius is unknown."""
+    from dataclasses import replace
+
+    from flexarm.ident import refit_input_matrix
+
     m = IdentifiedModel(A=np.diag([1.05, 0.5]), B=np.ones((2, 1)), C=np.ones((1, 2)),
                         D=np.zeros((1, 1)), K=np.zeros((2, 1)), dt=1.0,
                         singular_values=np.ones(2), method="n4sid", order=2)
     assert not m.stabilised and np.isnan(m.raw_spectral_radius)
+    As, changed = stabilise(m.A)
+    assert changed
+    plant = control.ss(np.diag([1 / 1.05, 0.5]), [[0.3], [-2.0]], [[1.0, 1.0]], [[0.0]], 1.0)
+    u = np.random.default_rng(0).standard_normal(2000)
+    data = make_iodata(u, control.forced_response(plant, U=u).outputs, dt=1.0)
+    fixed = refit_input_matrix(replace(m, A=As), data, with_d=True)
+    assert compare(fixed, data).fit_percent[0] > 99.9
+    assert compare(m, data, "prediction").fit_percent[0] < 50.0
