@@ -361,3 +361,20 @@ def test_identify_command_imports_no_plotting_or_control(record):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
     assert proc.stdout.strip().splitlines()[-1] == "0 []", proc.stdout[-300:]
+
+
+def test_command_pins_blas_to_one_thread():
+    """The command's BLAS runs one thread (spinning OpenBLAS threads oversubscribe a busy
+    2-core machine), whatever OPENBLAS_NUM_THREADS says."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import numpy; from threadpoolctl import threadpool_info; "
+            "from flexarm.commands.identify import _pin_blas_threads; _pin_blas_threads(); "
+            "print(sorted({i['num_threads'] for i in threadpool_info() "
+            "if i['user_api'] == 'blas'}))")
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="2")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True, env=env)
+    assert proc.stdout.strip() == "[1]", proc.stdout
