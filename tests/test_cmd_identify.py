@@ -378,3 +378,25 @@ def test_command_pins_blas_to_one_thread():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True, env=env)
     assert proc.stdout.strip() == "[1]", proc.stdout
+
+
+def test_period_option_averages_before_identifying(capsys, tmp_path):
+    """--period P: six periods of a periodic input averaged into one (n_samples = P), the
+    noise variance / 6; the model fits the averaged period."""
+    import control
+
+    sys = random_discrete_system(n=4, m=2, p=2, seed=7)
+    rng = np.random.default_rng(3)
+    P = 500
+    u = np.tile(rng.standard_normal((P, 2)), (6, 1))
+    y = control.forced_response(sys, U=u.T).outputs.T
+    y = y + 0.05 * y.std(axis=0) * rng.standard_normal(y.shape)
+    path = tmp_path / "per.csv"
+    np.savetxt(path, np.column_stack([np.arange(6 * P) * 0.01, u, y]), delimiter=",",
+               header="t,u1,u2,y1,y2", comments="", fmt="%.17g")
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                   "y1,y2", "--order", "4", "--period", str(P),
+                                   "--validation-fraction", "0", "--json"])
+    assert code == 0, err
+    obj = json.loads(out)
+    assert obj["n_samples"] == P and min(obj["fit_percent"]) > 95.0
