@@ -163,6 +163,9 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, list, list]
         notes.append(f"the estimate had poles on or outside the unit circle (spectral radius "
                      f"{model.raw_spectral_radius:.4g}): stabilised by reflection, B and D "
                      "re-fitted (--keep-unstable keeps the raw estimate)")
+    if len(est) > 1 and (args.refine == "pem" or args.uncertainty):
+        notes.append("--refine pem and --uncertainty use the first experiment only "
+                     f"({args.files[0]}); the subspace estimate uses all {len(est)}")
     if args.refine == "pem":
         from flexarm.ident.pem import refine_pem
 
