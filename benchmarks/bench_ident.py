@@ -19,6 +19,8 @@ generator as in tests/_ident_systems.py: 5 well-damped, well-separated discrete 
    command itself), against the algorithm's own time in process.
 6. Peak RSS of the whole estimation path at 1e6 (and with ``--big`` 1e7) samples, each in
    a fresh process, against the size of the record itself.
+7. Closed loop: the plant's frequency-response error under P control, pbsid (its own
+   B, D; with the simulation-error refit) against moesp, as N grows.
 
 Run: ``python -m benchmarks`` (all bench_*.py) or ``python benchmarks/bench_ident.py``.
 
@@ -234,6 +236,28 @@ def bench_daisy(frac: float = 0.3, pem: bool = True) -> dict:
     return out
 
 
+def bench_closed_loop(sizes=(5000, 40000, 160000)) -> dict:
+    """Frequency-response error of the P-controlled plant of tests/test_ident_closed_loop
+    (order 3, horizon 15, D = 0, mean of seeds 0 and 1) per N and variant: pbsid with its
+    own B, D (default), pbsid with the simulation-error refit, moesp (default: refit) and
+    moesp with the subspace B, D."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    from tests.test_ident_closed_loop import _frf_error, _record
+
+    from flexarm.ident import identify
+
+    variants = {"pbsid": ("pbsid", None), "pbsid + refit": ("pbsid", "simulation"),
+                "moesp": ("moesp", None), "moesp, subspace B, D": ("moesp", "prediction")}
+    out = {}
+    for N in sizes:
+        recs = [_record(N, s) for s in (0, 1)]
+        out[N] = {name: float(np.mean([_frf_error(identify(r, order=3, method=meth,
+                                                          horizon=15, include_d=False,
+                                                          focus=focus)) for r in recs]))
+                  for name, (meth, focus) in variants.items()}
+    return out
+
+
 def _write_record(path: Path, u, y, dt) -> None:
     from flexarm.ident import make_iodata, save_npz
 
@@ -417,6 +441,11 @@ def _main(argv: list[str]) -> dict:
                   f"n={r['auto_order']}: "
                   f"{r['auto']:.1f} | best hand-picked {r['best_hand_picked']:.1f} "
                   f"({r['best_options']}) | ARX({r['arx_na']},{r['arx_na']},1) {r['arx']:.1f}")
+    cl = bench_closed_loop((5000, 40000) if args.quick else (5000, 40000, 160000))
+    result["closed_loop_frf"] = cl
+    print("-- closed loop (P control, coloured noise): plant frequency-response error / peak")
+    for N, row in cl.items():
+        print(f"   N={N:6d} " + " | ".join(f"{k} {v:.4f}" for k, v in row.items()))
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
