@@ -37,6 +37,26 @@ def test_default_meets_arx_baseline_and_is_stable(name):
     assert vaf >= FLOOR[name], vaf
 
 
+@pytest.mark.parametrize("name", sorted(RECORDS))
+def test_default_is_within_two_points_of_hand_picked_options(name):
+    """The other half of the rule: the default no more than 2 points below flexarm's own
+    methods with hand-picked options (here the four methods x horizons 10, 30 x both
+    focuses; the benchmark's grid adds horizon 20 and PEM)."""
+    import warnings
+
+    est, val, n = _split(name)
+    vaf = float(np.mean(compare(identify(est, order=n), val).vaf_percent))
+    best = -np.inf
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for method in ("moesp", "n4sid", "cva", "pbsid"):
+            for horizon in (10, 30):
+                for focus in ("simulation", "prediction"):
+                    m = identify(est, order=n, method=method, horizon=horizon, focus=focus)
+                    best = max(best, float(np.mean(compare(m, val).vaf_percent)))
+    assert vaf >= best - 2.0, (vaf, best)
+
+
 def test_cli_default_reports_held_out_fit(capsys):
     path = daisy_file("cd_player_arm")
     code = main(["identify", str(path), "--inputs", "u1,u2", "--outputs", "y1,y2", "--order",
