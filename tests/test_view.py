@@ -229,6 +229,9 @@ def _open(ctx, url):
     errors = []
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: errors.append(str(e)))
+    # offline: the page itself is the only thing loaded (file:, inline data: and blob: only)
+    page.on("request", lambda r: None if r.url.startswith(("file:", "data:", "blob:"))
+            else errors.append(f"network request {r.url}"))
     page.goto(url)
     page.wait_for_function("window.flexarmViews && window.flexarmViews.length > 0 && "
                            "window.flexarmViews.every(v => v.ready)")
@@ -342,6 +345,72 @@ def test_compare_and_fragments_in_headless_chromium(gifu, step_log, circle_loop,
         assert st["error"] == pytest.approx(
             np.linalg.norm(loop.tip[k] - ref.sample(loop.t[k])[0]), abs=1e-6)
         assert errors == [] and errors2 == []
+
+
+@browser
+def test_page_controls_in_headless_chromium(gifu, step_log, tmp_path):
+    """The controls a person uses, through the page (not the script API): the default
+    magnification on screen at load, the time scrubber, the speed selector (on the page's
+    fake clock: 1 s of clock plays speed x 1 s of log), the magnification slider, pan with
+    the right mouse button, and the tip error against a reference in the text."""
+    ref = np.column_stack([step_log.t, step_log.tip]) + [0.0, 0.0, 0.0, 0.003]  # 3 mm above
+    path = write_view(gifu, step_log, tmp_path / "view.html", reference=ref[:, 1:])
+    K0 = build_scene(gifu, step_log)["scale"]
+    v = "window.flexarmViews[0]"
+
+    def slide(cls, value):
+        page.evaluate(f"""x => {{ const i = {v}.root.querySelector('{cls}'); i.value = x;
+            i.dispatchEvent(new Event('input', {{bubbles: true}})); }}""", value)
+
+    with browser_context(tmp_path / "profile") as ctx:
+        page, errors = _open(ctx, path.as_uri())
+        page.clock.install(time=0)
+        page.reload()
+        page.wait_for_function(f"window.flexarmViews && {v} && {v}.ready")
+        page.clock.pause_at(10_000)
+        assert K0 > 1 and page.evaluate(f"{v}.scale()") == K0
+        assert f"bending \u00d7{K0:.1f}" == page.inner_text(".fv-scale-text")
+        # scrubber: a time from the slider, the arm and the text follow, playback stops
+        page.click(".fv-play")
+        slide(".fv-time", 1.234)
+        assert page.evaluate(f"{v}.time()") == pytest.approx(1.234)
+        assert not page.evaluate(f"{v}.playing()")
+        text = page.inner_text(".fv-info")
+        assert text.startswith("t = 1.234 s of 2.00 s") and "tip error 3.00 mm" in text
+        # speed: the log advances speed x the clock (less one 16 ms frame to start)
+        for speed in ("2", "0.25"):
+            page.select_option(".fv-speed", speed)
+            page.evaluate(f"{v}.seek(0.0)")
+            page.click(".fv-play")
+            page.clock.run_for(1000)
+            page.click(".fv-play")
+            played = page.evaluate(f"{v}.time()")  # within the 2 s log: no wrap
+            assert page.evaluate(f"{v}.speed()") == float(speed)
+            assert played == pytest.approx(float(speed), rel=0.05), speed
+        # magnification slider (log scale): 10^1.5 on screen and in the drawn tip
+        slide(".fv-scale", 1.5)
+        K = 10 ** 1.5
+        assert page.evaluate(f"{v}.scale()") == pytest.approx(K)
+        assert page.inner_text(".fv-scale-text") == f"bending \u00d7{K:.1f}"
+        k = 150
+        tip = np.array(page.evaluate(f"{v}.seek({float(step_log.t[k])!r}); {v}.tip(0)"))
+        q = step_log.q[k]
+        true, rigid = gifu.tip_position(q), gifu.tip_position(gifu.join(q[:3]))
+        assert np.linalg.norm(tip - (true + (K - 1) * (true - rigid))) < 1e-6 * K
+        # pan: a right-button drag moves the orbit point and the camera by the same step
+        target = f"{v}.controls.target.toArray()"
+        cam = f"{v}.camera.position.toArray()"
+        t0, c0 = np.array(page.evaluate(target)), np.array(page.evaluate(cam))
+        box = page.locator("canvas").bounding_box()
+        cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+        page.mouse.move(cx, cy)
+        page.mouse.down(button="right")
+        page.mouse.move(cx + 100, cy + 40, steps=5)
+        page.mouse.up(button="right")
+        t1, c1 = np.array(page.evaluate(target)), np.array(page.evaluate(cam))
+        assert np.linalg.norm(t1 - t0) > 0.02
+        assert np.allclose(c1 - c0, t1 - t0, atol=1e-9)
+        assert errors == []
 
 
 def test_default_camera_direction_and_grid(gifu, step_log):
