@@ -286,6 +286,24 @@ def test_page_in_headless_chromium(gifu, step_log, tmp_path):
         assert np.linalg.norm(tip - (true + (K - 1) * (true - rigid))) < 1e-6 * K
         text = page.inner_text(".fv-info") + page.inner_text(".fv-scale-text")
         assert "t = 1.500 s" in text and "\u00d725.0" in text
+        # each link mesh is the bent centre line: the middle of its cross-sections (4 corners
+        # each) is p + (K - 1) (p - p_rigid) of the model's centre line at every station
+        from flexarm.dynamics.centreline import Centrelines
+
+        lines = Centrelines(gifu, 21)
+        p, p0 = lines(q[None])[0][0], lines(gifu.join(q[:3])[None])[0][0]
+        drawn = np.array(page.evaluate(f"""{v}.meshes('link').map(m =>
+            Array.from(m.geometry.attributes.position.array))""")).reshape(2, 21, 4, 3)
+        assert np.abs(drawn.mean(axis=2) - (p + (K - 1) * (p - p0))).max() < 1e-6 * K
+        # the drawn link 2 is curved, not a straight bar between its ends: its middle sits
+        # off its chord by K times the model's bend, well above the tolerance above
+        mid = drawn[1].mean(axis=1)
+
+        def off_chord(c):
+            return np.linalg.norm(c[10] - 0.5 * (c[0] + c[-1]))
+
+        assert off_chord(mid) == pytest.approx(K * off_chord(p[1]), abs=1e-6 * K)
+        assert K * off_chord(p[1]) > 10 * 1e-6 * K
         assert f"tip deflection {np.linalg.norm(true - rigid) * 1e3:.2f} mm" in text
         # a screenshot at two times differs where the arm moved, not elsewhere
         page.evaluate(f"{v}.setScale(1)")
