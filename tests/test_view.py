@@ -348,6 +348,10 @@ def test_compare_and_fragments_in_headless_chromium(gifu, step_log, circle_loop,
         page, errors = _open(ctx, path.as_uri())
         v = "window.flexarmViews[0]"
         assert page.evaluate(f"{v}.meshes('link').length") == 2 * gifu.n_links
+        # both arms ghosted (see-through); a view of one arm draws it opaque
+        look = """k => window.flexarmViews[k].meshes('link').map(m =>
+            m.material.transparent ? m.material.opacity : 1)"""  # opacity works if transparent
+        assert all(0 < o < 1 for o in page.evaluate(look, 0))
         # the second arm ends earlier and holds its last frame
         page.evaluate(f"{v}.setScale(1)")
         tip = page.evaluate(f"{v}.seek(2.0); {v}.tip(1)")
@@ -357,6 +361,7 @@ def test_compare_and_fragments_in_headless_chromium(gifu, step_log, circle_loop,
         assert page.evaluate(f"{v}.arms[1].group.visible") is False
         page2, errors2 = _open(ctx, (tmp_path / "two.html").as_uri())
         assert page2.evaluate("window.flexarmViews.map(v => v.root.id)") == ["ik", "step"]
+        assert page2.evaluate(look, 0) == [1.0] * gifu.n_links
         st = page2.evaluate("window.flexarmViews[0].seek(0.35); window.flexarmViews[0].status(0)")
         k = int(np.argmin(np.abs(loop.t - 0.35)))
         assert abs(loop.t[k] - 0.35) < 1e-9
