@@ -213,3 +213,63 @@ def test_amplifier_range_gives_ks_a_real_damping_effect_on_the_arm():
 
     fac = _amplifier_choice()[2]
     assert 1.2 < fac < 10 or not np.isfinite(fac)
+
+
+def _section4_metrics(r=3.0, rc=1.0, delay=0.03, delay_std=0.01, coherence=0.8,
+                      peaks=((1.0, 0.5), (2.0, 1.0)), ad_peak=1.0, ad_rms=1.0, radius=0.99):
+    """Section-4 metrics by hand: ratios, one delay, a 2-speed x 2-gain sweep, the
+    adaptive and fixed rows (peaks [m] per speed at K_S = 0 and 0.3)."""
+    from flexarm.experiments import dsfb_section4 as s4
+    from flexarm.experiments.gain_speed import best_gains, common_gain_regret
+
+    rows = [{"speed_rad_s": w, "ks": k, "peak_3hz_m": p, "rms_error_m": 0.01}
+            for w, ps in zip((0.6, 2.5), peaks) for k, p in zip((0.0, 0.3), ps)]
+    d = {"delay_s": delay, "delay_std_s": delay_std, "coherence": coherence,
+         "frequency_hz": 3.0}
+    return {"below_2hz_ratio_dsfb": r, "below_2hz_ratio_dsfb_comp": rc,
+            "below_2hz_m": {"p": 2e-3},
+            "root_to_tip_delay": {"link1": d, "link2": {"delay_s": 0.0}},
+            "gain_vs_speed": best_gains(rows),
+            "gain_vs_speed_sweep": {"rows": rows, "regret": common_gain_regret(rows)},
+            "controllers": {s4.ADAPTIVE_LABEL: {"peak_3hz": ad_peak, "rms_error_m": ad_rms},
+                            s4.FIXED_COMP_LABEL: {"peak_3hz": 1.0, "rms_error_m": 1.0}},
+            "adaptive_dsfb": {"box_spectral_radius": radius, "gain_margin": 2.0}}
+
+
+def test_section4_findings_that_fail_say_why_with_their_numbers():
+    """Each section-4 claim: held on metrics that satisfy it (no reason), and when a part
+    fails, a verdict from the parts and a reason naming the failing number."""
+    from flexarm.experiments import dsfb_section4 as s4
+
+    def by_key(**kw):
+        return {f.key: f for f in s4.findings(_section4_metrics(**kw))}
+
+    ok = by_key()
+    # the 3 Hz peak halves with the gain at both speeds: the best gain does not move
+    assert ok["gain_vs_speed"].verdict == "not"
+    assert "within 0.0 %" in ok["gain_vs_speed"].reason
+    assert "at most 100 %" in ok["gain_vs_speed"].reason
+    for k in ("below_2hz", "root_to_tip_delay", "adaptive_dsfb"):
+        assert ok[k].verdict == "reproduced" and ok[k].reason == ""
+    # the gain that is best at one speed is twice the best at the other: it moves
+    moved = by_key(peaks=((1.0, 0.5), (1.0, 2.0)))["gain_vs_speed"]
+    assert moved.verdict == "reproduced" and moved.reason == ""
+
+    f = by_key(rc=1.6)["below_2hz"]
+    assert f.verdict == "partly" and "still 1.60 x" in f.reason
+    f = by_key(r=1.1, rc=1.6)["below_2hz"]
+    assert f.verdict == "not" and "1.10 x the P run's" in f.reason and "1.60" in f.reason
+
+    f = by_key(delay=0.015)["root_to_tip_delay"]
+    assert f.verdict == "not" and "15.0 ms is within 2 standard errors" in f.reason
+    f = by_key(delay=-0.05)["root_to_tip_delay"]
+    assert "the tip leads the root strain (-50.0 ms" in f.reason
+    f = by_key(coherence=0.2)["root_to_tip_delay"]
+    assert "coherence 0.20 below 0.5" in f.reason and "within" not in f.reason
+
+    f = by_key(ad_peak=1.2, ad_rms=1.05)["adaptive_dsfb"]
+    assert f.verdict == "partly" and "um above the fixed gain's" in f.reason
+    assert "RMS error" not in f.reason
+    f = by_key(ad_rms=1.2, radius=1.01)["adaptive_dsfb"]
+    assert f.verdict == "partly" and "1200.00 mm above 1.1 x" in f.reason
+    assert "spectral radius 1.0100" in f.reason and "tip peak" not in f.reason

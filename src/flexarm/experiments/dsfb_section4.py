@@ -207,8 +207,68 @@ def metrics(runs, ks: float, quick: bool) -> tuple[dict, dict]:
     return m, {"gain_vs_speed": gv, "adaptive_log": log}
 
 
+def _slow_reason(r: float, rc: float) -> str:
+    """Why the below-2 Hz claim fails, from its two ratios ("" when both parts hold)."""
+    why = []
+    if r < SLOW_INCREASE:
+        why.append(f"DSFB's content below 2 Hz is {r:.2f} x the P run's, under "
+                   f"{SLOW_INCREASE:g} x")
+    if rc > SLOW_RESTORED:
+        why.append(f"with the steady strain removed it is still {rc:.2f} x, above "
+                   f"{SLOW_RESTORED:g} x")
+    return "; ".join(why)
+
+
+def _delay_reason(d: dict) -> str:
+    """Why the delay claim fails for one link's :class:`DelayEstimate` dict ("" when it
+    holds): too little coherence, a delay within its error, or the tip ahead."""
+    why = []
+    if d["coherence"] < DELAY_MIN_COHERENCE:
+        why.append(f"coherence {d['coherence']:.2f} below {DELAY_MIN_COHERENCE:g}: too "
+                   "little common 3 Hz motion of root and tip for a phase")
+    bound = DELAY_SIGMAS * d["delay_std_s"]
+    if d["delay_s"] < -bound:
+        why.append(f"the tip leads the root strain ({d['delay_s'] * 1e3:.1f} ms, beyond "
+                   f"{DELAY_SIGMAS:g} standard errors of {d['delay_std_s'] * 1e3:.1f} ms)")
+    elif d["delay_s"] <= bound:
+        why.append(f"the delay {d['delay_s'] * 1e3:.1f} ms is within {DELAY_SIGMAS:g} "
+                   f"standard errors ({d['delay_std_s'] * 1e3:.1f} ms) of zero")
+    return "; ".join(why)
+
+
+def _gain_reason(gv: dict) -> str:
+    """Why the best gain does not move, from the sweep's rows: the common gain's regret
+    and how much the 3 Hz tip peak changes over the whole gain grid at any speed."""
+    reg = gv["regret"]
+    ok = [r for r in gv["rows"] if "error" not in r]
+    spread = max(max(p) / min(p) - 1.0 for p in (
+        [r["peak_3hz_m"] for r in ok if r["speed_rad_s"] == w]
+        for w in {r["speed_rad_s"] for r in ok}))
+    return (f"one gain ({reg['common_ks']:.2f}) is within {reg['regret'] * 100:.1f} % of "
+            f"the smallest 3 Hz tip peak at every speed (under {REGRET_MARGIN * 100:.0f} %); "
+            f"over the whole gain grid the peak changes by at most {spread * 100:.0f} % at "
+            "any speed")
+
+
+def _adaptive_reason(ad: dict, fx: dict, radius: float) -> str:
+    """Why the adaptive claim fails: the parts that do not hold, with their numbers."""
+    why = []
+    if ad["peak_3hz"] > fx["peak_3hz"]:
+        why.append(f"3 Hz tip peak {ad['peak_3hz'] * 1e6:.1f} um above the fixed gain's "
+                   f"{fx['peak_3hz'] * 1e6:.1f} um")
+    if ad["rms_error_m"] > (1 + ADAPTIVE_RMS_MARGIN) * fx["rms_error_m"]:
+        why.append(f"RMS error {ad['rms_error_m'] * 1e3:.2f} mm above "
+                   f"{1 + ADAPTIVE_RMS_MARGIN:g} x the fixed gain's "
+                   f"{fx['rms_error_m'] * 1e3:.2f} mm")
+    if radius >= 1.0:
+        why.append(f"a frozen gain pair is unstable on the linearised loop (spectral radius "
+                   f"{radius:.4f})")
+    return "; ".join(why)
+
+
 def findings(m: dict) -> list[Finding]:
-    """The section-4 claims beside our numbers (metrics from :func:`metrics`)."""
+    """The section-4 claims beside our numbers (metrics from :func:`metrics`); a claim
+    that does not hold carries its reason, computed from the same numbers."""
     r, rc = m["below_2hz_ratio_dsfb"], m["below_2hz_ratio_dsfb_comp"]
     d = m["root_to_tip_delay"]["link1"]
     delayed = (d["delay_s"] > DELAY_SIGMAS * d["delay_std_s"]
@@ -228,9 +288,7 @@ def findings(m: dict) -> list[Finding]:
             f"DSFB {r:.2f} x, steady strain removed {rc:.2f} x the P run's "
             f"({m['below_2hz_m']['p'] * 1e3:.2f} mm)",
             [r >= SLOW_INCREASE, rc <= SLOW_RESTORED], SOURCE + ", Fig. 8b",
-            key="below_2hz", value=r,
-            reason="" if r >= SLOW_INCREASE else "the steady strain fed back moves the tip "
-            "path mostly by a constant offset, not below-2 Hz content"),
+            key="below_2hz", value=r, reason=_slow_reason(r, rc)),
         Finding.check(
             f"the tip lags the root strain at the 3 Hz mode (delay > {DELAY_SIGMAS:g} "
             f"standard errors, coherence >= {DELAY_MIN_COHERENCE:g})",
@@ -238,19 +296,14 @@ def findings(m: dict) -> list[Finding]:
             f"{d['frequency_hz']:.2f} Hz (coherence {d['coherence']:.2f}); link 2: "
             f"{m['root_to_tip_delay']['link2']['delay_s'] * 1e3:.1f} ms",
             delayed, SOURCE, key="root_to_tip_delay", value=d["delay_s"], unit="ms",
-            reason="" if delayed else (
-                f"coherence {d['coherence']:.2f} below {DELAY_MIN_COHERENCE:g}: too little "
-                "common 3 Hz motion of root and tip for a phase" if d["coherence"] <
-                DELAY_MIN_COHERENCE else "within one mode of the modal model root strain and "
-                "tip move in phase; the estimate does not separate from zero")),
+            reason=_delay_reason(d)),
         Finding.check(
             f"the best DSFB gain depends on the speed (no single K_S within "
             f"{REGRET_MARGIN * 100:.0f} % of the smallest 3 Hz tip peak at every speed)",
             f"best K_S per speed [rad/s: (rad/s)/V] {best}; one gain "
             f"({reg['common_ks']:.2f}) costs {reg['regret'] * 100:.0f} % at worst",
             reg["regret"] >= REGRET_MARGIN, SOURCE, key="gain_vs_speed", value=reg["regret"],
-            unit="%", reason="" if reg["regret"] >= REGRET_MARGIN else
-            "one gain damps the 3 Hz mode near its best at every speed of the grid"),
+            unit="%", reason=_gain_reason(gv)),
         Finding.check(
             f"gain-adaptive DSFB does better than a fixed gain (3 Hz tip peak <= the fixed "
             f"gain's, RMS error <= {1 + ADAPTIVE_RMS_MARGIN:g} x), stable on the linearised "
@@ -259,6 +312,6 @@ def findings(m: dict) -> list[Finding]:
             f"{ad['rms_error_m'] * 1e3:.2f} vs {fx['rms_error_m'] * 1e3:.2f} mm; spectral "
             f"radius {info['box_spectral_radius']:.4f}, gain margin {info['gain_margin']:.1f}",
             better + [info["box_spectral_radius"] < 1.0], "paper, section 1 (refs. 6, 7)",
-            key="adaptive_dsfb"),
+            key="adaptive_dsfb",
+            reason=_adaptive_reason(ad, fx, info["box_spectral_radius"])),
     ]
-
