@@ -122,6 +122,34 @@ def test_adaptive_gain_box_is_stable_up_to_the_limit_and_not_beyond(setup, loops
     assert gain_box_radius(loops, 0.0, 1.05 * lim, n=3) > 1.0
 
 
+def test_dsfb_margins_against_the_eigenvalues_and_a_direct_frequency_response(loops):
+    """Per-channel margins at K_S = 0.4 on both joints: the gain margin puts the spectral
+    radius at 1 (just below and above it), and the modulus and phase margins agree with
+    L_i(z) = -k_i C_i (zI - A)^-1 B_i evaluated with numpy on the same frequencies."""
+    from flexarm.control.dsfb_stability import dsfb_margins
+
+    loop, k, n_freq = loops[0], np.array([0.4, 0.4]), 300
+    margins = dsfb_margins(loop, k, n_freq=n_freq)
+    w = 2 * np.pi * np.geomspace(0.01, 0.5 / loop.period * (1 - 1e-6), n_freq)
+    z = np.exp(1j * w * loop.period)
+    for i, m in enumerate(margins):
+        others, e = k.copy(), np.eye(2)[i] * k[i]
+        others[i] = 0.0
+        assert 1.0 < m["gain_margin"] < np.inf
+        assert (loop.radius(others + 0.99 * m["gain_margin"] * e) < 1.0
+                < loop.radius(others + 1.01 * m["gain_margin"] * e))
+        A, B, C = loop.closed_loop(others), loop.Bk[:, i], loop.Cs[i]
+        eye = np.eye(A.shape[0])
+        L = np.array([-k[i] * C @ np.linalg.solve(zk * eye - A, B) for zk in z])
+        assert m["modulus_margin"] == pytest.approx(np.min(np.abs(1 + L)), rel=1e-6)
+        cross = np.flatnonzero(np.diff(np.sign(np.abs(L) - 1.0)) != 0)
+        pm = (np.min(180.0 - np.abs(np.degrees(np.angle(L[cross])))) if cross.size
+              else np.inf)
+        assert m["phase_margin_deg"] == pytest.approx(pm, rel=1e-6)
+    # a channel without feedback has nothing to lose
+    assert dsfb_margins(loop, [0.4, 0.0], n_freq=50)[1]["gain_margin"] == np.inf
+
+
 def test_adaptive_law_converges_to_the_scheduled_gain():
     """A 3 Hz strain of amplitude A on a steady offset: the gain settles at
     ks_max A / (A + a_ref) (the high-pass removes the offset)."""
@@ -162,6 +190,28 @@ def test_best_gains_and_common_gain_regret():
     g = gain_grid(4.0, 5)
     assert g[0] == 0.0 and g[-1] == pytest.approx(3.2) and np.all(np.diff(g) > 0)
     np.testing.assert_allclose(g[2] / g[1], g[3] / g[2])
+
+
+def test_circle_at_speed_traces_the_same_circle_at_the_new_rate(setup):
+    """A sweep point's set-up: the paper's circle (centre, radius, plane, start) traced at
+    the point's angular rate, the joint reference its rigid IK after the same hold, and
+    the run ``window`` seconds after the hold."""
+    from flexarm.experiments.gain_speed import circle_at_speed
+
+    s = circle_at_speed(setup, 2.5, window=1.5)
+    c0, c = setup.circle, s.circle
+    assert c.omega == 2.5 != c0.omega
+    np.testing.assert_allclose(c.centre, c0.centre)
+    assert c.radius == c0.radius and c.phase0 == c0.phase0 and c.ramp_time == c0.ramp_time
+    assert s.duration == pytest.approx(setup.settle + 1.5)
+    for t in (0.0, 0.7, 1.4):
+        np.testing.assert_allclose(s.reference.sample(setup.settle + t)[0],
+                                   s.ik(c.sample(np.array([t]))[0][0]), atol=1e-9)
+    # the angle about the centre advances at the new rate (after any ramp-in)
+    t = c.ramp_time + np.array([0.2, 0.3])
+    d = c.sample(t)[0] - c.centre
+    ang = np.arctan2(d @ c.e2, d @ c.e1)
+    assert np.angle(np.exp(1j * (ang[1] - ang[0]))) == pytest.approx(2.5 * 0.1, rel=1e-9)
 
 
 def test_tabulated_steady_strain_matches_the_statics(setup):
