@@ -291,13 +291,33 @@ def link_material(link: Link) -> Material | None:
     return Material("custom", link.material.E, link.material.G, link.material.rho)
 
 
+def rectangle_shear_radius(a: float, c: float, terms: int = 50) -> float:
+    """Largest surface shear strain per twist rate of a solid rectangle, gamma_max / theta'
+    [m], with long side ``a`` and short side ``c`` [m].
+
+    Saint-Venant torsion of a rectangle (Timoshenko & Goodier, Theory of Elasticity,
+    section 109): the largest shear stress sits at the middle of the long faces,
+    tau_max = k G c theta', k = 1 - (8/pi^2) sum_{n odd} 1 / (n^2 cosh(n pi a / (2 c))).
+    k -> 1 for a thin strip (gamma = c theta'), k = 0.675 for a square. The torsion gauges
+    (paper, section 2: the 2-gauge method reads the torsional deformation) are taken on a
+    long face, where the strain is largest.
+    """
+    if c <= 0.0 or a < c:
+        raise FlexarmError(f"rectangle sides must satisfy a >= c > 0, got a={a}, c={c}")
+    n = np.arange(1, 2 * terms, 2, dtype=float)
+    x = np.minimum(n * math.pi * a / (2.0 * c), 700.0)  # cosh overflows past ~710
+    k = 1.0 - 8.0 / math.pi**2 * float(np.sum(1.0 / (n**2 * np.cosh(x))))
+    return k * c
+
+
 def section_properties(link: Link) -> dict[str, float]:
     """Section properties of ``link`` in SI units.
 
     Returns rhoA [kg/m], EI_in, EI_out, GJ [N m^2], rhoIp [kg m], h_in, h_out, r_tors [m].
     Rectangle (height h along y, width b along z): A = b h, I_in = b h^3/12,
-    I_out = h b^3/12, J = beta b h^3 (Roark's thin-rectangle approximation). Tube:
-    I = pi (D^4 - d^4)/64, J = 2 I.
+    I_out = h b^3/12, J = beta b h^3 (Roark's thin-rectangle approximation), and the
+    torsion gauge's strain radius r_tors = k c (:func:`rectangle_shear_radius`). Tube:
+    I = pi (D^4 - d^4)/64, J = 2 I, r_tors = D/2.
     """
     s = link.section
     if isinstance(s, RawSection):
@@ -312,7 +332,8 @@ def section_properties(link: Link) -> dict[str, float]:
         a_, c_ = max(h, b), min(h, b)
         Jt = a_ * c_**3 * (1.0 / 3.0 - 0.21 * c_ / a_ * (1 - c_**4 / (12 * a_**4)))
         return dict(rhoA=mat.rho * A, EI_in=mat.E * Iy, EI_out=mat.E * Iz, GJ=mat.G * Jt,
-                    rhoIp=mat.rho * (Iy + Iz), h_in=h, h_out=b, r_tors=0.5 * c_)
+                    rhoIp=mat.rho * (Iy + Iz), h_in=h, h_out=b,
+                    r_tors=rectangle_shear_radius(a_, c_))
     D, d = s.outer_diameter, s.inner_diameter
     A = math.pi * (D**2 - d**2) / 4.0
     Ib = math.pi * (D**4 - d**4) / 64.0
