@@ -34,7 +34,10 @@ KEYS = {
     "dma_calibration": {"measured_hz", "free", "J0_kg_m2", "model_hz", "exact_link_hz",
                         "residual_rel", "within_tolerance", "calibration_success",
                         "condition_number", "best_worst_case_rel",
-                        "best_worst_case_J0_kg_m2"},
+                        "best_worst_case_J0_kg_m2", "tip_mass_free_kg", "tip_mass_at_bound",
+                        "tip_mass_free_J0_kg_m2", "tip_mass_free_residual_rel",
+                        "exact_ls_by_tip_mass", "best_worst_case_vs_printed_interval_rel",
+                        "best_worst_case_vs_printed_interval_J0_kg_m2"},
     "dma_rest_to_rest": {"J0_kg_m2", "design_modes", "converged_modes", "nonlinear_modes",
                          "pd_gains", "pd_rule", "slews"},
     "interlacing": {"n_modes", "clamped_interlaced", "zeros_5_modes_rad_s",
@@ -102,6 +105,13 @@ def test_lecture_numbers_of_the_new_items(result):
     assert cal["J0_kg_m2"] == pytest.approx(1.886e-3, abs=1e-6)
     assert [100 * r for r in cal["residual_rel"]] == pytest.approx([-1.23, 0.58, 0.16], abs=0.01)
     assert cal["best_worst_case_rel"] == pytest.approx(0.0101, abs=5e-5)
+    # a tip mass freed too ends at 0 with the hub-only fit; any tip mass fits worse
+    assert cal["tip_mass_free_kg"] == 0.0 and cal["tip_mass_at_bound"]
+    assert cal["tip_mass_free_J0_kg_m2"] == pytest.approx(cal["J0_kg_m2"], rel=1e-4)
+    costs = [v["cost"] for v in cal["exact_ls_by_tip_mass"].values()]
+    assert costs[0] < costs[1] < costs[2]
+    # against the 0.1 Hz intervals of the printed frequencies the best J0 is within 1 %
+    assert cal["best_worst_case_vs_printed_interval_rel"] == pytest.approx(0.0073, abs=5e-5)
     for slew in m["dma_rest_to_rest"]["slews"].values():
         assert slew["polynomial_degree"] == 19
         assert slew["design"]["residual_over_peak_deformation"] < 1e-9

@@ -61,6 +61,21 @@ def test_dma_data_are_the_examples():
     assert file_targets == code_targets
 
 
+def test_dma_tip_mass_is_recovered_when_the_data_carry_one():
+    """The hub + tip-mass calibration of the DMA link ends at a tip mass of 0: not the
+    solver stuck at the bound it starts on, since the same start recovers a 20 g tip mass
+    from the exact link's frequencies with that mass."""
+    from flexarm.calibrate import calibrate
+
+    f = dma._exact_hz(1.9e-3, 0.02)
+    targets = [{**dma.DMA_TARGETS[0], "frequencies_hz": [float(v) for v in f]}]
+    res = calibrate(parse_robot(dma.DMA_LINK), targets,
+                    [dma.HUB, f"{dma.TIP_MASS}=0:0.1"])
+    assert res.parameters[dma.TIP_MASS] == pytest.approx(0.02, rel=1e-3)
+    assert res.parameters[dma.HUB] == pytest.approx(1.9e-3, rel=1e-3)
+    assert not res.at_bounds
+
+
 def test_lecture_arm_keeps_the_frequencies_and_reaches_alpha_17():
     desc, scale = grav.lecture_arm()
     model = load_model(desc)

@@ -29,6 +29,12 @@ LENGTH, RHO, EI = 0.655, 0.7733, 6.22
 MEASURED_HZ = (14.4, 34.2, 69.3)
 TOLERANCE = 0.01
 HUB = "joints[0].hub.inertia[2]"
+TIP_MASS = "joints[0].link.payload.mass"
+TIP_MASS_RANGE_KG = (0.0, 0.1)
+"""The tip mass freed with the hub inertia (the lecture lists no payload): 0 to 100 g,
+about a fifth of the link's 0.51 kg."""
+PRINTED_STEP_HZ = 0.1
+"""The measured frequencies are printed to 0.1 Hz (14.4, 34.2, 69.3)."""
 DMA_LINK = {
     "name": "dma-link",
     "description": "DMA Sapienza one-link flexible arm (lecture seed), pinned hub with inertia J0",
@@ -58,9 +64,35 @@ J s^2 + K_D s + K_P with natural frequency 0.2 omega_1 and damping 0.7, well bel
 first mode."""
 
 
+def _exact_hz(J0: float, mp: float = 0.0) -> np.ndarray:
+    """The first three frequencies [Hz] of the exact pinned link with hub inertia ``J0``
+    [kg m^2] and tip mass ``mp`` [kg] (:func:`flexarm.link.link_modes`)."""
+    return link_modes(LinkParameters(length=LENGTH, rho=RHO, EI=EI, J0=J0, mp=mp), 3).freq_hz
+
+
+def _min_worst(dist, J0: float) -> tuple[float, float]:
+    """``(min over J0 of dist(J0), its J0)`` on [J0/3, 3 J0] (bounded, log J0)."""
+    r = minimize_scalar(lambda lj: dist(float(np.exp(lj))), bounds=(np.log(J0 / 3),
+                        np.log(3 * J0)), method="bounded", options={"xatol": 1e-10})
+    return float(r.fun), float(np.exp(r.x))
+
+
+def _exact_ls_cost(mp: float, J0: float) -> tuple[float, np.ndarray]:
+    """Sum of squared relative frequency errors of the exact link with tip mass ``mp``,
+    J0 refitted by least squares (from ``J0``), and the relative errors."""
+    from scipy.optimize import least_squares
+
+    f = np.array(MEASURED_HZ)
+    r = least_squares(lambda x: _exact_hz(float(np.exp(x[0])), mp) / f - 1, [np.log(J0)],
+                      xtol=1e-12, ftol=1e-12)
+    return float(2 * r.cost), np.asarray(r.fun, float)
+
+
 def dma_calibration() -> tuple[ExperimentPart, float]:
-    """Fit the hub inertia to the three resonances; also the J0 that minimises the largest
-    of the three errors (exact link). Returns the item and the calibrated J0 [kg m^2]."""
+    """Fit the hub inertia to the three resonances; the same with a tip mass freed too; the
+    J0 that minimises the largest of the three errors (exact link), against the printed
+    values and against the intervals their 0.1 Hz digits stand for. Returns the item and
+    the calibrated J0 [kg m^2]."""
     from flexarm.calibrate import calibrate
     from flexarm.robot import parse_robot
 
@@ -68,13 +100,22 @@ def dma_calibration() -> tuple[ExperimentPart, float]:
     J0 = float(res.parameters[HUB])
     resid = [float(t.residual) for t in res.targets]
     f_meas = np.array(MEASURED_HZ)
+    lo, hi = TIP_MASS_RANGE_KG
+    both = calibrate(parse_robot(DMA_LINK), DMA_TARGETS, [HUB, f"{TIP_MASS}={lo}:{hi}"])
+    mp = float(both.parameters[TIP_MASS])
+    # the exact link: how the best least-squares fit moves as a tip mass is added
+    tip_masses = (0.0, 0.001, 0.01)
+    ls_cost = [_exact_ls_cost(m, J0) for m in tip_masses]
+    best_fun, best_J0 = _min_worst(lambda j: float(np.max(np.abs(_exact_hz(j) / f_meas - 1))),
+                                   J0)
+    half = PRINTED_STEP_HZ / 2
 
-    def worst(log_j0):
-        m = link_modes(LinkParameters(length=LENGTH, rho=RHO, EI=EI, J0=float(np.exp(log_j0))), 3)
-        return float(np.max(np.abs(m.freq_hz / f_meas - 1)))
+    def off_interval(j):  # distance from [f - 0.05, f + 0.05], relative to f
+        fm = _exact_hz(j)
+        return float(np.max(np.maximum(np.maximum(f_meas - half - fm, fm - f_meas - half), 0.0)
+                            / f_meas))
 
-    best = minimize_scalar(worst, bounds=(np.log(J0 / 3), np.log(3 * J0)), method="bounded",
-                           options={"xatol": 1e-10})
+    printed_fun, printed_J0 = _min_worst(off_interval, J0)
     exact = link_modes(LinkParameters(length=LENGTH, rho=RHO, EI=EI, J0=J0), 3).freq_hz
     sweep_j0 = J0 * np.geomspace(0.5, 2.0, 25)
     sweep = np.array([link_modes(LinkParameters(length=LENGTH, rho=RHO, EI=EI, J0=j), 3).freq_hz
@@ -85,9 +126,28 @@ def dma_calibration() -> tuple[ExperimentPart, float]:
         "residual_rel": resid, "within_tolerance": [bool(t.within_tolerance)
                                                     for t in res.targets],
         "calibration_success": bool(res.success), "condition_number": res.condition_number,
-        "best_worst_case_rel": float(best.fun), "best_worst_case_J0_kg_m2": float(np.exp(best.x)),
+        "best_worst_case_rel": best_fun, "best_worst_case_J0_kg_m2": best_J0,
+        "tip_mass_free_kg": mp, "tip_mass_at_bound": TIP_MASS in both.at_bounds,
+        "tip_mass_free_J0_kg_m2": float(both.parameters[HUB]),
+        "tip_mass_free_residual_rel": [float(t.residual) for t in both.targets],
+        "exact_ls_by_tip_mass": {f"{m:g}kg": {"cost": c, "residual_rel": r}
+                                 for m, (c, r) in zip(tip_masses, ls_cost)},
+        "best_worst_case_vs_printed_interval_rel": printed_fun,
+        "best_worst_case_vs_printed_interval_J0_kg_m2": printed_J0,
     }
     parts = [abs(r) <= TOLERANCE for r in resid]
+    reason = (
+        f"with the lecture's l, rho, EI and the hub inertia free, f1 stays "
+        f"{100 * abs(resid[0]):.2f} % off; even the J0 that minimises the largest error "
+        f"({best_J0:.4g} kg m^2) leaves {100 * best_fun:.2f} %. A tip mass freed too "
+        f"({1e3 * lo:g}-{1e3 * hi:g} g) ends at {1e3 * mp:g} g: on the exact link every tip "
+        f"mass fits worse (sum of squared errors {ls_cost[0][0]:.2e} at 0, "
+        f"{ls_cost[1][0]:.2e} at 1 g, {ls_cost[2][0]:.2e} at 10 g; f1 "
+        f"{100 * ls_cost[0][1][0]:+.2f}, {100 * ls_cost[1][1][0]:+.2f}, "
+        f"{100 * ls_cost[2][1][0]:+.2f} %). Against the intervals the printed 0.1 Hz digits "
+        f"stand for, the best J0 ({printed_J0:.4g} kg m^2) is {100 * printed_fun:.2f} % off "
+        f"at worst: " + ("the miss lies within the precision of the printed data" if
+                         printed_fun <= TOLERANCE else "still above 1 %"))
     findings = [Finding.check(
         "model and experiment match within 1 % at the resonances f1 = 14.4, f2 = 34.2, "
         "f3 = 69.3 Hz (l = 0.655 m, rho = 0.7733 kg/m, EI = 6.22 N m^2)",
@@ -96,10 +156,7 @@ def dma_calibration() -> tuple[ExperimentPart, float]:
         f"{', '.join(f'{100 * r:+.2f} %' for r in resid)}",
         parts, f"{SRC}, 'Frequency identification: single flexible link (DMA - Sapienza)'",
         key="dma_frequencies", value=max(abs(r) for r in resid), unit="%",
-        reason=f"with the lecture's l, rho, EI and the hub inertia free, f1 stays "
-               f"{100 * abs(resid[0]):.2f} % off; even the J0 that minimises the largest "
-               f"error ({np.exp(best.x):.4g} kg m^2) leaves {100 * best.fun:.2f} % (the "
-               f"lecture's model may carry data it does not list)",
+        reason=reason,
     )]
     return ExperimentPart("dma_calibration", metrics, findings,
                           {"result": res, "sweep_J0": sweep_j0, "sweep_rel": sweep}), J0
