@@ -119,6 +119,12 @@ def plot_dma(items) -> Figure:
         tn, _, _, taun = d["nonlinear"]
         axes[0, col].plot(tn, taun, ":", label="τ, nonlinear arm")
         axes[0, col].set(xlabel="t [s]", ylabel="[N m]", title=f"control torque, {key}")
+        pd_ax = axes[0, col].twinx()  # the PD part, invisible at the scale of τ
+        pd_ax.plot(t, tau - plan.tau(t), color="C3", lw=0.8, label="PD part, 10-mode link")
+        pd_ax.plot(tn, taun - plan.tau(tn), color="C4", lw=0.8, ls=":",
+                   label="PD part, nonlinear arm")
+        pd_ax.set_ylabel("PD part τ - τ_d [N m]", fontsize=8)
+        pd_ax.legend(fontsize=7, loc="lower right")
         for name, sty in (("design", "-"), ("converged", "--"), ("nonlinear", ":")):
             tt, _, tip, _ = d[name]
             axes[1, col].plot(tt, np.degrees(tip), sty, label=name)
