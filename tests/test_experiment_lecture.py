@@ -56,6 +56,8 @@ KEYS = {
                    "random_starts", "preset_final_joint_error_deg", "condition_failing",
                    "spurious_trap", "converged_model_modes",
                    "converged_model_final_joint_error_deg", "sampled_1ms_spectral_radius"},
+    "skew_symmetry": {"robots", "samples_per_trajectory", "fd_step", "fd_tolerance",
+                      "per_robot", "worst"},
     "joint_tracking": {"kp", "kd", "T_s", "final_deg", "lecture_model", "converged_model"},
     "nonlinear_regulation": {"model", "feedback", "frozen_max_real_eig", "cases"},
 }
@@ -122,6 +124,11 @@ def test_lecture_numbers_of_the_new_items(result):
     assert zf["zero_free_point_m"][0] == pytest.approx(0.7908, abs=1e-4)
     assert zf["zero_free_point_m"][1:] == [None] * 9
     assert zf["max_relative_degree_point_output"][1:] == [4] * 9
+    sk = m["skew_symmetry"]
+    assert sk["robots"] == ["gifu-3dof", "planar-2link", "planar-2link-horizontal"]
+    for k in ("coriolis", "passivity", "mdot_time"):
+        assert 0 < sk["worst"][k] < 1e-8  # observed 1e-9 and below, margin 1e-6
+    assert sk["worst"]["skew"] < 1e-13 and sk["worst"]["asymmetry"] == 0.0
     pd = m["pd_gravity"]
     assert pd["alpha_small_deformation"] == pytest.approx(17.0, abs=0.01)
     assert pd["alpha_full_model"] > 100 and pd["alpha_preset_small_deformation"] > 18
@@ -138,10 +145,10 @@ def test_lecture_numbers_of_the_new_items(result):
 
 
 def test_figures_and_findings(result):
-    assert len(result.figures) == 14
+    assert len(result.figures) == 15
     for path in result.figures.values():
         assert path.exists() and path.stat().st_size > 1000
-    assert len(result.findings) == 27
+    assert len(result.findings) == 28
     assert all(f.where.startswith("lecture") for f in result.findings)
     verdicts = {f.key: f.verdict for f in result.findings}
     partly = {"dma_frequencies", "zero_free_point", "design_output_point", "tip_zeros_real"}

@@ -3,9 +3,10 @@
 - "Model properties" (planar robots with multiple flexible links): with the centrifugal and
   Coriolis terms factorised by the Christoffel symbols of M, c = S(q, q̇) q̇ and M-dot - 2S
   is skew-symmetric, also blockwise (e.g. M-dot_δδ - 2 S_δδ), along trajectories of every
-  preset. S here is built from finite differences of flexarm's M(q) alone; the model's
-  own c(q, q̇) (the kernels) must equal S q̇, and M-dot must be the time derivative of M
-  along the trajectory.
+  preset. S here is built from finite differences of flexarm's M(q) alone; the skewness
+  is then an identity, so what is checked on the model is that its own c(q, q̇) (the
+  kernels) equals S q̇ (and so q̇ᵀ M-dot q̇ = 2 q̇ᵀ c), and that M-dot is the time
+  derivative of M along the trajectory.
 - "Control-oriented remarks" (single link): the output at the centre of mass, θ, has no
   finite zeros, P(s) = 1/(J s²) (total pole-zero cancellation), unlike the tip.
 """
@@ -58,30 +59,25 @@ def _trajectory(model, seed):
 
 
 @pytest.mark.parametrize("robot", PRESETS)
-def test_mdot_minus_2s_is_skew_symmetric_blockwise_along_random_trajectories(robot):
+def test_model_coriolis_is_christoffel_S_qdot_along_random_trajectories(robot):
+    """c(q, q̇) of the kernels is S q̇ with S from the Christoffel symbols of M(q) (finite
+    differences here), so M-dot - 2S is skew-symmetric for the model's own c: the passivity
+    identity q̇ᵀ M-dot q̇ = 2 q̇ᵀ c holds with c alone. (That M-dot - 2S and its blocks are
+    skew once S is built from Christoffel symbols is an identity for any M(q):
+    test_christoffel_S_skewness_is_an_identity_and_gives_the_rigid_arm_coriolis.)"""
     model = load_model(robot)
     data = model.create_data()
-    N = model.n_joints
     q_of, qd_of = _trajectory(model, seed=sum(map(ord, robot)))
     for t in np.linspace(0.0, 3.0, 4):
         q, qd = q_of(t), qd_of(t)
-        dM = _dM(model, q, data)
-        S, Mdot = _christoffel_S(dM, qd)
-        Nmat = Mdot - 2 * S
+        M = model.mass_matrix(q, data)
+        assert np.array_equal(M, M.T)
+        S, Mdot = _christoffel_S(_dM(model, q, data), qd)
         scale = np.max(np.abs(Mdot))
         assert scale > 0  # the inertia really varies along the trajectory
-        # skew-symmetric to rounding, and so each diagonal block (θθ, δδ) and the
-        # off-diagonal blocks are each other's negative transpose
-        assert np.max(np.abs(Nmat + Nmat.T)) <= 1e-12 * scale
-        for blk in (np.s_[:N, :N], np.s_[N:, N:]):
-            B = Nmat[blk]
-            assert np.max(np.abs(B + B.T)) <= 1e-12 * scale
-        assert np.max(np.abs(Nmat[:N, N:] + Nmat[N:, :N].T)) <= 1e-12 * scale
-        # the passivity identity q̇ᵀ(M-dot - 2S)q̇ = 0
-        assert abs(qd @ Nmat @ qd) <= 1e-12 * scale * (qd @ qd)
-        # the model's own Coriolis/centrifugal forces are S q̇ (finite-difference accuracy)
         c = model.bias_forces(q, qd, data)
-        assert np.max(np.abs(c - S @ qd)) <= 1e-7 * max(np.max(np.abs(c)), 1e-12)
+        assert np.max(np.abs(c - S @ qd)) <= 1e-7 * np.max(np.abs(c))
+        assert abs(qd @ Mdot @ qd - 2 * qd @ c) <= 1e-7 * abs(qd @ Mdot @ qd)
         # M-dot is the time derivative of M along the trajectory
         h = 1e-5
         Mdot_t = (model.mass_matrix(q_of(t + h), data)
@@ -89,17 +85,53 @@ def test_mdot_minus_2s_is_skew_symmetric_blockwise_along_random_trajectories(rob
         assert np.max(np.abs(Mdot_t - Mdot)) <= 1e-5 * scale
 
 
-def test_skew_check_detects_a_wrong_coriolis_term():
-    """The check can fail: dropping the velocity-product (q̇_j q̇_k, j != k) part of S q̇
-    leaves a residual far above the tolerance."""
+def test_christoffel_S_skewness_is_an_identity_and_gives_the_rigid_arm_coriolis():
+    """flexarm.experiments.lecture_structure.christoffel_S: for a rigid two-link arm's
+    textbook M(q) its S q̇ is the textbook c(q, q̇) (which a wrong index order would miss),
+    and M-dot - 2S is skew (blockwise too) for an arbitrary, even non-physical M(q)."""
+    from flexarm.experiments.lecture_structure import christoffel_S
+
+    m2, l1, lc2 = 1.3, 0.7, 0.4
+    q, qd = np.array([0.3, 1.1]), np.array([0.8, -1.7])
+    s2 = np.sin(q[1])
+    # M = [[a + 2 b cos q2, d + b cos q2], [d + b cos q2, d]]: only ∂/∂q2 is nonzero
+    b = m2 * l1 * lc2
+    dM = np.zeros((2, 2, 2))
+    dM[1] = -b * s2 * np.array([[2.0, 1.0], [1.0, 0.0]])
+    S, Mdot = christoffel_S(dM, qd)
+    c = np.array([-b * s2 * (2 * qd[0] * qd[1] + qd[1] ** 2), b * s2 * qd[0] ** 2])
+    assert np.allclose(S @ qd, c, rtol=1e-14, atol=1e-15)
+    assert np.allclose(Mdot, dM[1] * qd[1])
+    rng = np.random.default_rng(1)
+    dM = rng.normal(size=(5, 5, 5))  # not even symmetric in (i, j)
+    qd = rng.normal(size=5)
+    S, Mdot = christoffel_S(dM, qd)
+    N = Mdot - 2 * S
+    assert np.max(np.abs(N + N.T)) < 1e-13
+    assert np.max(np.abs(N[3:, 3:] + N[3:, 3:].T)) < 1e-13
+
+
+def test_structure_finding_fails_for_a_model_with_a_wrong_coriolis_term():
+    """The experiment's finding can fail: the same preset with half of its centrifugal and
+    Coriolis forces leaves c far from S q̇ and breaks the passivity identity."""
+    from flexarm.experiments import lecture_structure as st
+
     model = load_model("planar-2link")
-    data = model.create_data()
-    q_of, qd_of = _trajectory(model, seed=3)
-    q, qd = q_of(0.4), qd_of(0.4)
-    S, _ = _christoffel_S(_dM(model, q, data), qd)
-    c = model.bias_forces(q, qd, data)
-    S_diag_only = np.diag(np.diag(S))
-    assert np.max(np.abs(c - S_diag_only @ qd)) > 1e-3 * np.max(np.abs(c))
+
+    class HalfCoriolis:
+        def __getattr__(self, name):
+            return getattr(model, name)
+
+        def bias_forces(self, q, qd, data=None):
+            return 0.5 * model.bias_forces(q, qd, data)
+
+    q_of, qd_of = st.random_trajectory(model, seed=5)
+    good = st.structure_along(model, q_of, qd_of, [0.0, 1.0])
+    bad = st.structure_along(HalfCoriolis(), q_of, qd_of, [0.0, 1.0])
+    assert np.max(good["coriolis"]) < st.FD_TOL and np.max(good["passivity"]) < st.FD_TOL
+    assert np.min(bad["coriolis"]) > 0.1 and np.min(bad["passivity"]) > 0.1
+    # the identity does not notice: it is built from M alone
+    assert np.max(bad["skew"]) < st.ROUNDING_TOL
 
 
 LINK = LinkParameters(length=1.0, rho=0.5, EI=1.0, J0=0.002)

@@ -5,6 +5,8 @@ control", lecture seed 002), in the lecture's order, one item per result:
   (:mod:`~flexarm.experiments.lecture_dma`);
 - the single link's zeros: P_c's interlacing, the centre-of-mass output, the zero-free
   point x* for n = 1..10 (:mod:`~flexarm.experiments.lecture_zeros`);
+- the multi-link model's M-dot - 2S along random motions of each preset
+  (:mod:`~flexarm.experiments.lecture_structure`);
 - PD + gravity regulation of the vertical two-link arm, with the gain condition holding and
   failing (:mod:`~flexarm.experiments.lecture_gravity`); joint tracking by inversion on the
   horizontal arm (:mod:`~flexarm.experiments.lecture_tracking`);
@@ -341,11 +343,12 @@ def bang_bang_fft(tip: ExperimentPart, n_fft: int) -> ExperimentPart:
 
 def compute(config: LectureConfig) -> list[ExperimentPart]:
     """Every item of the lecture, in the lecture's order: the single link's frequencies and
-    zeros, the multi-link model's regulation and tracking, end-effector tracking
+    zeros, the multi-link model's structure, regulation and tracking, end-effector tracking
     (inversion, regulation), rest-to-rest."""
     from flexarm.experiments import lecture_dma as dma
     from flexarm.experiments import lecture_gravity as grav
     from flexarm.experiments import lecture_multilink as multi
+    from flexarm.experiments import lecture_structure as structure
     from flexarm.experiments import lecture_tracking as track
     from flexarm.experiments import lecture_two_link as two
     from flexarm.experiments import lecture_zeros as zeros
@@ -359,7 +362,7 @@ def compute(config: LectureConfig) -> list[ExperimentPart]:
     tip = tip_inversion(m3, h, n_fft)
     return [
         cal, zeros.interlacing(), zeros.centre_of_mass(), zeros.zero_free_point(),
-        grav.pd_gravity(quick), track.joint_tracking(quick),
+        structure.skew_symmetry(quick), grav.pd_gravity(quick), track.joint_tracking(quick),
         worked_example(quick), tip, bang_bang_fft(tip, n_fft),
         two.multilink_iteration(config.arm, quick), multi.multilink_iteration_preset(quick),
         regulation(m3, quick), track.nonlinear_regulation(quick),

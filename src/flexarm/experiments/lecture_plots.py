@@ -178,6 +178,9 @@ def _more_figures():
          "zero_free_point", "lecture_zero_free_point.png", link.plot_zero_free_point),
         ("The DMA link: calibration residuals and its rest-to-rest slews", None, "lecture_dma.png",
          link.plot_dma),
+        ("M-dot - 2S along random motions of each preset: the model's c against S q̇ from "
+         "the Christoffel symbols of M, and the skew residual", "skew_symmetry",
+         "lecture_skew_symmetry.png", arm.plot_skew_symmetry),
         ("PD + gravity regulation with the gain condition failing (alpha = 17)", "pd_gravity",
          "lecture_pd_gravity.png", arm.plot_pd_gravity),
         ("Joint tracking by inversion on the two- and three-mode arms", "joint_tracking",

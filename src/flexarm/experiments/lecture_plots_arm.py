@@ -1,4 +1,5 @@
-"""Figures of the lecture experiment's two-link regulation and tracking items
+"""Figures of the lecture experiment's multi-link items: the model's structure
+(:mod:`flexarm.experiments.lecture_structure`), regulation and tracking
 (:mod:`flexarm.experiments.lecture_gravity`, :mod:`flexarm.experiments.lecture_tracking`).
 Each ``plot_*`` takes the item's :class:`~flexarm.experiments.result.ExperimentPart` and
 returns a Figure (no pyplot)."""
@@ -14,6 +15,27 @@ def _grid(axes):
         a.grid(alpha=0.3)
         if a.get_legend_handles_labels()[0]:
             a.legend(fontsize=7)
+
+
+def plot_skew_symmetry(item) -> Figure:
+    """Per preset, along its random motion: the model's c against S q̇, the passivity
+    identity, M-dot against dM/dt, and the skew residual of M-dot - 2S (relative)."""
+    t, rows = item.data["times"], item.data["rows"]
+    fig = Figure(figsize=(13, 3.8), layout="constrained")
+    axes = fig.subplots(1, len(rows), squeeze=False)[0]
+    tol = item.metrics["fd_tolerance"]
+    for ax, (name, r) in zip(axes, rows.items()):
+        for key, label, sty in (("coriolis", "|c - S q̇| / |c|", "o-"),
+                                ("passivity", "|q̇ᵀ(M-dot - 2S)q̇| with the model's c", "s-"),
+                                ("mdot_time", "|M-dot - dM/dt| / |M-dot|", "^-"),
+                                ("skew", "|N + Nᵀ| / |M-dot|, N = M-dot - 2S", "x--")):
+            ax.semilogy(t, np.maximum(r[key], 1e-17), sty, ms=4, label=label)
+        ax.axhline(tol, color="0.5", ls=":", lw=0.8, label="finite-difference margin")
+        ax.set(xlabel="t [s]", ylabel="relative", title=name, ylim=(1e-17, 1e-4))
+    _grid(axes[:1])
+    for a in axes[1:]:
+        a.grid(alpha=0.3)
+    return fig
 
 
 def plot_pd_gravity(item) -> Figure:
