@@ -151,9 +151,13 @@ def test_figures_and_findings(result):
     assert len(result.findings) == 28
     assert all(f.where.startswith("lecture") for f in result.findings)
     verdicts = {f.key: f.verdict for f in result.findings}
-    partly = {"dma_frequencies", "zero_free_point", "design_output_point", "tip_zeros_real"}
+    # the 90 deg motions in the arm's first period (T = 2 s): Newton stops short of 90 deg
+    partly = {"dma_frequencies", "zero_free_point", "design_output_point", "tip_zeros_real",
+              "multilink_iteration_preset"}
     assert {k for k, v in verdicts.items() if v != "reproduced"} == partly
     assert all(verdicts[k] == "partly" for k in partly)
     for f in result.findings:
         if f.verdict != "reproduced":
             assert f.reason
+    assert "Newton in T = 2 s beyond" in next(
+        f.reason for f in result.findings if f.key == "multilink_iteration_preset")

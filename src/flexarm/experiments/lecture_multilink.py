@@ -140,7 +140,8 @@ def multilink_iteration_preset(quick: bool) -> ExperimentPart:
         "frozen_vs_newton_torque_rel": tau_diff, "fast": fast,
     }
     parts = [newton["bang_bang"]["converged"], newton["sinusoidal"]["converged"],
-             frozen["converged"] and _log_linear(frozen["eom_residual"])]
+             frozen["converged"] and _log_linear(frozen["eom_residual"]),
+             fast["newton_largest_amplitude_deg"] >= 90.0]
     nb, ns = newton["bang_bang"], newton["sinusoidal"]
     ours = (
         f"{name}, {LECTURE_MODES} modes per link, zeta = {ADDED_DAMPING} added, T = {T:g} s: "
@@ -160,11 +161,13 @@ def multilink_iteration_preset(quick: bool) -> ExperimentPart:
         "iterated linear approximations along the nominal trajectory (from the rigid motion) "
         "converge for the 90 deg motions of a two-link arm with two flexible links: "
         "bang-bang (90, 90) and sinusoidal (90, -90) deg; the lecture's (frozen) iteration "
-        "exponentially",
+        "exponentially; also in the arm's first period (T = 2 s)",
         ours, parts, f"{SRC}, 'Inversion in the frequency domain — remarks', 'application "
         "to the two-link FLEXARM'", key="multilink_iteration_preset",
         reason="not converged: " + ", ".join(
-            k for k, p in zip(("Newton bang-bang", "Newton sinusoidal", "frozen bang-bang"),
+            k for k, p in zip(("Newton bang-bang", "Newton sinusoidal", "frozen bang-bang",
+                               f"Newton in T = {fast['T_s']:g} s beyond "
+                               f"{fast['newton_largest_amplitude_deg']:.0f} deg"),
                               parts) if not p),
     )]
     return ExperimentPart("multilink_iteration_preset", m, findings,
