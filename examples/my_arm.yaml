@@ -8,7 +8,7 @@ actuator: servo
 home: [0.3]
 joints:
   - name: shoulder
-    dh: {alpha: 1.5707963267948966}     # joint axis horizontal: the link moves in a vertical plane
+    frame: {rpy: [1.5707963267948966, 0.0, 0.0]}   # joint axis horizontal (-y): the link moves in the vertical x-z plane
     hub: {mass: 0.5, inertia: [0.002, 0.002, 0.002]}
     motor: {rotor_inertia: 2.0e-5, gear_ratio: 30, velocity_gain: 40.0, torque_limit: 20.0}
     link:
