@@ -2,10 +2,10 @@
 batch mode.
 
 Accuracy is stated for the task of :func:`flexarm.sim.accuracy.reference_task` (the
-paper's circle under rigid IK + P for gifu-3dof). The tests use 3 s of it (the
-benchmark, benchmarks/bench_dynamics.py, the full 10 s): measured tip distances from the
-DOPRI5 rtol 1e-10 reference are 0.9e-6 m (gifu-3dof), 1.1e-6 m (my_arm), 2.5e-6 and
-1.6e-6 m (the planar presets) over 10 s.
+paper's circle under rigid IK + P for gifu-3dof) over its full 10 s, as the issue states
+it (benchmarks/bench_dynamics.py prints the same figures): measured tip distances from the
+DOPRI5 rtol 1e-10 reference are 0.8e-6 m (gifu-3dof), 2.1e-6 m (my_arm), 2.5e-6 and
+1.6e-6 m (the planar presets).
 """
 
 from __future__ import annotations
@@ -79,7 +79,8 @@ def test_plan_takes_rk4_for_a_slow_rigid_arm():
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_default_matches_dopri5_reference(robot):
-    out = tip_error_vs_reference(load_model(robot), seconds=3.0)
+    out = tip_error_vs_reference(load_model(robot), seconds=10.0)
+    assert out["seconds"] == pytest.approx(10.0)
     assert out["tip_error_m"] < 1e-5, out
 
 
