@@ -17,7 +17,7 @@ import pytest
 
 from flexarm.dynamics import load_model
 from flexarm.dynamics.linearize import _matrices
-from flexarm.robot import parse_robot
+from flexarm.robot import load_robot, parse_robot
 
 
 def test_linearised_stiffness_is_the_hessian_of_the_potential():
@@ -97,3 +97,58 @@ def test_centrifugal_stiffening_of_a_spinning_cantilever():
     assert (chord**2 - w0**2) / Omega**2 == pytest.approx(0.193, abs=0.01)
     assert (flap**2 - w0**2) / Omega**2 == pytest.approx(1.193, abs=0.01)
     assert math.isclose(flap**2 - chord**2, Omega**2, rel_tol=0.02)
+
+
+def _nearly_locked_planar(gravity: bool):
+    """planar-2link with a 1e6 kg m² rotor on each joint: the joints all but locked (the
+    rotor adds to the joint's own inertia only), so the links vibrate as on held joints."""
+    d = load_robot("planar-2link").model_dump()
+    for j in d["joints"]:
+        j["motor"]["rotor_inertia"] = 1e6
+    if not gravity:
+        d["gravity"] = False
+    return load_model(parse_robot(d))
+
+
+def _simulated_first_frequency(model, theta) -> float:
+    """First locked frequency [Hz] measured on the compiled default integration: released
+    at the equilibrium of θ with a 1 mm-tip-scale deflection along the first held mode,
+    torques held at their rest values; the mode's coordinate φ₁ᵀ M δ crosses zero every
+    half period (crossings linearly interpolated)."""
+    from flexarm.sim.simulator import ArmSimulator
+
+    N = model.n_joints
+    modes = model.modal_analysis(theta)
+    phi = modes.shapes[:, 0]
+    q_e = model.equilibrium(theta)
+    q0 = q_e + 1e-3 * phi / np.max(np.abs(phi[N:]))
+    sim = ArmSimulator(model)
+    sim.reset(np.concatenate([q0, np.zeros(model.nq)]))
+    dt = 0.01
+    S = int(round(8.0 / modes.frequencies_hz[0] / dt))
+    log = sim.run(np.tile(model.rest_input(q_e), (S, 1)), dt)
+    assert np.max(np.abs(log.theta - theta)) < 1e-4  # the joints stayed put
+    M = model.mass_matrix(q_e)[N:, N:]
+    eta = (log.q[:, N:] - q_e[N:]) @ M @ phi[N:]
+    k = np.flatnonzero(np.sign(eta[:-1]) != np.sign(eta[1:]))
+    t = (k + eta[k] / (eta[k] - eta[k + 1])) * dt
+    return 0.5 / np.mean(np.diff(t))
+
+
+def test_gravity_stiffening_is_in_the_compiled_dynamics():
+    """planar-2link's first locked frequency measured in time on the compiled stepper:
+    hanging 1.323 Hz (the independent geometrically exact reference; 1.178 Hz without
+    gravity), standing up the FE frame's value; gravity moves it by 12-14 %, 50x the
+    tolerance."""
+    from flexarm.fem import reference_modes
+
+    hang = np.array([-math.pi / 2, 0.0])
+    stand = np.array([math.pi / 2, 0.0])
+    f_hang = _simulated_first_frequency(_nearly_locked_planar(True), hang)
+    f_stand = _simulated_first_frequency(_nearly_locked_planar(True), stand)
+    f_none = _simulated_first_frequency(_nearly_locked_planar(False), hang)
+    assert f_hang == pytest.approx(1.323, rel=2.5e-3)
+    assert f_none == pytest.approx(1.178, rel=2.5e-3)
+    fe_stand = reference_modes("planar-2link", stand, 24).frequencies_hz[0]
+    assert f_stand == pytest.approx(fe_stand, rel=2.5e-3)
+    assert f_hang / f_none - 1 > 0.1 and 1 - f_stand / f_none > 0.1
