@@ -131,6 +131,43 @@ def test_locked_frequencies_and_sag_agree_with_the_frame(robot, pose):
     assert sag == pytest.approx(fem.tip_sag_m, rel=0.01, abs=1e-5)
 
 
+def test_the_poses_of_each_arm_are_distinct_loadings():
+    """Each arm's poses above differ in first locked frequency or static sag by more than
+    the 1 % tolerance: a pose list that repeats one loading (an arm turning about a
+    vertical axis) would check one case only."""
+    from itertools import combinations
+
+    poses: dict[str, list] = {}
+    for robot, pose in CASES:
+        poses.setdefault(robot, []).append(pose)
+    for robot, ps in poses.items():
+        model = load_model(robot)
+        vals = []
+        for p in ps:
+            th = circle_centre_pose(model) if p == "centre" else np.asarray(p, float)
+            vals.append((model.modal_analysis(th).frequencies_hz[0],
+                         static_tip_deflection(model, th)))
+        for (fa, sa), (fb, sb) in combinations(vals, 2):
+            assert abs(fa / fb - 1) > 0.01 or abs(sa - sb) > 0.01 * max(sa, sb), robot
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "does not hold at large deflection: standing tilted at (1.2, -0.4) rad, planar-2link "
+    "sags 0.15 m (15 % of its reach); flexarm (2-6 modes per link give the same) is 1.7 % "
+    "below the frame's second mode and 1.3 % below its sag. At a quarter of gravity the "
+    "gaps are 0.3 % and 0.1 % (4x the load: 5x and 13x the gap), the regime where the "
+    "frame's P-delta statics (axial forces of the undeformed arm, modes about the "
+    "undeformed geometry) and flexarm's second-order model both lose accuracy; which is "
+    "nearer the exact answer is not decided by these tests"))
+def test_large_deflection_pose_of_the_planar_arm():
+    th = np.array([1.2, -0.4])
+    model = load_model("planar-2link")
+    fem = reference_modes("planar-2link", th, n_elements=24)
+    assert model.modal_analysis(th).frequencies_hz[:4] == pytest.approx(
+        fem.frequencies_hz[:4], rel=0.01)
+    assert static_tip_deflection(model, th) == pytest.approx(fem.tip_sag_m, rel=0.01)
+
+
 def test_gravity_changes_the_planar_arm_by_more_than_the_tolerance():
     """The agreement above is not trivial: gravity's geometric stiffness moves the hanging
     planar arm's first frequency by 12 % (1.178 → 1.323 Hz, the values of an independent
