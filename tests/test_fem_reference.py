@@ -154,11 +154,11 @@ def test_the_poses_of_each_arm_are_distinct_loadings():
 @pytest.mark.xfail(strict=True, reason=(
     "does not hold at large deflection: standing tilted at (1.2, -0.4) rad, planar-2link "
     "sags 0.15 m (15 % of its reach); flexarm (2-6 modes per link give the same) is 1.7 % "
-    "below the frame's second mode and 1.3 % below its sag. At a quarter of gravity the "
-    "gaps are 0.3 % and 0.1 % (4x the load: 5x and 13x the gap), the regime where the "
-    "frame's P-delta statics (axial forces of the undeformed arm, modes about the "
-    "undeformed geometry) and flexarm's second-order model both lose accuracy; which is "
-    "nearer the exact answer is not decided by these tests"))
+    "below the frame's second mode and 1.3 % below its sag (a quarter of gravity: 0.3 % "
+    "and 0.1 %). The frame's P-delta statics (axial forces of the undeformed arm, modes "
+    "about the undeformed geometry) is the one off in sag: 2.0 % above the exact elastica, "
+    "flexarm 0.7 % (test_large_sag_agrees_with_the_exact_elastica); no exact reference "
+    "for the frequencies here"))
 def test_large_deflection_pose_of_the_planar_arm():
     th = np.array([1.2, -0.4])
     model = load_model("planar-2link")
@@ -166,6 +166,87 @@ def test_large_deflection_pose_of_the_planar_arm():
     assert model.modal_analysis(th).frequencies_hz[:4] == pytest.approx(
         fem.frequencies_hz[:4], rel=0.01)
     assert static_tip_deflection(model, th) == pytest.approx(fem.tip_sag_m, rel=0.01)
+
+
+def _elastica_tip(desc, theta, n: int = 400, gravity_scale: float = 1.0) -> np.ndarray:
+    """Tip (x, y) [m] of a planar chain of inextensible Euler-Bernoulli links (joint axes
+    along z, joints locked at θ) in its exact large-deflection static equilibrium under
+    gravity: the elastica EI κ(s) = M_z(s), M_z(s) = Σ_j (r_j - r(s)) × F_j over the
+    weights downstream of s (trapezoid-lumped line mass, hubs, payloads), solved by
+    relaxed fixed-point iteration on the curvature (no small-deflection assumption)."""
+    g = gravity_scale * np.asarray(desc.gravity, float)[:2]
+    links = [j.link for j in desc.joints]
+    assert all(j.counterweight is None for j in desc.joints)
+    kappa = [np.zeros(n + 1) for _ in links]
+    for _ in range(400):
+        pts, wts, segs, base, angle = [], [], [], np.zeros(2), 0.0
+        for i, (lk, th) in enumerate(zip(links, theta)):
+            if i > 0:
+                pts.append(base[None, :])
+                wts.append(np.array([desc.joints[i].hub.mass]))
+            s = np.linspace(0.0, lk.length, n + 1)
+            a = angle + th + np.r_[0.0, np.cumsum(0.5 * (kappa[i][1:] + kappa[i][:-1])
+                                                  * np.diff(s))]
+            ds = np.diff(s)
+            r = base + np.c_[np.r_[0.0, np.cumsum(0.5 * (np.cos(a[1:]) + np.cos(a[:-1])) * ds)],
+                             np.r_[0.0, np.cumsum(0.5 * (np.sin(a[1:]) + np.sin(a[:-1])) * ds)]]
+            w = np.full(n + 1, lk.section.rhoA * lk.length / n)
+            w[[0, -1]] *= 0.5
+            segs.append((sum(len(x) for x in pts), r, lk.section.EI_in))
+            pts.append(r)
+            wts.append(w)
+            pts.append(r[-1:])
+            wts.append(np.array([lk.payload.mass]))
+            base, angle = r[-1], a[-1]
+        P = np.vstack(pts)
+        W = np.concatenate(wts)
+        Fx, Fy = W * g[0], W * g[1]
+        # suffix sums: M(r_i) = Σ_{j>=i} (x_j - x_i) Fy_j - (y_j - y_i) Fx_j
+        sfx = lambda v: np.cumsum(v[::-1])[::-1]
+        A, SFy, SFx = sfx(P[:, 0] * Fy - P[:, 1] * Fx), sfx(Fy), sfx(Fx)
+        change = 0.0
+        for i, (k0, r, EI) in enumerate(segs):
+            idx = k0 + np.arange(n + 1)
+            new = (A[idx] - r[:, 0] * SFy[idx] + r[:, 1] * SFx[idx]) / EI
+            change = max(change, np.max(np.abs(new - kappa[i])))
+            kappa[i] = 0.5 * (kappa[i] + new)
+        if change < 1e-12:
+            return base
+    raise AssertionError("the elastica iteration did not converge")
+
+
+def _rigid_tip(desc, theta) -> np.ndarray:
+    a, tip = 0.0, np.zeros(2)
+    for j, th in zip(desc.joints, theta):
+        a += th
+        tip = tip + j.link.length * np.array([math.cos(a), math.sin(a)])
+    return tip
+
+
+def test_elastica_matches_the_frame_at_small_deflection():
+    """The exact elastica reduces to the frame's second-order statics when the sag is
+    small (a tenth of gravity: 8 mm on the 1 m arm)."""
+    desc = load_robot("planar-2link")
+    th = np.array([-1.27, 0.36])
+    d = desc.model_dump()
+    d["gravity"] = [0.0, -0.981, 0.0]
+    fem = reference_modes(parse_robot(d), th, n_elements=24)
+    sag = np.linalg.norm(_elastica_tip(desc, th, gravity_scale=0.1) - _rigid_tip(desc, th))
+    assert sag == pytest.approx(fem.tip_sag_m, rel=2e-3)
+    assert sag > 5e-3
+
+
+@pytest.mark.parametrize("pose", [(-1.27, 0.36), (1.2, -0.4), (1.9, 0.3)])
+def test_large_sag_agrees_with_the_exact_elastica(pose):
+    """planar-2link's sag (8-15 cm, up to 15 % of its reach) against the geometrically
+    exact elastica within 1 %: measured +0.14 / +0.71 / +0.59 % (the frame: +0.29 / +2.0 /
+    +1.6 %, its P-delta statics losing accuracy at large deflection)."""
+    desc = load_robot("planar-2link")
+    th = np.asarray(pose, float)
+    exact = np.linalg.norm(_elastica_tip(desc, th) - _rigid_tip(desc, th))
+    assert exact == pytest.approx(
+        np.linalg.norm(_elastica_tip(desc, th, n=800) - _rigid_tip(desc, th)), rel=1e-5)
+    assert static_tip_deflection(load_model(desc), th) == pytest.approx(exact, rel=0.01)
 
 
 def test_gravity_changes_the_planar_arm_by_more_than_the_tolerance():
