@@ -137,3 +137,25 @@ def test_planar_presets_match_the_lectures_link_frequencies(name, target):
     f = np.concatenate([ln.modes_in.freq_hz[:2] for ln in m.built.links])
     assert np.allclose(f, target, rtol=2e-3)
     assert m.n_modes == (4 if name == "planar-2link" else 6) and m.n_joints == 2
+
+
+@pytest.mark.parametrize("section,torsion", [
+    ({"shape": "rectangle", "width": 0.02, "height": 0.0065}, 1),
+    ({"shape": "tube", "outer_diameter": 0.025, "inner_diameter": 0.021}, 1),
+    ({"shape": "raw", "rhoA": 1.0, "EI_in": 2.0, "EI_out": 2.0, "GJ": 1.5, "rhoIp": 1e-4}, 1),
+    ({"shape": "raw", "rhoA": 1.0, "EI_in": 2.0, "EI_out": 2.0}, 0),
+    ({"shape": "raw", "rhoA": 1.0, "EI_in": 2.0, "EI_out": 2.0, "GJ": 1.5}, 0),
+])
+def test_mode_count_defaults_torsion_where_the_section_twists(section, torsion):
+    """Modes left out: 3 per bending plane and one torsion mode where the section has a
+    finite GJ and ρI_p (every rectangle and tube, a raw section giving both), else none;
+    an explicit count is kept."""
+    link = {"length": 0.5, "section": section}
+    if section["shape"] != "raw":
+        link["material"] = "A2017"
+    d = parse_robot({"name": "one", "joints": [{"dh": {"alpha": 0.0}, "link": link}]})
+    m = d.joints[0].link.modes
+    assert (m.in_plane, m.out_of_plane, m.torsion) == (3, 3, torsion)
+    link["modes"] = {"torsion": 2}
+    d = parse_robot({"name": "one", "joints": [{"dh": {"alpha": 0.0}, "link": link}]})
+    assert d.joints[0].link.modes.torsion == 2
