@@ -34,7 +34,10 @@ KEYS = {
     "dma_calibration": {"measured_hz", "free", "J0_kg_m2", "model_hz", "exact_link_hz",
                         "residual_rel", "within_tolerance", "calibration_success",
                         "condition_number", "best_worst_case_rel",
-                        "best_worst_case_J0_kg_m2"},
+                        "best_worst_case_J0_kg_m2", "tip_mass_free_kg", "tip_mass_at_bound",
+                        "tip_mass_free_J0_kg_m2", "tip_mass_free_residual_rel",
+                        "exact_ls_by_tip_mass", "best_worst_case_vs_printed_interval_rel",
+                        "best_worst_case_vs_printed_interval_J0_kg_m2"},
     "dma_rest_to_rest": {"J0_kg_m2", "design_modes", "converged_modes", "nonlinear_modes",
                          "pd_gains", "pd_rule", "slews"},
     "interlacing": {"n_modes", "clamped_interlaced", "zeros_5_modes_rad_s",
@@ -53,6 +56,8 @@ KEYS = {
                    "random_starts", "preset_final_joint_error_deg", "condition_failing",
                    "spurious_trap", "converged_model_modes",
                    "converged_model_final_joint_error_deg", "sampled_1ms_spectral_radius"},
+    "skew_symmetry": {"robots", "samples_per_trajectory", "fd_step", "fd_tolerance",
+                      "per_robot", "worst"},
     "joint_tracking": {"kp", "kd", "T_s", "final_deg", "lecture_model", "converged_model"},
     "nonlinear_regulation": {"model", "feedback", "frozen_max_real_eig", "cases"},
 }
@@ -102,6 +107,13 @@ def test_lecture_numbers_of_the_new_items(result):
     assert cal["J0_kg_m2"] == pytest.approx(1.886e-3, abs=1e-6)
     assert [100 * r for r in cal["residual_rel"]] == pytest.approx([-1.23, 0.58, 0.16], abs=0.01)
     assert cal["best_worst_case_rel"] == pytest.approx(0.0101, abs=5e-5)
+    # a tip mass freed too ends at 0 with the hub-only fit; any tip mass fits worse
+    assert cal["tip_mass_free_kg"] == 0.0 and cal["tip_mass_at_bound"]
+    assert cal["tip_mass_free_J0_kg_m2"] == pytest.approx(cal["J0_kg_m2"], rel=1e-4)
+    costs = [v["cost"] for v in cal["exact_ls_by_tip_mass"].values()]
+    assert costs[0] < costs[1] < costs[2]
+    # against the 0.1 Hz intervals of the printed frequencies the best J0 is within 1 %
+    assert cal["best_worst_case_vs_printed_interval_rel"] == pytest.approx(0.0073, abs=5e-5)
     for slew in m["dma_rest_to_rest"]["slews"].values():
         assert slew["polynomial_degree"] == 19
         assert slew["design"]["residual_over_peak_deformation"] < 1e-9
@@ -112,6 +124,11 @@ def test_lecture_numbers_of_the_new_items(result):
     assert zf["zero_free_point_m"][0] == pytest.approx(0.7908, abs=1e-4)
     assert zf["zero_free_point_m"][1:] == [None] * 9
     assert zf["max_relative_degree_point_output"][1:] == [4] * 9
+    sk = m["skew_symmetry"]
+    assert sk["robots"] == ["gifu-3dof", "planar-2link", "planar-2link-horizontal"]
+    for k in ("coriolis", "passivity", "mdot_time"):
+        assert 0 < sk["worst"][k] < 1e-8  # observed 1e-9 and below, margin 1e-6
+    assert sk["worst"]["skew"] < 1e-13 and sk["worst"]["asymmetry"] == 0.0
     pd = m["pd_gravity"]
     assert pd["alpha_small_deformation"] == pytest.approx(17.0, abs=0.01)
     assert pd["alpha_full_model"] > 100 and pd["alpha_preset_small_deformation"] > 18
@@ -128,15 +145,19 @@ def test_lecture_numbers_of_the_new_items(result):
 
 
 def test_figures_and_findings(result):
-    assert len(result.figures) == 14
+    assert len(result.figures) == 15
     for path in result.figures.values():
         assert path.exists() and path.stat().st_size > 1000
-    assert len(result.findings) == 27
+    assert len(result.findings) == 28
     assert all(f.where.startswith("lecture") for f in result.findings)
     verdicts = {f.key: f.verdict for f in result.findings}
-    partly = {"dma_frequencies", "zero_free_point", "design_output_point", "tip_zeros_real"}
+    # the 90 deg motions in the arm's first period (T = 2 s): Newton stops short of 90 deg
+    partly = {"dma_frequencies", "zero_free_point", "design_output_point", "tip_zeros_real",
+              "multilink_iteration_preset"}
     assert {k for k, v in verdicts.items() if v != "reproduced"} == partly
     assert all(verdicts[k] == "partly" for k in partly)
     for f in result.findings:
         if f.verdict != "reproduced":
             assert f.reason
+    assert "Newton in T = 2 s beyond" in next(
+        f.reason for f in result.findings if f.key == "multilink_iteration_preset")
