@@ -171,7 +171,7 @@ def test_experiments_delay_linear_detrend_pem_and_mat(capsys, tmp_path):
     code, out, err = _run(capsys, base + ["--nk", "2", "--detrend", "linear", "--refine",
                                           "pem", "--export-mat", str(mat)])
     assert code == 0, err
-    assert "use the first experiment only" in err and err.count("\n") == 1
+    assert err == ""
     obj = json.loads(out)
     assert obj["n_experiments"] == 2 and obj["input_delay"] == [2, 2]
     assert obj["method"] == "moesp+pem" and obj["fit_on"] == "validation"

@@ -97,6 +97,25 @@ def test_pole_uncertainty_matches_monte_carlo():
     assert 0.5 * emp < np.median(stds) < 2.0 * emp, (emp, np.median(stds))
 
 
+def test_pem_and_uncertainty_use_every_experiment():
+    """Two experiments in refine_pem / pole_uncertainty: one criterion with an initial
+    state per record; the asymptotic std with both is about 1/sqrt(2) of one's."""
+    from flexarm.ident.pem import pole_uncertainty, refine_pem
+
+    sys = random_discrete_system(n=2, m=1, p=1, seed=4)
+    recs = []
+    for seed in (1, 2):
+        _, u, y = simulate_record(sys, N=1500, snr_db=20.0, seed=seed)
+        recs.append(make_iodata(u, y, dt=sys.dt))
+    sub = identify(recs, order=2, horizon=6)
+    ref = refine_pem(sub, recs)
+    err = [np.sum((r.y - simulate(m, r)) ** 2) for m in (sub, ref) for r in recs]
+    assert err[2] + err[3] < err[0] + err[1] and ref.method.endswith("+pem")
+    one = pole_uncertainty(ref, recs[0])[0]["std_frequency_hz"]
+    both = pole_uncertainty(ref, recs)[0]["std_frequency_hz"]
+    assert 0.5 < both / one < 0.9, (one, both)
+
+
 def test_input_delay():
     sys = random_discrete_system(n=2, m=1, p=1, seed=5)
     rng = np.random.default_rng(5)

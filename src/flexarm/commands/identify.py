@@ -163,13 +163,10 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, list, list]
         notes.append(f"the estimate had poles on or outside the unit circle (spectral radius "
                      f"{model.raw_spectral_radius:.4g}): stabilised by reflection, B and D "
                      "re-fitted (--keep-unstable keeps the raw estimate)")
-    if len(est) > 1 and (args.refine == "pem" or args.uncertainty):
-        notes.append("--refine pem and --uncertainty use the first experiment only "
-                     f"({args.files[0]}); the subspace estimate uses all {len(est)}")
     if args.refine == "pem":
         from flexarm.ident.pem import refine_pem
 
-        model = refine_pem(model, est if len(est) > 1 else est[0])
+        model = refine_pem(model, est)
     cmps = [compare(model, v, "simulation") for v in val]
     cmp = cmps[-1]
     fit = np.mean([c.fit_percent for c in cmps], axis=0)
@@ -204,7 +201,7 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, list, list]
     if args.uncertainty:
         from flexarm.ident.pem import pole_uncertainty
 
-        result["pole_uncertainty"] = pole_uncertainty(model, est[0])
+        result["pole_uncertainty"] = pole_uncertainty(model, est)
     if args.residuals:
         from flexarm.ident.residuals import residual_analysis
 

@@ -31,7 +31,8 @@ import scipy.optimize
 from flexarm.errors import FlexarmError
 
 
-def _unpack(th, n, m, p):
+def _unpack(th, n, m, p, E=1):
+    """(A, B, C, D, x0s): x0s (E, n), one initial state per record."""
     i = 0
     A = th[i:i + n * n].reshape(n, n)
     i += n * n
@@ -41,49 +42,63 @@ def _unpack(th, n, m, p):
     i += p * n
     D = th[i:i + p * m].reshape(p, m)
     i += p * m
-    return A, B, C, D, th[i:i + n]
+    return A, B, C, D, th[i:i + E * n].reshape(E, n)
+
+
+def _records(data) -> list:
+    return list(data) if isinstance(data, (list, tuple)) else [data]
 
 
 def _setup(model, data):
+    """(θ0, residual, E): the stacked weighted residual of every record (experiments share
+    A, B, C, D and have one initial state each)."""
     from flexarm.ident.validation import _aligned, _delayed_input, _initial_state, initial_samples
 
-    u, y = _aligned(model, data)
-    u = _delayed_input(model, u)
     n, m, p = model.order, model.n_inputs, model.n_outputs
-    x0 = _initial_state(model.A, model.B, model.C, model.D, u, y, initial_samples(n))
+    recs = []
+    for d in _records(data):
+        u, y = _aligned(model, d)
+        recs.append((_delayed_input(model, u), y))
+    x0s = [_initial_state(model.A, model.B, model.C, model.D, u, y, initial_samples(n))
+           for u, y in recs]
     th0 = np.concatenate([model.A.ravel(), model.B.ravel(), model.C.ravel(), model.D.ravel(),
-                          x0])
-    w = 1.0 / np.where(y.std(axis=0) > 0, y.std(axis=0), 1.0)
+                          *x0s])
+    y_all = np.concatenate([y for _, y in recs])
+    sd = y_all.std(axis=0)
+    w = 1.0 / np.where(sd > 0, sd, 1.0)
+    size = y_all.size
     with_d = bool(np.any(model.D != 0))
+    E = len(recs)
 
     def residual(th):
         from flexarm.ident.validation import dsim
 
-        A, B, C, D, x = _unpack(th, n, m, p)
+        A, B, C, D, xs = _unpack(th, n, m, p, E)
         if not with_d:
             D = np.zeros_like(D)
         if not np.all(np.isfinite(th)) or np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
-            return np.full(y.size, 1e3)
-        return ((dsim(A, B, C, D, u, x) - y) * w).ravel()
+            return np.full(size, 1e3)
+        return np.concatenate([((dsim(A, B, C, D, u, x) - y) * w).ravel()
+                               for (u, y), x in zip(recs, xs)])
 
-    return th0, residual, y
+    return th0, residual, E
 
 
 def refine_pem(model, data, max_nfev: int = 40):
     """The model with (A, B, C, D) refined by output-error minimisation (module docstring);
-    ``data`` one :class:`IOData` (a list: the first record only -- refine per experiment)."""
-    if isinstance(data, (list, tuple)):
-        data = data[0]
+    ``data`` one :class:`IOData` or a list (experiments: one criterion, summed, with an
+    initial state per record)."""
     n, m, p = model.order, model.n_inputs, model.n_outputs
-    if data.n_samples * p > 5e6:
-        raise FlexarmError(f"--refine pem on {data.n_samples} samples x {p} outputs would "
+    N = sum(d.n_samples for d in _records(data))
+    if N * p > 5e6:
+        raise FlexarmError(f"--refine pem on {N} samples x {p} outputs would "
                            "need a Jacobian of more than 5e6 rows; refine on a shorter record")
-    th0, residual, _ = _setup(model, data)
+    th0, residual, E = _setup(model, data)
     sol = scipy.optimize.least_squares(residual, th0, method="trf", x_scale="jac",
                                        max_nfev=int(max_nfev))
     if 2 * sol.cost > float(residual(th0) @ residual(th0)):
         return model
-    A, B, C, D, _ = _unpack(sol.x, n, m, p)
+    A, B, C, D, _ = _unpack(sol.x, n, m, p, E)
     if not np.any(model.D != 0):
         D = np.zeros_like(D)
     return replace(model, A=A, B=B, C=C, D=D, method=f"{model.method}+pem")
@@ -91,11 +106,9 @@ def refine_pem(model, data, max_nfev: int = 40):
 
 def pole_uncertainty(model, data) -> list[dict]:
     """Per pole: ``{"pole", "std_real", "std_imag", "frequency_hz", "std_frequency_hz",
-    "damping", "std_damping"}`` (module docstring)."""
+    "damping", "std_damping"}`` (module docstring); ``data`` one record or a list."""
     from scipy.optimize._numdiff import approx_derivative
 
-    if isinstance(data, (list, tuple)):
-        data = data[0]
     n = model.order
     th0, residual, _ = _setup(model, data)
     r0 = residual(th0)
