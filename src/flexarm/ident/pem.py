@@ -5,7 +5,8 @@
 
     V(θ) = Σ_k || W (y_k - ŷ_k(θ)) ||^2,   θ = (A, B, C, D, x_0)  (full parameterisation),
 
-``W = diag(1 / rms(y_i))``, with :func:`scipy.optimize.least_squares` (trust-region
+summed over the records of several experiments, each with its own ``x_0`` in θ;
+``W = diag(1 / std(y_i))``, with :func:`scipy.optimize.least_squares` (trust-region
 reflective, finite-difference Jacobian), started from the subspace model. A trial θ with a
 pole on or outside the unit circle gets a large constant residual (the refined model stays
 stable). Memory and time grow like N p x dim θ: meant for records up to ~1e5 samples and
