@@ -234,6 +234,18 @@ def test_order_auto_scan_in_json(capsys, record):
     assert obj["order"] == 4
     best = max(s["fit_percent"] for s in scan)
     assert next(s for s in scan if s["order"] == 4)["fit_percent"] >= best - 0.5
+    # 4-fold blocked cross-validation by default: the fit is the mean over the folds
+    for s in scan:
+        assert len(s["fit_folds"]) == 4
+        assert s["fit_percent"] == pytest.approx(np.mean(s["fit_folds"]))
+    code, out, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                   "y1,y2", "--max-order", "8", "--order-cv", "1", "--json"])
+    assert code == 0, err
+    one = json.loads(out)
+    assert one["order"] == 4 and "fit_folds" not in one["order_scan"][0]
+    code, _, err = _run(capsys, ["identify", str(path), "--inputs", "u1,u2", "--outputs",
+                                 "y1,y2", "--order-cv", "0"])
+    assert code == 2 and "--order-cv" in err and err.count("\n") == 1
 
 
 def test_dt_and_time_column_must_agree(capsys, record):

@@ -38,6 +38,10 @@ def add_parser(sub) -> None:
                    help="model order n, or auto (default: scan 1..--max-order by held-out "
                    "fit and AIC)")
     p.add_argument("--max-order", type=int, default=15, help="largest order of the scan")
+    p.add_argument("--order-cv", type=int, default=None, metavar="K",
+                   help="folds of the order scan's blocked cross-validation (default 4: each "
+                   "record cut into 4 blocks, each held out in turn; 1: one split, the last "
+                   "quarter of the estimation data held out)")
     p.add_argument("--method", choices=METHOD_CHOICES, default="moesp",
                    help="moesp (default), n4sid, cva (the seed's) or pbsid (closed-loop data; "
                    "with --no-d when the controller acts on the same sample's output)")
@@ -132,6 +136,8 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, list, list]
         from flexarm.errors import require_positive
 
         require_positive("--dt", args.dt)
+    if args.order_cv is not None and args.order_cv < 1:
+        raise FlexarmError(f"--order-cv must be at least 1 fold, got {args.order_cv}")
     frac = float(args.validation_fraction)
     if not 0.0 <= frac < 1.0:
         raise FlexarmError(f"--validation-fraction must be in [0, 1), got {frac:g}")
@@ -158,7 +164,8 @@ def compute(args: argparse.Namespace) -> tuple[dict, object, object, list, list]
     model = identify(est if len(est) > 1 else est[0], order=_order(args.order),
                      method=args.method, horizon=args.horizon, focus=args.focus,
                      include_d=not args.no_d, stabilise=not args.keep_unstable,
-                     input_delay=_nk(args.nk, len(inputs)), max_order=args.max_order)
+                     input_delay=_nk(args.nk, len(inputs)), max_order=args.max_order,
+                     order_folds=args.order_cv)
     if model.stabilised:
         notes.append(f"the estimate had poles on or outside the unit circle (spectral radius "
                      f"{model.raw_spectral_radius:.4g}): stabilised by reflection, B and D "
@@ -297,13 +304,19 @@ def _tables(result, model, cmp) -> None:
         t.add_row(str(k + 1), f"{sv[k]:.5g}", ratio, "◀ order" if k + 1 == model.order else "")
     con.print(t)
     if model.order_scan:
-        t = Table(title="Order scan (fit on the last 25 % of the estimation data)")
-        for col in ("order", "fit [%]", "AIC", ""):
+        k = len(model.order_scan[0].get("fit_folds", [0]))
+        t = Table(title=f"Order scan (held-out fit of the estimation data, {k}-fold blocked "
+                  "cross-validation)" if k > 1 else
+                  "Order scan (fit on the last 25 % of the estimation data)")
+        for col in ("order", "fit [%]", "folds min..max", "AIC", ""):
             t.add_column(col, justify="right")
         for s in model.order_scan:
             fit = "" if s["fit_percent"] is None else f"{s['fit_percent']:.2f}"
+            ff = s.get("fit_folds") or []
+            spread = f"{min(ff):.1f}..{max(ff):.1f}" if fit and ff else ""
             aic = "" if s["aic"] is None else f"{s['aic']:.6g}"
-            t.add_row(str(s["order"]), fit, aic, "◀" if s["order"] == model.order else "")
+            t.add_row(str(s["order"]), fit, spread, aic,
+                      "◀" if s["order"] == model.order else "")
         con.print(t)
     t = Table(title=f"Poles (dt = {model.dt:g} s)")
     for col in ("#", "z", "|z|", "f [Hz]", "ζ"):

@@ -152,6 +152,7 @@ def identify(
     input_delay=None,
     scale: bool = True,
     max_order: int = MAX_SCAN_ORDER,
+    order_folds: int | None = None,
 ) -> IdentifiedModel:
     """Identify a discrete innovations model ``(A, B, C, D, K)`` from input/output records.
 
@@ -164,6 +165,10 @@ def identify(
     order : int or None
         Model order n; ``None`` scans 1..``max_order`` by held-out simulation fit and AIC
         (:func:`flexarm.ident.orders.choose_order`; the scan is in ``model.order_scan``).
+    order_folds : int or None
+        Folds of the order scan's blocked cross-validation (``None``:
+        :data:`flexarm.ident.orders.SCAN_FOLDS`; 1: a single split, the last quarter of
+        each record held out).
     method : {"moesp", "n4sid", "cva", "pbsid"}
         Subspace method. ``moesp`` (default) and ``n4sid``/``cva`` weight the oblique
         projection (:mod:`flexarm.ident.subspace`; the seed uses CVA); ``pbsid`` is
@@ -244,7 +249,8 @@ def identify(
                 lq_algorithm=lq_algorithm, focus=focus, stabilise=stabilise, su=su, sy=sy)
     scan = ()
     if order is None:
-        order, scan = orders.choose_order(recs, opts, max_order)
+        folds = orders.SCAN_FOLDS if order_folds is None else int(order_folds)
+        order, scan = orders.choose_order(recs, opts, max_order, folds)
     fitter = Fitter(recs, **opts)
     model = fitter.model(order)
     return replace(model, input_delay=delay, order_scan=tuple(scan))
