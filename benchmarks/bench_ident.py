@@ -186,7 +186,8 @@ def _daisy_dir() -> Path | None:
 
 
 def bench_daisy(frac: float = 0.3, pem: bool = True) -> dict:
-    """Per record: default, default with the order scanned, best hand-picked, best ARX."""
+    """Per record: default, default with the order scanned (4-fold blocked CV, and the
+    single split), best hand-picked, best ARX."""
     import warnings
 
     from flexarm.ident import arx, identify, load_csv
@@ -209,7 +210,12 @@ def bench_daisy(frac: float = 0.3, pem: bool = True) -> dict:
             t0 = time.perf_counter()
             default = identify(est, order=n)
             t_default = time.perf_counter() - t0
-            auto = identify(est)
+            t0 = time.perf_counter()
+            auto = identify(est)  # the order scan's 4-fold blocked cross-validation
+            t_auto = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            single = identify(est, order_folds=1)  # one split: last quarter held out
+            t_single = time.perf_counter() - t0
             grid = {}
             for method in ("moesp", "n4sid", "cva", "pbsid"):
                 for h in (10, 20, 30):
@@ -229,7 +235,9 @@ def bench_daisy(frac: float = 0.3, pem: bool = True) -> dict:
         out[name] = {"order": n, "default": vaf(default), "default_horizon": default.horizon,
                      "default_seconds": t_default, "default_stable":
                      bool(np.max(np.abs(default.poles)) < 1),
-                     "auto_order": auto.order, "auto": vaf(auto),
+                     "auto_order": auto.order, "auto": vaf(auto), "auto_seconds": t_auto,
+                     "single_order": single.order, "single": vaf(single),
+                     "single_seconds": t_single,
                      "best_hand_picked": grid[best], "best_options": best,
                      "grid": grid, "pem_seconds": t_pem if pem else None,
                      "arx": arxs[na], "arx_na": na}
@@ -437,9 +445,11 @@ def _main(argv: list[str]) -> dict:
                   "held-out simulation")
         for name, r in dz.items():
             print(f"   {name:16s} n={r['order']}: default {r['default']:.1f} "
-                  f"(i={r['default_horizon']}, {r['default_seconds']:.2f} s) | order scan -> "
-                  f"n={r['auto_order']}: "
-                  f"{r['auto']:.1f} | best hand-picked {r['best_hand_picked']:.1f} "
+                  f"(i={r['default_horizon']}, {r['default_seconds']:.2f} s) | order scan "
+                  f"4-fold CV -> n={r['auto_order']}: {r['auto']:.1f} "
+                  f"({r['auto_seconds']:.2f} s), single split -> n={r['single_order']}: "
+                  f"{r['single']:.1f} ({r['single_seconds']:.2f} s) "
+                  f"| best hand-picked {r['best_hand_picked']:.1f} "
                   f"({r['best_options']}) | ARX({r['arx_na']},{r['arx_na']},1) {r['arx']:.1f}")
     cl = bench_closed_loop((5000, 40000) if args.quick else (5000, 40000, 160000))
     result["closed_loop_frf"] = cl

@@ -305,9 +305,8 @@ def _tables(result, model, cmp) -> None:
     con.print(t)
     if model.order_scan:
         k = len(model.order_scan[0].get("fit_folds", [0]))
-        t = Table(title=f"Order scan (held-out fit of the estimation data, {k}-fold blocked "
-                  "cross-validation)" if k > 1 else
-                  "Order scan (fit on the last 25 % of the estimation data)")
+        t = Table(title=f"Order scan ({k}-fold blocked CV of the estimation data)" if k > 1
+                  else "Order scan (fit on the last 25 % of the estimation data)")
         for col in ("order", "fit [%]", "folds min..max", "AIC", ""):
             t.add_column(col, justify="right")
         for s in model.order_scan:

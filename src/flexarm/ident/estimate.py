@@ -9,8 +9,8 @@ Steps (each documented where it lives):
 3. horizon: ``i = clip(k_AIC, i_lo, i_hi)`` (:func:`default_horizon`);
 4. data reduction: LQ factor of the block Hankel matrix (:mod:`flexarm.ident.lq`) or, for
    ``pbsid``, the Gram of the data windows (:mod:`flexarm.ident.gram`);
-5. order: given, or scanned by held-out simulation fit and AIC
-   (:mod:`flexarm.ident.orders`);
+5. order: given, or scanned by the simulation fit of blocked K-fold cross-validation and
+   AIC (:mod:`flexarm.ident.orders`);
 6. A, C (and the subspace B, D, K) of the chosen method (:mod:`flexarm.ident.subspace`,
    :mod:`flexarm.ident.pbsid`), back in physical units;
 7. stabilisation of A (:mod:`flexarm.ident.stability`) and, for ``focus="simulation"``

@@ -45,7 +45,8 @@ class IdentifiedModel:
     stabilised : bool, True when poles on or outside the unit circle were moved inside
         (:mod:`flexarm.ident.stability`)
     raw_spectral_radius : float, max |pole| of the estimate before stabilisation
-    order_scan : tuple of dicts ``{"order", "fit_percent", "aic"}`` when the order was
+    order_scan : tuple of dicts ``{"order", "fit_percent", "aic", "poles"}`` (and
+        ``"fit_folds"``, the per-fold fits of the cross-validation) when the order was
         chosen by :func:`flexarm.ident.identify` (empty otherwise)
     """
 

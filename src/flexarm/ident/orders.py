@@ -101,17 +101,17 @@ def choose_order(recs, opts: dict, max_order: int, folds: int = SCAN_FOLDS,
         splits = fold_split(recs, folds, min_piece, min_block=10 * int(max_order))
         if not splits:  # records too short to cut: the single split
             splits = fold_split(recs, 1, 1, 1)
-    fitters = []
+    fitters, error = [], None
     for est, val in splits:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", IdentWarning)
             try:
                 fitters.append((Fitter(est, **opts), est, val))
-            except FlexarmError:  # e.g. a fold whose pieces do not excite the horizon
-                continue
+            except FlexarmError as exc:  # e.g. a fold whose pieces do not excite the input
+                error = exc
     if not fitters:
-        raise FlexarmError("the records are too short for the order scan at horizon "
-                           f"{i}; give --order or a smaller --horizon")
+        raise error or FlexarmError("the records are too short for the order scan; give "
+                                    "--order")
     top = min([int(max_order)] + [f.max_order for f, _, _ in fitters])
     if top < 1:
         raise FlexarmError("no order to scan: increase the horizon")
