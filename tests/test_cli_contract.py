@@ -97,6 +97,17 @@ ERRORS = [
     ("sweep-out-file", lambda f: ["sweep", f["spec.yaml"], "--out", f["afile"]], "not a folder"),
     ("sweep-out-unwritable", lambda f: ["sweep", f["spec.yaml"], "--out", f"{UNW}/x"],
      "cannot write"),
+    ("experiment-out-under-file", lambda f: ["experiment", "link", "--out", f["afile"] + "/o"],
+     "is a file, not a folder"),
+    ("reproduce-out-under-file", lambda f: ["reproduce", "--only", "link", "--out",
+                                            f["afile"] + "/o"], "is a file, not a folder"),
+    ("identify-mat-unwritable", lambda f: _id(f, "--export-mat", f"{UNW}/m.mat"),
+     "cannot write"),
+    ("identify-plot-unwritable", lambda f: _id(f, "--plot", f"{UNW}/p.png"), "cannot write"),
+    ("model-plot-unwritable", lambda f: ["model", "step", f["model.npz"], "--plot",
+                                         f"{UNW}/s.png"], "cannot write"),
+    ("sweep-out-under-file", lambda f: ["sweep", f["spec.yaml"], "--out", f["afile"] + "/s"],
+     "Not a directory"),
     ("sweep-workers-huge", lambda f: ["sweep", f["spec.yaml"], "--out", "s", "--workers",
                                       "100000"], "--workers must be in 1..64"),
     # a binary file as --robot, --seed -1
@@ -105,6 +116,13 @@ ERRORS = [
      "not a text file"),
     ("experiment-robot-binary", lambda f: ["experiment", "ik", "--quick", "--robot",
                                            f["binary.yaml"], "--out", "o"], "not a text file"),
+    ("calibrate-robot-binary", lambda f: ["calibrate", "--robot", f["binary.yaml"], "--targets",
+                                          f["targets.yaml"], "--free",
+                                          "joints[0].hub.inertia[2]", "--out", "c.yaml"],
+     "not a text file"),
+    ("bench-robot-binary", lambda f: ["bench", "--robot", f["binary.yaml"]], "not a text file"),
+    ("view-robot-binary", lambda f: ["view", f["log.csv"], "--robot", f["binary.yaml"], "--out",
+                                     "v.html"], "not a text file"),
     ("experiment-seed-negative", lambda f: ["experiment", "ik", "--seed", "-1", "--out", "o"],
      "--seed must be in 0..4294967295, got -1"),
     # sizes bounded by a memory estimate, counts capped as --help says
@@ -159,6 +177,10 @@ ERRORS = [
                                            "--out", "o"], "--seed must be"),
     ("reproduce-robot-binary", lambda f: ["reproduce", "--only", "ik", "--robot",
                                           f["binary.yaml"], "--out", "o"], "not a text file"),
+    ("reproduce-seed-negative-all-stages", lambda f: ["reproduce", "--seed", "-1", "--out",
+                                                      "o"], "--seed must be"),
+    ("reproduce-robot-binary-all-stages", lambda f: ["reproduce", "--robot", f["binary.yaml"],
+                                                     "--out", "o"], "not a text file"),
     ("reproduce-robot-missing", lambda f: ["reproduce", "--robot", "nope.yaml", "--out", "o"],
      "neither a preset"),
     ("reproduce-robot-thirteen", lambda f: ["reproduce", "--robot", f["thirteen.yaml"],
@@ -363,6 +385,17 @@ def test_simulate_and_identify_read_each_others_files(ws):
         rec = np.load(f["torques.npz"])
         rest = log["u1"][0] - rec["u"][0, 0]
         assert log["u1"][150] - rest == pytest.approx(rec["u"][150, 0], abs=1e-12)
+        # --inputs picks an NPZ record's columns by name, in the order given
+        r = run(["simulate", "--robot", "planar-2link", "--input", f["torques.npz"],
+                 "--inputs", "y2,y1", "--duration", "2", "--out", str(root / "io3")], root)
+        made.append(r)
+        check_contract(r)
+        assert r.rc == 0, r.err
+        picked = np.genfromtxt(root / "io3" / "simulation.csv", delimiter=",", names=True)
+        for col, k in (("u1", 1), ("u2", 0)):
+            rest = picked[col][0] - rec["y"][0, k]
+            assert picked[col][150] - rest == pytest.approx(rec["y"][150, k], abs=1e-12)
+            assert picked[col][150] != pytest.approx(log[col][150], abs=1e-6)
         # a simulate CSV log back into identify (named columns both ways)
         r = run(["identify", str(root / "io2" / "simulation.csv"), "--inputs", "u1,u2",
                  "--outputs", "tip_x", "--order", "2", "--json"], root)
