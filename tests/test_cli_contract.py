@@ -5,7 +5,6 @@ in {0, 2}, one stderr line for exit 2, no traceback, nothing left behind) and th
 the case is about: the message names the cause, the warning is given, the file is kept.
 """
 
-import io
 import json
 import os
 from pathlib import Path
@@ -424,20 +423,85 @@ def test_chunked_simulation_is_the_single_run_bitwise():
         assert np.array_equal(getattr(a, k), getattr(b, k)), k
 
 
-def test_progress_bars_advance_with_simulated_time():
-    from rich.console import Console
+class _BarRecorder:
+    """Stands in for ``flexarm.commands._progress.bar``: records each bar's total and every
+    value the command reports to it."""
 
-    from flexarm.commands._progress import bar, track_simulated_time
+    def __init__(self):
+        self.bars = []
+
+    def __call__(self, description, total, unit="s", console=None):
+        import contextlib
+
+        seen = {"description": description, "total": total, "unit": unit, "done": []}
+        self.bars.append(seen)
+        return contextlib.nullcontext(seen["done"].append)
+
+
+def test_simulate_bar_advances_with_simulated_time(ws, monkeypatch):
+    """Not 0 then 100 %: simulate reports its simulated time after every chunk."""
+    from flexarm.commands import _progress
+
+    rec = _BarRecorder()
+    monkeypatch.setattr(_progress, "bar", rec)
+    root, _ = ws
+    r = run(["simulate", "--robot", "planar-2link", "--duration", "6", "--out",
+             str(root / "pb")], root)
+    try:
+        check_contract(r)
+        assert r.rc == 0, r.err
+        (b,) = rec.bars
+        assert b["total"] == pytest.approx(6.0) and b["unit"] == "s"
+        done = b["done"]
+        assert len(done) >= 5 and done == sorted(set(done)), done
+        assert done[0] <= 0.25 * 6.0 and done[-1] == pytest.approx(6.0)
+    finally:
+        clean(r)
+
+
+def test_experiment_bar_advances_with_the_simulators_time(ws, monkeypatch):
+    """experiment feeds its bar the seconds the arm simulators integrated, while running."""
+    import time
+
+    from flexarm.commands import _progress
+    from flexarm.dynamics import load_model
+    from flexarm.experiments import registry
+    from flexarm.experiments.result import ExperimentResult
+    from flexarm.sim.simulator import ArmSimulator
+
+    def fake_run(info, config=None, out=None, **options):
+        sim = ArmSimulator(load_model("planar-2link"))
+        rest = sim.model.rest_input(sim.rest_state()[: sim.model.nq])
+        for _ in range(3):
+            time.sleep(0.11)  # the bar hears from the simulators at most every 0.1 s
+            sim.run(np.zeros((20, 2)) + rest, 0.01)
+        for _ in range(4):
+            time.sleep(0.11)
+            sim.advance(rest, 0.01)
+        return ExperimentResult(info.name)
+
+    rec = _BarRecorder()
+    monkeypatch.setattr(_progress, "bar", rec)
+    monkeypatch.setattr(registry, "run", fake_run)
+    root, _ = ws
+    r = run(["experiment", "link", "--out", str(root / "eb")], root)
+    try:
+        check_contract(r)
+        assert r.rc == 0, r.err
+        (b,) = rec.bars
+        assert b["unit"] == "s" and "link" in b["description"]
+        done = b["done"]
+        assert len(done) >= 4 and done == sorted(done), done
+        assert done[0] == pytest.approx(0.2) and done[-1] == pytest.approx(0.64)
+    finally:
+        clean(r)
+
+
+def test_track_simulated_time_counts_runs_and_single_steps():
+    from flexarm.commands._progress import track_simulated_time
     from flexarm.dynamics import load_model
     from flexarm.sim.simulator import ArmSimulator
 
-    console = Console(file=io.StringIO(), force_terminal=True, width=100)
-    seen = []
-    with bar("simulating", total=1.0, console=console) as advance:
-        for k in range(1, 5):
-            advance(0.25 * k)
-            seen.append(0.25 * k)
-    assert seen == [0.25, 0.5, 0.75, 1.0]
     reports = []
     sim = ArmSimulator(load_model("planar-2link"))
     with track_simulated_time(reports.append, every_s=0.0):
