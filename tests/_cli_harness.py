@@ -138,6 +138,9 @@ def make_workspace(root: Path) -> dict[str, str]:
     for j in stiff["joints"]:
         j["link"]["section"]["EI_in"] = j["link"]["section"]["EI_out"] = 1e5
     put("stiff.yaml", yaml.safe_dump(stiff))
+    for j in stiff["joints"]:  # first bending mode about 22 MHz: explicit steps of ~10 ns
+        j["link"]["section"]["EI_in"] = j["link"]["section"]["EI_out"] = 1e14
+    put("vstiff.yaml", yaml.safe_dump(stiff))
     limited = yaml.safe_load(PLANAR)
     for j in limited["joints"]:
         j["motor"] = {"torque_limit": 5.0}

@@ -139,6 +139,18 @@ ERRORS = [
      "EI/(ρℓ⁴) = 2e-300"),
     ("link-length-nan", lambda f: ["link", "--length", "nan", "--rho", "0.5", "--EI", "1"],
      "--length must be finite"),
+    ("simulate-max-step-1e-9", lambda f: [*SIM, "--integrator", "rk4", "--max-step", "1e-9",
+                                          "--out", "o"],
+     "1e+07 sub-steps per --dt 0.01 s sample, more than the 10000"),
+    ("simulate-max-step-subnormal", lambda f: [*SIM, "--integrator", "rk4", "--max-step",
+                                               "5e-324", "--out", "o"],
+     "raise --max-step to at least 1e-06 s"),
+    ("simulate-rk4-stiff", lambda f: [*SIM[:1], "--robot", f["vstiff.yaml"], "--integrator",
+                                      "rk4", "--duration", "0.1", "--out", "o"],
+     "use --integrator auto"),
+    ("simulate-dopri5-stiff", lambda f: [*SIM[:1], "--robot", f["vstiff.yaml"], "--integrator",
+                                         "dopri5", "--duration", "0.1", "--out", "o"],
+     "use --integrator auto"),
     # physically meaningless: errors
     ("simulate-step-negative-time", lambda f: [*SIM, "--step", "1:0.2@-1", "--out", "o"],
      "step time must be >= 0"),
@@ -313,6 +325,7 @@ def test_help_states_the_caps():
     assert "2..1000000" in text["model"]
     assert "1..64" in text["sweep"]
     assert "bounded by the memory" in " ".join(text["simulate"].split())
+    assert "at most 10000 sub-steps per --dt sample" in " ".join(text["simulate"].split())
 
 
 def test_reproduce_own_arm_counts_failed_stages_first(ws):

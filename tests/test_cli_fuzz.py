@@ -127,8 +127,8 @@ ROBOTS = ("gifu-3dof", "planar-2link", "planar-2link-horizontal")
 def robots(f, root):
     return st.one_of(st.sampled_from(ROBOTS),
                      paths(f, root, "planar.yaml", "thirteen.yaml", "length1e30.yaml",
-                           "stiff.yaml", "buckle.yaml", "damping.yaml", "limited.yaml",
-                           "record.csv"))
+                           "stiff.yaml", "vstiff.yaml", "buckle.yaml", "damping.yaml",
+                           "limited.yaml", "record.csv"))
 
 
 def _spec(kind: str):
@@ -200,6 +200,7 @@ def cheap_commands(f, root):
                                                      "", ",", "u1,u1"]),
                         "--actuator": st.sampled_from(["torque", "servo", "jet"]),
                         "--integrator": st.sampled_from(["rk4", "dopri5", "euler"]),
+                        "--max-step": numbers("0.001", "0.0005"),
                         "--absolute": None, "--format": st.sampled_from(["csv", "npz", "mat"]),
                         "--view": None, "--out": out_dirs, "--json": None,
                     }))

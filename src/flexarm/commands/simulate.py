@@ -10,6 +10,12 @@ import numpy as np
 from flexarm.commands._common import add_json, add_out, add_robot, print_json, warn
 from flexarm.errors import FlexarmError
 
+#: Most sub-steps per held sample an explicit integrator (rk4, dopri5, DOP853, RK45) may
+#: need: the work of a run is this times its samples (5e6 steps for 5 s at 10 ms, seconds);
+#: a stiffer arm or a smaller --max-step is an error before the run, not a run of hours.
+MAX_EXPLICIT_SUBSTEPS = 10_000
+_EXPLICIT = ("rk4", "dopri5", "DOP853", "RK45")
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
@@ -49,7 +55,9 @@ def add_parser(sub) -> None:
                    "for stiff arms), gauss, rk4 (sub-steps from the stability limit, or "
                    "--max-step), dopri5, or a scipy method (DOP853, Radau, ...)")
     p.add_argument("--max-step", type=float, default=None,
-                   help="RK4 sub-step [s] (default: from the fastest mode's stability limit)")
+                   help="RK4 sub-step [s] (default: from the fastest mode's stability limit); "
+                   f"explicit integrators take at most {MAX_EXPLICIT_SUBSTEPS} sub-steps per "
+                   "--dt sample")
     p.add_argument("--absolute", action="store_true", help="inputs are absolute, not offsets")
     p.add_argument("--format", choices=("csv", "npz"), default="csv", help="log file format")
     p.add_argument("--view", action="store_true",
@@ -103,6 +111,35 @@ def _check_outputs(args, model, K: int, path: Path) -> None:
                            f"{free / 1e9:.3g} GB are free there")
 
 
+def _check_substeps(sim, integrator: str, dt: float) -> None:
+    """Raise :class:`FlexarmError` before the run when an explicit integrator would take
+    more than :data:`MAX_EXPLICIT_SUBSTEPS` sub-steps per held sample of ``dt`` [s]: RK4's
+    planned count (ceil(dt / --max-step), or its stability limit ω_max h <= 2.5), and for
+    the adaptive explicit methods the same stability estimate ceil(ω_max dt / 2.5), with
+    ω_max [rad/s] the fastest rate of the arm linearised at its home pose."""
+    import math
+
+    from flexarm.sim.integrators import RK4_STABILITY
+
+    if integrator not in _EXPLICIT:
+        return
+    if integrator == "rk4" and sim.max_step is not None:
+        n = dt / sim.max_step  # as the plan counts them, ceil(dt / h); inf for a subnormal h
+        n = math.ceil(n - 1e-9) if math.isfinite(n) else n
+        fix = f"raise --max-step to at least {dt / MAX_EXPLICIT_SUBSTEPS:.3g} s"
+        why = f"--max-step {sim.max_step:g} s"
+    else:
+        plan, w = sim.plan(dt), sim.rates[0]
+        n = plan.substeps if plan is not None else math.ceil(w * dt / RK4_STABILITY - 1e-9)
+        fix = "use --integrator auto (Gauss collocation, A-stable) or Radau"
+        why = (f"stability at the fastest rate {w:.3g} rad/s ({w / (2 * math.pi):.3g} Hz) "
+               "of the linearised arm")
+    if n > MAX_EXPLICIT_SUBSTEPS:
+        raise FlexarmError(f"--integrator {integrator}: {why} asks for about {float(n):.4g} "
+                           f"sub-steps per --dt {dt:g} s sample, more than the "
+                           f"{MAX_EXPLICIT_SUBSTEPS} an explicit integrator may take here: {fix}")
+
+
 def _run(sim, U, dt: float):
     """sim.run over U in chunks (the same samples as one call), advancing the progress bar
     with the simulated time; the log of the whole run."""
@@ -150,6 +187,7 @@ def run(args: argparse.Namespace) -> int:
     _check_outputs(args, model, K, out)
     check_specs(args.step, args.sine, model.n_joints, duration, dt)
     sim = ArmSimulator(model, integrator=args.integrator, max_step=args.max_step)
+    _check_substeps(sim, args.integrator, dt)
     plan = sim.plan(dt)
     if plan is not None and plan.unresolved_hz > 0:
         warn(f"undamped modes up to {plan.omega_undamped / (2 * np.pi):.4g} Hz: the "
