@@ -205,6 +205,11 @@ ERRORS = [
     ("reproduce-only-own-model-robot", lambda f: ["reproduce", "--only", "link,lecture",
                                                   "--robot", MY_ARM, "--out", "o"],
      "drop --robot"),
+    ("experiment-draws-huge", lambda f: ["experiment", "ik", "--quick", "--draws", "1000000000",
+                                         "--out", "o"], "--draws must be at most 1000000"),
+    ("reproduce-draws-huge", lambda f: ["reproduce", "--only", "ik", "--quick", "--draws",
+                                        "1000000000", "--out", "o"],
+     "--draws must be at most 1000000"),
     ("reproduce-jobs-zero", lambda f: ["reproduce", "--jobs", "0", "--out", "o"],
      "--jobs must be >= 1"),
     ("experiment-link-robot", lambda f: ["experiment", "link", "--robot", "planar-2link",
@@ -326,6 +331,8 @@ def test_help_states_the_caps():
     assert "1..64" in text["sweep"]
     assert "bounded by the memory" in " ".join(text["simulate"].split())
     assert "at most 10000 sub-steps per --dt sample" in " ".join(text["simulate"].split())
+    for name in ("experiment", "reproduce"):
+        assert "at most 1000000" in " ".join(text[name].split()), name
 
 
 def test_reproduce_own_arm_counts_failed_stages_first(ws):

@@ -8,12 +8,16 @@ import threading
 from concurrent.futures import Future
 from pathlib import Path
 
+#: Most --draws: the sweep that runs the draws takes at most this many samples
+#: (``samples.n`` of :mod:`flexarm.sweep.spec`).
+MAX_DRAWS = 1_000_000
+
 
 def add_options(p, default_help: str) -> None:
     """``--draws N`` and ``--spread S`` of a command that runs the Monte Carlo."""
     p.add_argument("--draws", type=int, default=None, metavar="N",
                    help="Monte Carlo draws of the seeds and the calibrated parameters for the "
-                   f"paper's findings ({default_help}; 0: single runs only)")
+                   f"paper's findings ({default_help}; 0: single runs only; at most {MAX_DRAWS})")
     p.add_argument("--spread", type=float, default=None, metavar="S",
                    help="relative spread of each calibrated free parameter in the Monte Carlo "
                    "(default 0.1: +-10 %%)")
@@ -29,6 +33,8 @@ def config(names, draws: int, spread: float | None, quick: bool, robot=None):
 
     if draws < 0:
         raise FlexarmError(f"--draws must be >= 0, got {draws}")
+    if draws > MAX_DRAWS:
+        raise FlexarmError(f"--draws must be at most {MAX_DRAWS}, got {draws}")
     if spread is not None and not 0.0 < spread < 1.0:
         raise FlexarmError(f"--spread must lie in (0, 1), got {spread!r}")
     exps = tuple(n for n in PAPER_EXPERIMENTS if n in names)
