@@ -210,6 +210,11 @@ ERRORS = [
     ("reproduce-draws-huge", lambda f: ["reproduce", "--only", "ik", "--quick", "--draws",
                                         "1000000000", "--out", "o"],
      "--draws must be at most 1000000"),
+    ("reproduce-jobs-huge", lambda f: ["reproduce", "--jobs", "100000", "--out", "o"],
+     "--jobs must be at most 64"),
+    ("experiment-workers-huge", lambda f: ["experiment", "ik", "--quick", "--draws", "2",
+                                           "--workers", "100000", "--out", "o"],
+     "--workers must be in 1..64"),
     ("reproduce-jobs-zero", lambda f: ["reproduce", "--jobs", "0", "--out", "o"],
      "--jobs must be >= 1"),
     ("experiment-link-robot", lambda f: ["experiment", "link", "--robot", "planar-2link",
@@ -333,6 +338,8 @@ def test_help_states_the_caps():
     assert "at most 10000 sub-steps per --dt sample" in " ".join(text["simulate"].split())
     for name in ("experiment", "reproduce"):
         assert "at most 1000000" in " ".join(text[name].split()), name
+    assert "--jobs JOBS parallel worker processes, 1..64" in " ".join(text["reproduce"].split())
+    assert "Dask worker processes, 1..64" in " ".join(text["experiment"].split())
 
 
 def test_reproduce_own_arm_counts_failed_stages_first(ws):

@@ -43,8 +43,11 @@ def add_parser(sub) -> None:
     from flexarm.commands._monte_carlo import add_options
 
     add_options(p, "ik, dsfb, inverse; default 0; 20 as in reproduce")
+    from flexarm.commands.sweep import MAX_WORKERS
+
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="with --draws: Dask worker processes (default the core count)")
+                   help=f"with --draws: Dask worker processes, 1..{MAX_WORKERS} (default the "
+                   "core count)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -110,11 +113,12 @@ def _mc_config(args, info, robot, options):
     """The Monte Carlo that ``--draws N`` asks for (None for 0 or no draws), with the run's
     options in every draw; an experiment outside the paper's is an error."""
     from flexarm.commands import _monte_carlo
+    from flexarm.commands.sweep import MAX_WORKERS
     from flexarm.errors import FlexarmError
     from flexarm.experiments.monte_carlo import PAPER_EXPERIMENTS
 
-    if args.workers is not None and args.workers < 1:
-        raise FlexarmError(f"--workers must be >= 1, got {args.workers}")
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise FlexarmError(f"--workers must be in 1..{MAX_WORKERS}, got {args.workers}")
     if not args.draws and args.spread is None:
         return _monte_carlo.config([info.name], 0, None, args.quick)  # checks --draws < 0
     if info.name not in PAPER_EXPERIMENTS:

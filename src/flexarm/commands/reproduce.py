@@ -42,7 +42,10 @@ def add_parser(sub) -> None:
     p.add_argument("--only", default=None, metavar="NAMES",
                    help="comma-separated experiment names to run (link, ik, dsfb, inverse, "
                    "shaping, lecture)")
-    p.add_argument("--jobs", type=int, default=2, help="parallel worker processes (default 2)")
+    from flexarm.commands.sweep import MAX_WORKERS
+
+    p.add_argument("--jobs", type=int, default=2,
+                   help=f"parallel worker processes, 1..{MAX_WORKERS} (default 2)")
     from flexarm.commands._monte_carlo import add_options
 
     add_options(p, "default 20, with --quick 2; each run by ik, dsfb and inverse")
@@ -107,8 +110,12 @@ def _preflight(args, infos) -> None:
     from flexarm.io import check_output_dir
 
     check_seed(args.seed)
+    from flexarm.commands.sweep import MAX_WORKERS
+
     if args.jobs < 1:
         raise FlexarmError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.jobs > MAX_WORKERS:
+        raise FlexarmError(f"--jobs must be at most {MAX_WORKERS}, got {args.jobs}")
     check_output_dir(args.out, "--out")
     robot_stages = [i for i in infos if i.needs_robot]
     if robot_stages:
