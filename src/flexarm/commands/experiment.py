@@ -39,7 +39,8 @@ def add_parser(sub) -> None:
                    "pulse/rev encoders (default: on the motor shafts, each joint's gear "
                    "ratio, as the paper; gifu-3dof 50, 31 urad; 1: on the joint, 1.57 mrad)")
     p.add_argument("--kp", type=float, default=None, metavar="GAIN",
-                   help="circle experiments: joint P gain [(rad/s)/rad] (default the paper's 3)")
+                   help="circle experiments: joint P gain > 0 [(rad/s)/rad] (default the paper's "
+                   "3)")
     from flexarm.commands._monte_carlo import add_options
 
     add_options(p, "ik, dsfb, inverse; default 0; 20 as in reproduce")
@@ -75,6 +76,10 @@ def run(args: argparse.Namespace) -> int:
                                + ", ".join(e.name for e in registry.EXPERIMENTS if e.needs_robot)
                                + f"), not to {args.name!r}")
         kwargs[key] = getattr(args, key)
+    if args.kp is not None:  # a P gain <= 0 is no feedback or positive feedback
+        from flexarm.errors import require_positive
+
+        require_positive("--kp", args.kp)
     from flexarm.commands._progress import bar, track_simulated_time
     from flexarm.commands._validity import load_arm
     from flexarm.io import check_output_dir
