@@ -128,7 +128,9 @@ ERRORS = [
     ("simulate-duration-1e9", lambda f: [*SIM[:3], "--duration", "1e9", "--out", "o"],
      "of memory"),
     ("simulate-dt-1e-9", lambda f: [*SIM[:3], "--dt", "1e-9", "--out", "o"], "of memory"),
-    ("bench-seconds-1e9", lambda f: ["bench", "--seconds", "1e9"], "in 0.01..3600"),
+    ("bench-seconds-1e9", lambda f: ["bench", "--seconds", "1e9"], "in 0.02..3600"),
+    ("bench-seconds-one-sample", lambda f: ["bench", "--robot", "planar-2link", "--seconds",
+                                            "0.01"], "in 0.02..3600 (two 10 ms samples"),
     ("bench-diverges", lambda f: ["bench", "--robot", f["buckle.yaml"], "--seconds", "0.5"],
      "diverged"),
     ("link-length-1e308", lambda f: ["link", "--length", "1e308", "--rho", "0.5", "--EI", "1"],
@@ -282,6 +284,16 @@ def test_validity_warnings_on_stderr_and_in_the_json(ws, case, argv, words):
         assert [f"flexarm: warning: {w}" for w in listed] == r.warnings
     finally:
         clean(r)
+
+
+@pytest.mark.parametrize("robot", ["planar-2link", "gifu-3dof"])
+def test_bench_runs_at_its_shortest_seconds(ws, robot):
+    root, _ = ws
+    r = run(["bench", "--robot", robot, "--seconds", "0.02", "--json"], root)
+    check_contract(r)
+    assert r.rc == 0, r.err
+    res = json.loads(r.out)
+    assert res["seconds"] == 0.02 and res["realtime_factor"] > 0
 
 
 def test_a_diverged_simulation_keeps_its_partial_log_and_says_so(ws):

@@ -9,6 +9,9 @@ from flexarm.commands._common import add_json, add_robot, print_json
 #: Longest --seconds: three timed repeats and a reference run of an hour of motion already
 #: take minutes.
 MAX_SECONDS = 3600.0
+#: Shortest --seconds: two 10 ms samples (a torque-driven arm's reference torque needs the
+#: rates of its joint reference, differences of samples).
+MIN_SECONDS = 0.02
 
 
 def add_parser(sub) -> None:
@@ -24,7 +27,8 @@ def add_parser(sub) -> None:
     )
     add_robot(p)
     p.add_argument("--seconds", type=float, default=10.0,
-                   help=f"simulated time, 0.01 to at most {MAX_SECONDS:g} s (default 10 s)")
+                   help=f"simulated time, {MIN_SECONDS:g} to at most {MAX_SECONDS:g} s "
+                   "(default 10 s)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -36,9 +40,9 @@ def run(args: argparse.Namespace) -> int:
     from flexarm.sim.accuracy import tip_error_vs_reference
 
     seconds = require_positive("--seconds", args.seconds)
-    if not 0.01 <= seconds <= MAX_SECONDS:
-        raise FlexarmError(f"--seconds must be in 0.01..{MAX_SECONDS:g} (one 10 ms sample at "
-                           f"least), got {seconds:g}")
+    if not MIN_SECONDS <= seconds <= MAX_SECONDS:
+        raise FlexarmError(f"--seconds must be in {MIN_SECONDS:g}..{MAX_SECONDS:g} (two 10 ms "
+                           f"samples at least), got {seconds:g}")
     model = load_arm(args.robot)
     try:
         rt = realtime_factor(model, seconds=seconds)
