@@ -139,6 +139,10 @@ ERRORS = [
     ("link-modes-100", lambda f: [*LINK, "--modes", "100"], "--modes must be in 1..30"),
     ("link-EI-1e-300", lambda f: ["link", "--length", "1", "--rho", "0.5", "--EI", "1e-300"],
      "EI/(ρℓ⁴) = 2e-300"),
+    ("modes-elements-2000", lambda f: ["modes", "--reference", "fem", "--elements", "2000"],
+     "--elements must be in 1..256, got 2000"),
+    ("modes-elements-1e9", lambda f: ["modes", "--reference", "fem", "--elements",
+                                      "1000000000"], "--elements must be in 1..256"),
     ("link-length-nan", lambda f: ["link", "--length", "nan", "--rho", "0.5", "--EI", "1"],
      "--length must be finite"),
     ("simulate-max-step-1e-9", lambda f: [*SIM, "--integrator", "rk4", "--max-step", "1e-9",
@@ -346,6 +350,7 @@ def test_help_states_the_caps():
     sub = build_parser()._subparsers._group_actions[0].choices
     text = {name: p.format_help() for name, p in sub.items()}
     assert "1..30" in text["link"]
+    assert "1..256" in text["modes"]
     assert "at most 3600" in text["bench"]
     assert "0..4294967295" in text["experiment"] and "0..4294967295" in text["reproduce"]
     assert "2..1000000" in text["model"]

@@ -9,6 +9,10 @@ import numpy as np
 from flexarm.commands._common import add_json, add_robot, print_json
 from flexarm.errors import FlexarmError
 
+#: Most --elements per link: the frame's dense eigenproblem grows as the cube of the
+#: elements (gifu-3dof on one busy core: 256 about 8 s, 512 about 50 s, 2000 hours).
+MAX_ELEMENTS = 256
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
@@ -32,7 +36,8 @@ def add_parser(sub) -> None:
                    help="also solve the finite-element frame of the description (joints "
                    "locked, gravity pre-load) and print its frequencies and sag beside")
     p.add_argument("--elements", type=int, default=32,
-                   help="elements per link of the --reference frame (default 32)")
+                   help=f"elements per link of the --reference frame, 1..{MAX_ELEMENTS} "
+                   "(default 32)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -91,8 +96,8 @@ def _fem_reference(model, theta, args, out: dict) -> dict:
     differences to them (first four frequencies, the sag)."""
     from flexarm.fem import reference_modes
 
-    if args.elements < 1:
-        raise FlexarmError(f"--elements must be >= 1, got {args.elements}")
+    if not 1 <= args.elements <= MAX_ELEMENTS:
+        raise FlexarmError(f"--elements must be in 1..{MAX_ELEMENTS}, got {args.elements}")
     if args.joints != "held":
         raise FlexarmError("--reference fem locks the joints: use it with --joints held")
     fem = reference_modes(model.description, theta, n_elements=args.elements)
