@@ -187,6 +187,8 @@ def cheap_commands(f, root):
                                    "1e308,0,0", "", "0,,0"]),
         "--tip": st.sampled_from(["0,0.8,0.5", "0,0.5,0.3", "9,9,9", "nan,0,0", "0,0", "x"]),
         "--deg": None, "--joints": st.sampled_from(["held", "free", "loose"]), "--json": None,
+        "--reference": st.sampled_from(["fem", "x"]),
+        "--elements": st.sampled_from(["1", "4", "0", "-1", "257", "2000", "x"]),
     }))
     sim = st.builds(lambda d, rest: ["simulate", "--duration", d, *rest],
                     st.sampled_from(["0.02", "0.05", "0.1", "0", "-1", "nan", "1e9", "x"]),
@@ -224,6 +226,8 @@ def cheap_commands(f, root):
                           "--detrend": st.sampled_from(["constant", "linear", "none", "x"]),
                           "--period": st.sampled_from(["10", "0", "-1", "100000", "x"]),
                           "--no-d": None, "--residuals": None, "--keep-unstable": None,
+                          "--refine": st.sampled_from(["none", "pem", "x"]),
+                          "--uncertainty": None, "--no-detrend": None,
                           "--focus": st.sampled_from(["simulation", "prediction"]),
                           "--save": paths(f, root, new=("m1.npz", "m2", "sub/m.npz")),
                           "--export-mat": paths(f, root, new=("m.mat", "m.txt")),
