@@ -24,7 +24,9 @@ def add_parser(sub) -> None:
     )
     p.add_argument("log", metavar="LOG", help="simulation log (.csv or .npz)")
     add_robot(p)
-    p.add_argument("--out", default="view.html", help="output HTML file (default view.html)")
+    p.add_argument("--out", default="view.html",
+                   help="output HTML file; an existing folder gets view.html inside (default "
+                   "view.html)")
     p.add_argument("--scale", type=float, default=None, metavar="K",
                    help="deflection magnification K >= 1 (default: chosen from the log so the "
                    "largest deflection shows at 10 %% of the reach)")
