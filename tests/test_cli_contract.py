@@ -5,7 +5,6 @@ in {0, 2}, one stderr line for exit 2, no traceback, nothing left behind) and th
 the case is about: the message names the cause, the warning is given, the file is kept.
 """
 
-import io
 import json
 import os
 from pathlib import Path
@@ -97,6 +96,17 @@ ERRORS = [
     ("sweep-out-file", lambda f: ["sweep", f["spec.yaml"], "--out", f["afile"]], "not a folder"),
     ("sweep-out-unwritable", lambda f: ["sweep", f["spec.yaml"], "--out", f"{UNW}/x"],
      "cannot write"),
+    ("experiment-out-under-file", lambda f: ["experiment", "link", "--out", f["afile"] + "/o"],
+     "is a file, not a folder"),
+    ("reproduce-out-under-file", lambda f: ["reproduce", "--only", "link", "--out",
+                                            f["afile"] + "/o"], "is a file, not a folder"),
+    ("identify-mat-unwritable", lambda f: _id(f, "--export-mat", f"{UNW}/m.mat"),
+     "cannot write"),
+    ("identify-plot-unwritable", lambda f: _id(f, "--plot", f"{UNW}/p.png"), "cannot write"),
+    ("model-plot-unwritable", lambda f: ["model", "step", f["model.npz"], "--plot",
+                                         f"{UNW}/s.png"], "cannot write"),
+    ("sweep-out-under-file", lambda f: ["sweep", f["spec.yaml"], "--out", f["afile"] + "/s"],
+     "Not a directory"),
     ("sweep-workers-huge", lambda f: ["sweep", f["spec.yaml"], "--out", "s", "--workers",
                                       "100000"], "--workers must be in 1..64"),
     # a binary file as --robot, --seed -1
@@ -105,13 +115,22 @@ ERRORS = [
      "not a text file"),
     ("experiment-robot-binary", lambda f: ["experiment", "ik", "--quick", "--robot",
                                            f["binary.yaml"], "--out", "o"], "not a text file"),
+    ("calibrate-robot-binary", lambda f: ["calibrate", "--robot", f["binary.yaml"], "--targets",
+                                          f["targets.yaml"], "--free",
+                                          "joints[0].hub.inertia[2]", "--out", "c.yaml"],
+     "not a text file"),
+    ("bench-robot-binary", lambda f: ["bench", "--robot", f["binary.yaml"]], "not a text file"),
+    ("view-robot-binary", lambda f: ["view", f["log.csv"], "--robot", f["binary.yaml"], "--out",
+                                     "v.html"], "not a text file"),
     ("experiment-seed-negative", lambda f: ["experiment", "ik", "--seed", "-1", "--out", "o"],
      "--seed must be in 0..4294967295, got -1"),
     # sizes bounded by a memory estimate, counts capped as --help says
     ("simulate-duration-1e9", lambda f: [*SIM[:3], "--duration", "1e9", "--out", "o"],
      "of memory"),
     ("simulate-dt-1e-9", lambda f: [*SIM[:3], "--dt", "1e-9", "--out", "o"], "of memory"),
-    ("bench-seconds-1e9", lambda f: ["bench", "--seconds", "1e9"], "in 0.01..3600"),
+    ("bench-seconds-1e9", lambda f: ["bench", "--seconds", "1e9"], "in 0.02..3600"),
+    ("bench-seconds-one-sample", lambda f: ["bench", "--robot", "planar-2link", "--seconds",
+                                            "0.01"], "in 0.02..3600 (two 10 ms samples"),
     ("bench-diverges", lambda f: ["bench", "--robot", f["buckle.yaml"], "--seconds", "0.5"],
      "diverged"),
     ("link-length-1e308", lambda f: ["link", "--length", "1e308", "--rho", "0.5", "--EI", "1"],
@@ -120,8 +139,24 @@ ERRORS = [
     ("link-modes-100", lambda f: [*LINK, "--modes", "100"], "--modes must be in 1..30"),
     ("link-EI-1e-300", lambda f: ["link", "--length", "1", "--rho", "0.5", "--EI", "1e-300"],
      "EI/(ρℓ⁴) = 2e-300"),
+    ("modes-elements-2000", lambda f: ["modes", "--reference", "fem", "--elements", "2000"],
+     "--elements must be in 1..256, got 2000"),
+    ("modes-elements-1e9", lambda f: ["modes", "--reference", "fem", "--elements",
+                                      "1000000000"], "--elements must be in 1..256"),
     ("link-length-nan", lambda f: ["link", "--length", "nan", "--rho", "0.5", "--EI", "1"],
      "--length must be finite"),
+    ("simulate-max-step-1e-9", lambda f: [*SIM, "--integrator", "rk4", "--max-step", "1e-9",
+                                          "--out", "o"],
+     "1e+07 sub-steps per --dt 0.01 s sample, more than the 10000"),
+    ("simulate-max-step-subnormal", lambda f: [*SIM, "--integrator", "rk4", "--max-step",
+                                               "5e-324", "--out", "o"],
+     "raise --max-step to at least 1e-06 s"),
+    ("simulate-rk4-stiff", lambda f: [*SIM[:1], "--robot", f["vstiff.yaml"], "--integrator",
+                                      "rk4", "--duration", "0.1", "--out", "o"],
+     "use --integrator auto"),
+    ("simulate-dopri5-stiff", lambda f: [*SIM[:1], "--robot", f["vstiff.yaml"], "--integrator",
+                                         "dopri5", "--duration", "0.1", "--out", "o"],
+     "use --integrator auto"),
     # physically meaningless: errors
     ("simulate-step-negative-time", lambda f: [*SIM, "--step", "1:0.2@-1", "--out", "o"],
      "step time must be >= 0"),
@@ -159,6 +194,10 @@ ERRORS = [
                                            "--out", "o"], "--seed must be"),
     ("reproduce-robot-binary", lambda f: ["reproduce", "--only", "ik", "--robot",
                                           f["binary.yaml"], "--out", "o"], "not a text file"),
+    ("reproduce-seed-negative-all-stages", lambda f: ["reproduce", "--seed", "-1", "--out",
+                                                      "o"], "--seed must be"),
+    ("reproduce-robot-binary-all-stages", lambda f: ["reproduce", "--robot", f["binary.yaml"],
+                                                     "--out", "o"], "not a text file"),
     ("reproduce-robot-missing", lambda f: ["reproduce", "--robot", "nope.yaml", "--out", "o"],
      "neither a preset"),
     ("reproduce-robot-thirteen", lambda f: ["reproduce", "--robot", f["thirteen.yaml"],
@@ -172,6 +211,20 @@ ERRORS = [
     ("reproduce-only-own-model-robot", lambda f: ["reproduce", "--only", "link,lecture",
                                                   "--robot", MY_ARM, "--out", "o"],
      "drop --robot"),
+    ("experiment-draws-huge", lambda f: ["experiment", "ik", "--quick", "--draws", "1000000000",
+                                         "--out", "o"], "--draws must be at most 1000000"),
+    ("reproduce-draws-huge", lambda f: ["reproduce", "--only", "ik", "--quick", "--draws",
+                                        "1000000000", "--out", "o"],
+     "--draws must be at most 1000000"),
+    ("reproduce-jobs-huge", lambda f: ["reproduce", "--jobs", "100000", "--out", "o"],
+     "--jobs must be at most 64"),
+    ("experiment-workers-huge", lambda f: ["experiment", "ik", "--quick", "--draws", "2",
+                                           "--workers", "100000", "--out", "o"],
+     "--workers must be in 1..64"),
+    ("experiment-kp-negative", lambda f: ["experiment", "ik", "--quick", "--kp", "-3", "--out",
+                                          "o"], "--kp must be positive and finite, got -3"),
+    ("experiment-kp-nan", lambda f: ["experiment", "ik", "--quick", "--kp", "nan", "--out", "o"],
+     "--kp must be finite, got nan"),
     ("reproduce-jobs-zero", lambda f: ["reproduce", "--jobs", "0", "--out", "o"],
      "--jobs must be >= 1"),
     ("experiment-link-robot", lambda f: ["experiment", "link", "--robot", "planar-2link",
@@ -237,6 +290,16 @@ def test_validity_warnings_on_stderr_and_in_the_json(ws, case, argv, words):
         clean(r)
 
 
+@pytest.mark.parametrize("robot", ["planar-2link", "gifu-3dof"])
+def test_bench_runs_at_its_shortest_seconds(ws, robot):
+    root, _ = ws
+    r = run(["bench", "--robot", robot, "--seconds", "0.02", "--json"], root)
+    check_contract(r)
+    assert r.rc == 0, r.err
+    res = json.loads(r.out)
+    assert res["seconds"] == 0.02 and res["realtime_factor"] > 0
+
+
 def test_a_diverged_simulation_keeps_its_partial_log_and_says_so(ws):
     root, f = ws
     r = run(["simulate", "--robot", f["buckle.yaml"], "--duration", "1", "--out",
@@ -287,11 +350,17 @@ def test_help_states_the_caps():
     sub = build_parser()._subparsers._group_actions[0].choices
     text = {name: p.format_help() for name, p in sub.items()}
     assert "1..30" in text["link"]
+    assert "1..256" in text["modes"]
     assert "at most 3600" in text["bench"]
     assert "0..4294967295" in text["experiment"] and "0..4294967295" in text["reproduce"]
     assert "2..1000000" in text["model"]
     assert "1..64" in text["sweep"]
     assert "bounded by the memory" in " ".join(text["simulate"].split())
+    assert "at most 10000 sub-steps per --dt sample" in " ".join(text["simulate"].split())
+    for name in ("experiment", "reproduce"):
+        assert "at most 1000000" in " ".join(text[name].split()), name
+    assert "--jobs JOBS parallel worker processes, 1..64" in " ".join(text["reproduce"].split())
+    assert "Dask worker processes, 1..64" in " ".join(text["experiment"].split())
 
 
 def test_reproduce_own_arm_counts_failed_stages_first(ws):
@@ -363,6 +432,17 @@ def test_simulate_and_identify_read_each_others_files(ws):
         rec = np.load(f["torques.npz"])
         rest = log["u1"][0] - rec["u"][0, 0]
         assert log["u1"][150] - rest == pytest.approx(rec["u"][150, 0], abs=1e-12)
+        # --inputs picks an NPZ record's columns by name, in the order given
+        r = run(["simulate", "--robot", "planar-2link", "--input", f["torques.npz"],
+                 "--inputs", "y2,y1", "--duration", "2", "--out", str(root / "io3")], root)
+        made.append(r)
+        check_contract(r)
+        assert r.rc == 0, r.err
+        picked = np.genfromtxt(root / "io3" / "simulation.csv", delimiter=",", names=True)
+        for col, k in (("u1", 1), ("u2", 0)):
+            rest = picked[col][0] - rec["y"][0, k]
+            assert picked[col][150] - rest == pytest.approx(rec["y"][150, k], abs=1e-12)
+            assert picked[col][150] != pytest.approx(log[col][150], abs=1e-6)
         # a simulate CSV log back into identify (named columns both ways)
         r = run(["identify", str(root / "io2" / "simulation.csv"), "--inputs", "u1,u2",
                  "--outputs", "tip_x", "--order", "2", "--json"], root)
@@ -391,20 +471,85 @@ def test_chunked_simulation_is_the_single_run_bitwise():
         assert np.array_equal(getattr(a, k), getattr(b, k)), k
 
 
-def test_progress_bars_advance_with_simulated_time():
-    from rich.console import Console
+class _BarRecorder:
+    """Stands in for ``flexarm.commands._progress.bar``: records each bar's total and every
+    value the command reports to it."""
 
-    from flexarm.commands._progress import bar, track_simulated_time
+    def __init__(self):
+        self.bars = []
+
+    def __call__(self, description, total, unit="s", console=None):
+        import contextlib
+
+        seen = {"description": description, "total": total, "unit": unit, "done": []}
+        self.bars.append(seen)
+        return contextlib.nullcontext(seen["done"].append)
+
+
+def test_simulate_bar_advances_with_simulated_time(ws, monkeypatch):
+    """Not 0 then 100 %: simulate reports its simulated time after every chunk."""
+    from flexarm.commands import _progress
+
+    rec = _BarRecorder()
+    monkeypatch.setattr(_progress, "bar", rec)
+    root, _ = ws
+    r = run(["simulate", "--robot", "planar-2link", "--duration", "6", "--out",
+             str(root / "pb")], root)
+    try:
+        check_contract(r)
+        assert r.rc == 0, r.err
+        (b,) = rec.bars
+        assert b["total"] == pytest.approx(6.0) and b["unit"] == "s"
+        done = b["done"]
+        assert len(done) >= 5 and done == sorted(set(done)), done
+        assert done[0] <= 0.25 * 6.0 and done[-1] == pytest.approx(6.0)
+    finally:
+        clean(r)
+
+
+def test_experiment_bar_advances_with_the_simulators_time(ws, monkeypatch):
+    """experiment feeds its bar the seconds the arm simulators integrated, while running."""
+    import time
+
+    from flexarm.commands import _progress
+    from flexarm.dynamics import load_model
+    from flexarm.experiments import registry
+    from flexarm.experiments.result import ExperimentResult
+    from flexarm.sim.simulator import ArmSimulator
+
+    def fake_run(info, config=None, out=None, **options):
+        sim = ArmSimulator(load_model("planar-2link"))
+        rest = sim.model.rest_input(sim.rest_state()[: sim.model.nq])
+        for _ in range(3):
+            time.sleep(0.11)  # the bar hears from the simulators at most every 0.1 s
+            sim.run(np.zeros((20, 2)) + rest, 0.01)
+        for _ in range(4):
+            time.sleep(0.11)
+            sim.advance(rest, 0.01)
+        return ExperimentResult(info.name)
+
+    rec = _BarRecorder()
+    monkeypatch.setattr(_progress, "bar", rec)
+    monkeypatch.setattr(registry, "run", fake_run)
+    root, _ = ws
+    r = run(["experiment", "link", "--out", str(root / "eb")], root)
+    try:
+        check_contract(r)
+        assert r.rc == 0, r.err
+        (b,) = rec.bars
+        assert b["unit"] == "s" and "link" in b["description"]
+        done = b["done"]
+        assert len(done) >= 4 and done == sorted(done), done
+        assert done[0] == pytest.approx(0.2) and done[-1] == pytest.approx(0.64)
+    finally:
+        clean(r)
+
+
+def test_track_simulated_time_counts_runs_and_single_steps():
+    from flexarm.commands._progress import track_simulated_time
     from flexarm.dynamics import load_model
     from flexarm.sim.simulator import ArmSimulator
 
-    console = Console(file=io.StringIO(), force_terminal=True, width=100)
-    seen = []
-    with bar("simulating", total=1.0, console=console) as advance:
-        for k in range(1, 5):
-            advance(0.25 * k)
-            seen.append(0.25 * k)
-    assert seen == [0.25, 0.5, 0.75, 1.0]
     reports = []
     sim = ArmSimulator(load_model("planar-2link"))
     with track_simulated_time(reports.append, every_s=0.0):
