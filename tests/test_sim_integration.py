@@ -185,3 +185,12 @@ def test_no_numerical_damping_of_a_stiff_mode():
     z = 2.5j
     r4 = 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24
     assert abs(r4) < 0.9
+
+
+def test_a_max_step_too_small_to_run_is_a_user_error():
+    from flexarm.dynamics import load_model
+    from flexarm.errors import FlexarmError
+
+    sim = ArmSimulator(load_model("planar-2link"), integrator="rk4", max_step=1e-300)
+    with pytest.raises(FlexarmError, match="max_step 1e-300 s asks for"):
+        sim.plan(0.01)

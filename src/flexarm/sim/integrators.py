@@ -98,6 +98,10 @@ def highest_rate(model) -> float:
     return linear_rates(model)[0]
 
 
+MAX_SUBSTEPS = 10**9
+"""Most RK4 sub-steps per held sample a ``max_step`` may ask for (a run beyond would not
+finish; the compiled loop counts in 64-bit integers)."""
+
 MAX_RESOLVED_SUBSTEPS = 256
 """Most Gauss sub-steps per held sample spent on resolving undamped modes (at 100 Hz
 sampling: modes up to 1 kHz); beyond, the work of a run would grow without bound with the
@@ -123,6 +127,10 @@ def plan_integration(model, dt: float, integrator: str = "auto",
     if integrator == "rk4":
         if max_step is not None:
             n = max(1, math.ceil(dt / max_step - 1e-9))
+            if n > MAX_SUBSTEPS:
+                raise FlexarmError(f"max_step {max_step:g} s asks for {n:.3g} RK4 sub-steps "
+                                   f"per {dt:g} s sample, more than {MAX_SUBSTEPS:.0e}: "
+                                   "raise max_step")
             return IntegrationPlan("rk4", n, w, n_rk4, f"max_step {max_step:g} s", wu)
         return IntegrationPlan("rk4", n_rk4, w, n_rk4,
                                f"stability: omega_max dt / {RK4_STABILITY:g} = "
