@@ -127,8 +127,8 @@ ROBOTS = ("gifu-3dof", "planar-2link", "planar-2link-horizontal")
 def robots(f, root):
     return st.one_of(st.sampled_from(ROBOTS),
                      paths(f, root, "planar.yaml", "thirteen.yaml", "length1e30.yaml",
-                           "stiff.yaml", "buckle.yaml", "damping.yaml", "limited.yaml",
-                           "record.csv"))
+                           "stiff.yaml", "vstiff.yaml", "buckle.yaml", "damping.yaml",
+                           "limited.yaml", "record.csv"))
 
 
 def _spec(kind: str):
@@ -187,6 +187,8 @@ def cheap_commands(f, root):
                                    "1e308,0,0", "", "0,,0"]),
         "--tip": st.sampled_from(["0,0.8,0.5", "0,0.5,0.3", "9,9,9", "nan,0,0", "0,0", "x"]),
         "--deg": None, "--joints": st.sampled_from(["held", "free", "loose"]), "--json": None,
+        "--reference": st.sampled_from(["fem", "x"]),
+        "--elements": st.sampled_from(["1", "4", "0", "-1", "257", "2000", "x"]),
     }))
     sim = st.builds(lambda d, rest: ["simulate", "--duration", d, *rest],
                     st.sampled_from(["0.02", "0.05", "0.1", "0", "-1", "nan", "1e9", "x"]),
@@ -200,6 +202,7 @@ def cheap_commands(f, root):
                                                      "", ",", "u1,u1"]),
                         "--actuator": st.sampled_from(["torque", "servo", "jet"]),
                         "--integrator": st.sampled_from(["rk4", "dopri5", "euler"]),
+                        "--max-step": numbers("0.001", "0.0005"),
                         "--absolute": None, "--format": st.sampled_from(["csv", "npz", "mat"]),
                         "--view": None, "--out": out_dirs, "--json": None,
                     }))
@@ -223,6 +226,8 @@ def cheap_commands(f, root):
                           "--detrend": st.sampled_from(["constant", "linear", "none", "x"]),
                           "--period": st.sampled_from(["10", "0", "-1", "100000", "x"]),
                           "--no-d": None, "--residuals": None, "--keep-unstable": None,
+                          "--refine": st.sampled_from(["none", "pem", "x"]),
+                          "--uncertainty": None, "--no-detrend": None,
                           "--focus": st.sampled_from(["simulation", "prediction"]),
                           "--save": paths(f, root, new=("m1.npz", "m2", "sub/m.npz")),
                           "--export-mat": paths(f, root, new=("m.mat", "m.txt")),

@@ -39,12 +39,16 @@ def add_parser(sub) -> None:
                    "pulse/rev encoders (default: on the motor shafts, each joint's gear "
                    "ratio, as the paper; gifu-3dof 50, 31 urad; 1: on the joint, 1.57 mrad)")
     p.add_argument("--kp", type=float, default=None, metavar="GAIN",
-                   help="circle experiments: joint P gain [(rad/s)/rad] (default the paper's 3)")
+                   help="circle experiments: joint P gain > 0 [(rad/s)/rad] (default the paper's "
+                   "3)")
     from flexarm.commands._monte_carlo import add_options
 
     add_options(p, "ik, dsfb, inverse; default 0; 20 as in reproduce")
+    from flexarm.commands.sweep import MAX_WORKERS
+
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="with --draws: Dask worker processes (default the core count)")
+                   help=f"with --draws: Dask worker processes, 1..{MAX_WORKERS} (default the "
+                   "core count)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -72,6 +76,10 @@ def run(args: argparse.Namespace) -> int:
                                + ", ".join(e.name for e in registry.EXPERIMENTS if e.needs_robot)
                                + f"), not to {args.name!r}")
         kwargs[key] = getattr(args, key)
+    if args.kp is not None:  # a P gain <= 0 is no feedback or positive feedback
+        from flexarm.errors import require_positive
+
+        require_positive("--kp", args.kp)
     from flexarm.commands._progress import bar, track_simulated_time
     from flexarm.commands._validity import load_arm
     from flexarm.io import check_output_dir
@@ -110,11 +118,12 @@ def _mc_config(args, info, robot, options):
     """The Monte Carlo that ``--draws N`` asks for (None for 0 or no draws), with the run's
     options in every draw; an experiment outside the paper's is an error."""
     from flexarm.commands import _monte_carlo
+    from flexarm.commands.sweep import MAX_WORKERS
     from flexarm.errors import FlexarmError
     from flexarm.experiments.monte_carlo import PAPER_EXPERIMENTS
 
-    if args.workers is not None and args.workers < 1:
-        raise FlexarmError(f"--workers must be >= 1, got {args.workers}")
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise FlexarmError(f"--workers must be in 1..{MAX_WORKERS}, got {args.workers}")
     if not args.draws and args.spread is None:
         return _monte_carlo.config([info.name], 0, None, args.quick)  # checks --draws < 0
     if info.name not in PAPER_EXPERIMENTS:
