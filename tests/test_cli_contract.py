@@ -106,7 +106,7 @@ ERRORS = [
     ("model-plot-unwritable", lambda f: ["model", "step", f["model.npz"], "--plot",
                                          f"{UNW}/s.png"], "cannot write"),
     ("sweep-out-under-file", lambda f: ["sweep", f["spec.yaml"], "--out", f["afile"] + "/s"],
-     "Not a directory"),
+     "is a file, not a folder"),
     ("sweep-workers-huge", lambda f: ["sweep", f["spec.yaml"], "--out", "s", "--workers",
                                       "100000"], "--workers must be in 1..64"),
     # a binary file as --robot, --seed -1

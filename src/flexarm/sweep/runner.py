@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from flexarm.errors import FlexarmError
+from flexarm.io import check_output_dir
 from flexarm.sweep.evaluate import run_points, warm_worker
 from flexarm.sweep.plan import Plan, make_plan
 from flexarm.sweep.spec import SweepSpec, load_spec
@@ -58,19 +59,6 @@ class SweepResult:
     @property
     def failures(self) -> list[dict]:
         return [r for r in self.records if r["status"] != "ok"]
-
-
-def _check_out(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise FlexarmError(f"--out {out}: exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test-{os.getpid()}"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise FlexarmError(f"--out {out}: cannot write there ({exc.strerror or exc})") \
-            from None
 
 
 class _Progress:
@@ -274,7 +262,8 @@ def run_sweep(spec: str | os.PathLike[str] | dict | SweepSpec, out: str | os.Pat
     spec_obj, base_dir = load_spec(spec)
     plan = make_plan(spec_obj, base_dir, evaluate)
     out_dir = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="flexarm-sweep-"))
-    _check_out(out_dir)
+    check_output_dir(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
     run_id = uuid.uuid4().hex[:12]
     files = out_dir / "files" if spec_obj.keep_files else None
     existing = read_records(out_dir, plan.keys) if resume else {}
