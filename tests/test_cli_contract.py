@@ -612,3 +612,23 @@ def test_unwritable_folder_is_found_for_every_user():
 
     with pytest.raises(FlexarmError, match="cannot write"):
         check_output_dir(Path(UNW) / "x" / "y")
+
+
+def test_reproduce_counts_the_monte_carlo_as_its_last_stage():
+    """The stage lines and the banner count the same stages: the Monte Carlo is the last."""
+    import io
+    import time
+    from concurrent.futures import Future
+    from types import SimpleNamespace
+
+    from rich.console import Console
+
+    from flexarm.commands.reproduce import _finish_mc
+
+    fut = Future()
+    fut.set_result(SimpleNamespace(runs={"ik": [1, 2], "dsfb": [1, 2]},
+                                   design={"draws": 2, "experiments": ["ik", "dsfb"]}))
+    buf = io.StringIO()
+    mc = _finish_mc({"future": fut}, {}, {}, Console(file=buf, width=120), time.monotonic(), 3)
+    assert mc is fut.result()
+    assert buf.getvalue().startswith("[3/3] Monte Carlo: 4 runs (2 draws x ik, dsfb) done")

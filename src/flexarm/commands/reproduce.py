@@ -170,9 +170,11 @@ def run(args: argparse.Namespace) -> int:
         mc_run["future"] = _monte_carlo.start(
             mc_cfg, robot, out / "monte_carlo", args.jobs)
 
+    n_stages = len(infos) + (mc_cfg is not None)  # the Monte Carlo is the last stage
     results, errors, user_errors = _run_all(args, infos, console,
-                                            start_mc if mc_cfg is not None else None)
-    mc = _finish_mc(mc_run, errors, user_errors, console, t_start)
+                                            start_mc if mc_cfg is not None else None,
+                                            n_stages)
+    mc = _finish_mc(mc_run, errors, user_errors, console, t_start, n_stages)
     mc_single = {} if mc is None else _apply_mc(results, mc)
     ordered = [results[i.name] for i in infos if i.name in results]
     titles = {i.name: i.title for i in registry.EXPERIMENTS}
@@ -233,7 +235,8 @@ def _apply_mc(results, mc) -> dict:
     return _monte_carlo.apply(results, mc)
 
 
-def _finish_mc(mc_run: dict, errors: dict, user_errors: dict, console, t_start: float):
+def _finish_mc(mc_run: dict, errors: dict, user_errors: dict, console, t_start: float,
+               n_stages: int):
     """Wait for the Monte Carlo (if one started); its failure is a failed stage
     ``monte_carlo`` (the single runs' findings are kept)."""
     if "future" not in mc_run:
@@ -249,16 +252,17 @@ def _finish_mc(mc_run: dict, errors: dict, user_errors: dict, console, t_start: 
         errors["monte_carlo"] = traceback.format_exc(limit=6)
         return None
     n = sum(len(v) for v in mc.runs.values())
-    console.print(f"Monte Carlo: {n} runs ({mc.design['draws']} draws x "
+    console.print(f"[{n_stages}/{n_stages}] Monte Carlo: {n} runs ({mc.design['draws']} draws x "
                   f"{', '.join(mc.design['experiments'])}) done after "
                   f"{time.monotonic() - t_start:.0f} s", highlight=False)
     return mc
 
 
-def _run_all(args, infos, console, after_submit=None):
-    """Run the stages in worker processes; the progress shows stages done and each
-    running stage's simulated seconds. ``after_submit`` is called once the stages are
-    submitted (the pool's workers exist: the Monte Carlo's thread starts there)."""
+def _run_all(args, infos, console, after_submit=None, n_stages: int | None = None):
+    """Run the stages in worker processes; the progress shows stages done (of
+    ``n_stages``, default the experiments) and each running stage's simulated seconds.
+    ``after_submit`` is called once the stages are submitted (the pool's workers exist:
+    the Monte Carlo's thread starts there)."""
     import multiprocessing as mp
 
     results, errors, user_errors = {}, {}, {}
@@ -296,7 +300,7 @@ def _run_all(args, infos, console, after_submit=None):
                     if progress is not None:
                         progress.finish(name, status)
                     else:
-                        console.print(f"[{k}/{n}] {name}: {status} after "
+                        console.print(f"[{k}/{n_stages or n}] {name}: {status} after "
                                       f"{time.monotonic() - t0:.0f} s", highlight=False)
     finally:
         if progress is not None:
