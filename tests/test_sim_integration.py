@@ -194,3 +194,14 @@ def test_a_max_step_too_small_to_run_is_a_user_error():
     sim = ArmSimulator(load_model("planar-2link"), integrator="rk4", max_step=1e-300)
     with pytest.raises(FlexarmError, match="max_step 1e-300 s asks for"):
         sim.plan(0.01)
+
+
+def test_a_reference_task_of_one_sample_is_a_user_error():
+    from flexarm.dynamics import load_model
+    from flexarm.errors import FlexarmError
+    from flexarm.sim.accuracy import reference_task
+
+    arm = load_model("planar-2link")  # torque-driven: the task's rates come from samples
+    with pytest.raises(FlexarmError, match="needs at least 2"):
+        reference_task(arm, seconds=0.01)
+    assert reference_task(arm, seconds=0.02).q_ref.shape == (2, 2)

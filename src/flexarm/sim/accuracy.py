@@ -65,6 +65,9 @@ def reference_task(model, seconds: float = 10.0, period: float = 0.01,
 
     seconds = require_positive("seconds", seconds)
     S = max(1, int(round(seconds / period)))
+    if S < 2:
+        raise FlexarmError(f"seconds = {seconds:g} s holds {S} sample of {period:g} s: the "
+                           "task needs at least 2 (its rates are differences of samples)")
     t = np.arange(S) * period
     N = model.n_joints
     if N == 3:
