@@ -205,3 +205,12 @@ def test_a_reference_task_of_one_sample_is_a_user_error():
     with pytest.raises(FlexarmError, match="needs at least 2"):
         reference_task(arm, seconds=0.01)
     assert reference_task(arm, seconds=0.02).q_ref.shape == (2, 2)
+
+
+def test_a_subnormal_max_step_is_a_user_error_too():
+    from flexarm.dynamics import load_model
+    from flexarm.errors import FlexarmError
+
+    sim = ArmSimulator(load_model("planar-2link"), integrator="rk4", max_step=5e-324)
+    with pytest.raises(FlexarmError, match="asks for inf RK4 sub-steps"):
+        sim.plan(0.01)

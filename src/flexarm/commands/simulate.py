@@ -119,13 +119,12 @@ def _check_substeps(sim, integrator: str, dt: float) -> None:
     ω_max [rad/s] the fastest rate of the arm linearised at its home pose."""
     import math
 
-    from flexarm.sim.integrators import RK4_STABILITY
+    from flexarm.sim.integrators import RK4_STABILITY, max_step_substeps
 
     if integrator not in _EXPLICIT:
         return
     if integrator == "rk4" and sim.max_step is not None:
-        n = dt / sim.max_step  # as the plan counts them, ceil(dt / h); inf for a subnormal h
-        n = math.ceil(n - 1e-9) if math.isfinite(n) else n
+        n = max_step_substeps(dt, sim.max_step)
         fix = f"raise --max-step to at least {dt / MAX_EXPLICIT_SUBSTEPS:.3g} s"
         why = f"--max-step {sim.max_step:g} s"
     else:

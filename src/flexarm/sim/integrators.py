@@ -102,6 +102,13 @@ MAX_SUBSTEPS = 10**9
 """Most RK4 sub-steps per held sample a ``max_step`` may ask for (a run beyond would not
 finish; the compiled loop counts in 64-bit integers)."""
 
+def max_step_substeps(dt: float, max_step: float) -> float:
+    """RK4 sub-steps per held sample of ``dt`` [s] with sub-steps of at most ``max_step``
+    [s]: ceil(dt / max_step), at least 1 (a float: ``inf`` for a subnormal ``max_step``)."""
+    n = dt / max_step
+    return float(max(1, math.ceil(n - 1e-9))) if math.isfinite(n) else math.inf
+
+
 MAX_RESOLVED_SUBSTEPS = 256
 """Most Gauss sub-steps per held sample spent on resolving undamped modes (at 100 Hz
 sampling: modes up to 1 kHz); beyond, the work of a run would grow without bound with the
@@ -126,11 +133,12 @@ def plan_integration(model, dt: float, integrator: str = "auto",
     n_rk4 = max(1, math.ceil(w * dt / RK4_STABILITY - 1e-9))
     if integrator == "rk4":
         if max_step is not None:
-            n = max(1, math.ceil(dt / max_step - 1e-9))
+            n = max_step_substeps(dt, max_step)
             if n > MAX_SUBSTEPS:
                 raise FlexarmError(f"max_step {max_step:g} s asks for {n:.3g} RK4 sub-steps "
                                    f"per {dt:g} s sample, more than {MAX_SUBSTEPS:.0e}: "
                                    "raise max_step")
+            n = int(n)
             return IntegrationPlan("rk4", n, w, n_rk4, f"max_step {max_step:g} s", wu)
         return IntegrationPlan("rk4", n_rk4, w, n_rk4,
                                f"stability: omega_max dt / {RK4_STABILITY:g} = "
