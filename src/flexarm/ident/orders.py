@@ -64,18 +64,16 @@ def fold_split(recs, folds: int, min_piece: int, min_block: int) -> list[tuple[l
     if folds < 1:
         raise FlexarmError(f"the order scan needs at least 1 fold, got {folds}")
     out = []
-    if folds == 1:
-        bounds = [[0, int(round(r.n_samples * (1.0 - SCAN_HOLDOUT))), r.n_samples]
-                  for r in recs]
-        cuts = [(1, b) for b in bounds]
+    if folds == 1:  # blocks [0, split) and [split, N): the second one is held out
+        cuts = [[0, int(round(r.n_samples * (1.0 - SCAN_HOLDOUT))), r.n_samples]
+                for r in recs]
         fold_ids = [1]
     else:
-        cuts = [(None, [int(round(j * r.n_samples / folds)) for j in range(folds + 1)])
-                for r in recs]
+        cuts = [[int(round(j * r.n_samples / folds)) for j in range(folds + 1)] for r in recs]
         fold_ids = list(range(folds))
     for k in fold_ids:
         est, val = [], []
-        for r, (_, b) in zip(recs, cuts):
+        for r, b in zip(recs, cuts):
             lo, hi = b[k], b[k + 1]
             for a, z in ((0, lo), (hi, r.n_samples)):
                 if z - a >= min_piece:
@@ -122,7 +120,7 @@ def choose_order(recs, opts: dict, max_order: int, folds: int = SCAN_FOLDS,
             f, aic, z = _score(fitter, n, est, val, m, p, opts["include_d"])
             fits.append(f)
             aics.append(aic)
-            poles = z or poles  # the last usable fold's (estimated on the first part)
+            poles = z or poles  # the last usable fold's (it estimates on the first blocks)
         ok = all(f is not None for f in fits)
         fit = float(np.mean(fits)) if ok else None
         aic = float(np.mean(aics)) if ok and all(a is not None for a in aics) else None
