@@ -116,10 +116,9 @@ def dma_calibration() -> tuple[ExperimentPart, float]:
                             / f_meas))
 
     printed_fun, printed_J0 = _min_worst(off_interval, J0)
-    exact = link_modes(LinkParameters(length=LENGTH, rho=RHO, EI=EI, J0=J0), 3).freq_hz
+    exact = _exact_hz(J0)
     sweep_j0 = J0 * np.geomspace(0.5, 2.0, 25)
-    sweep = np.array([link_modes(LinkParameters(length=LENGTH, rho=RHO, EI=EI, J0=j), 3).freq_hz
-                      / f_meas - 1 for j in sweep_j0])
+    sweep = np.array([_exact_hz(j) / f_meas - 1 for j in sweep_j0])
     metrics = {
         "measured_hz": list(MEASURED_HZ), "free": HUB, "J0_kg_m2": J0,
         "model_hz": [float(t.model) for t in res.targets], "exact_link_hz": exact,
