@@ -35,8 +35,8 @@ def add_parser(sub) -> None:
     p.add_argument("--dt", type=float, default=None,
                    help="sampling interval [s]; must agree with a time column if there is one")
     p.add_argument("--order", default="auto",
-                   help="model order n, or auto (default: scan 1..--max-order by held-out "
-                   "fit and AIC)")
+                   help="model order n, or auto (default: scan 1..--max-order by the "
+                   "cross-validated fit of --order-cv and AIC)")
     p.add_argument("--max-order", type=int, default=15, help="largest order of the scan")
     p.add_argument("--order-cv", type=int, default=None, metavar="K",
                    help="folds of the order scan's blocked cross-validation (default 4: each "
